@@ -1,0 +1,39 @@
+# robodolphin — every target bootstraps .venv on a fresh machine first.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: venv test lint typecheck unit run bench clean
+
+venv: $(STAMP)
+
+# Re-install whenever the project's dependencies change.
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+typecheck: $(STAMP)
+	$(VENV)/bin/mypy firmware_py sitl_plant groundstation
+
+unit: $(STAMP)
+	$(VENV)/bin/pytest
+
+# The test command of the README and of .ci/run.
+test: lint typecheck unit
+
+# The main job: see README "Quick start".
+run: $(STAMP)
+	$(PY) -m groundstation.main_job --out results
+
+bench: $(STAMP)
+	$(PY) -m bench.run --out bench/results.json
+
+clean:
+	rm -rf $(VENV) results .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -1,0 +1,90 @@
+"""From parameter values to the SI configuration of every stage — the one place where
+degrees become radians and body lengths become metres."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from firmware_py.cpg import CpgConfig
+from firmware_py.guidance.los import GuidanceConfig, Switching
+from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
+from firmware_py.mapping import MappingConfig
+from firmware_py.param_table import PARAMS
+from firmware_py.params import ParamStore, Value
+from firmware_py.servo import ServoChannel, ServoConfig
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    loop_hz: int
+    body_length_m: float
+    guidance: GuidanceConfig
+    mapping: MappingConfig
+    cpg: CpgConfig
+    servo: ServoConfig
+
+
+def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
+    """Build every stage's configuration; raises ``ValueError`` if the values are not
+    coherent (each stage's constructor checks its own invariants)."""
+    rad = math.radians
+    body_length = float(p["VEH_LENGTH"])
+    guidance = GuidanceConfig(
+        lookahead_m=float(p["LOS_DELTA_L"]) * body_length,
+        adaptive=bool(p["LOS_ADAPTIVE"]),
+        gamma=float(p["LOS_GAMMA"]),
+        beta_max_rad=rad(p["LOS_BETA_MAX"]),
+        switching=Switching(int(p["WP_SWITCH"])),
+        switch_radius_m=float(p["WP_RADIUS"]),
+    )
+    mapping = MappingConfig(
+        k_per_rad=float(p["MAP_K"]),
+        yaw_max_rad=(rad(p["MAP_X1"]), rad(p["MAP_X3"]), rad(p["MAP_X4"])),
+        amp_max_rad=tuple(rad(p[f"CPG_AMP{j}"]) for j in range(1, N_BODY_JOINTS + 1)),
+        amplitude_control=bool(p["MAP_AMP_CTRL"]),
+        gauss_b_rad=float(p["MAP_GAUSS_B"]),
+        gauss_c_rad=float(p["MAP_GAUSS_C"]),
+    )
+    cpg = CpgConfig(
+        freq_hz=float(p["CPG_FREQ"]),
+        amp_gain=float(p["CPG_AMP_GAIN"]),
+        offset_gain=float(p["CPG_OFS_GAIN"]),
+        coupling=float(p["CPG_COUPLING"]),
+        lag_rad=rad(p["CPG_LAG"]),
+    )
+    servo = ServoConfig(
+        channels=tuple(
+            ServoChannel(
+                min_us=int(p[f"SRV{n}_MIN"]),
+                trim_us=int(p[f"SRV{n}_TRIM"]),
+                max_us=int(p[f"SRV{n}_MAX"]),
+                reversed=bool(p[f"SRV{n}_REV"]),
+                slew_dps=float(p[f"SRV{n}_SLEW"]),
+            )
+            for n in range(1, N_JOINTS + 1)
+        ),
+        us_per_deg=float(p["SRV_US_PER_DEG"]),
+    )
+    return ControllerConfig(
+        loop_hz=int(p["SCHED_LOOP_HZ"]),
+        body_length_m=body_length,
+        guidance=guidance,
+        mapping=mapping,
+        cpg=cpg,
+        servo=servo,
+    )
+
+
+def _coherence(p: Mapping[str, Value]) -> str:
+    try:
+        controller_config(p)
+    except ValueError as exc:
+        return str(exc)
+    return ""
+
+
+def new_param_store() -> ParamStore:
+    """A store of the whole table at its defaults, refusing incoherent combinations."""
+    return ParamStore(PARAMS, validator=_coherence)

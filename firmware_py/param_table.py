@@ -1,0 +1,102 @@
+"""The parameter table: every tunable of the firmware, declared once.
+
+Angles are given in degrees here (what users type and see) and converted to radians in one
+place, ``firmware_py.config``. Names are MAVLink param_ids (≤ 16 characters) and are never
+reused for a different meaning. docs/parameters.md is generated from this table
+(``python -m firmware_py.param_table``); a test keeps the two equal.
+"""
+
+from __future__ import annotations
+
+from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
+from firmware_py.params import ParamDef, ParamType
+
+F, INT = ParamType.FLOAT, ParamType.INT
+P = ParamDef
+
+_PAPER_AMPLITUDE_DEG = (0.0, 0.0, 0.0, 0.0, 20.0, 40.0, 60.0)  # R1…R7, paper §III-C
+
+VEHICLE_AND_LOOP = (
+    P("VEH_LENGTH", F, 0.758, "m", 0.1, 10.0, "Body length L, nose to fluke tip (Table I)"),
+    P("SCHED_LOOP_HZ", INT, 50, "Hz", 10, 400, "Control loop rate"),
+)
+
+GUIDANCE = (
+    P("LOS_DELTA_L", F, 1.75, "L", 0.25, 10.0, "Look-ahead distance Δ in body lengths"),
+    P("LOS_ADAPTIVE", INT, 1, "", 0, 1, "Guidance law: 0 = LOS (eq. 8), 1 = ALOS (eq. 11–12)"),
+    P("LOS_GAMMA", F, 0.05, "rad/m/s", 0.0, 10.0, "ALOS adaptation gain γ (eq. 12)"),
+    P(
+        "LOS_BETA_MAX",
+        F,
+        30.0,
+        "deg",
+        0.0,
+        90.0,
+        "Bound on |ALOS sideslip estimate β̂|",
+    ),
+    P("WP_SWITCH", INT, 0, "", 0, 1, "Waypoint switching: 0 = along-track, 1 = circle"),
+    P("WP_RADIUS", F, 0.2, "m", 0.0, 10.0, "Default switching radius R (param2 overrides)"),
+)
+
+MAPPING = (
+    P("MAP_K", F, 2.0, "1/rad", 0.01, 50.0, "Gradient k of the yaw-offset tanh (eq. 14)"),
+    P("MAP_X1", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X1 of J1 (eq. 14)"),
+    P("MAP_X3", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X3 of J3 (eq. 14)"),
+    P("MAP_X4", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X4 of J4 (eq. 14)"),
+    P("MAP_AMP_CTRL", INT, 1, "", 0, 1, "Fluke amplitude: 0 = maximum, 1 = Gaussian (eq. 15)"),
+    P("MAP_GAUSS_B", F, 1.0, "rad", 0.05, 10.0, "Width b of the amplitude Gaussian (eq. 15)"),
+    P("MAP_GAUSS_C", F, 0.0, "rad", -3.14, 3.14, "Centre c of the amplitude Gaussian (eq. 15)"),
+)
+
+CPG = (
+    P("CPG_FREQ", F, 0.6, "Hz", 0.0, 3.0, "Oscillator frequency f of every body joint"),
+    *(
+        P(
+            f"CPG_AMP{j}",
+            F,
+            _PAPER_AMPLITUDE_DEG[j - 1],
+            "deg",
+            0.0,
+            80.0,
+            f"Full swimming amplitude R{j} of joint J{j}",
+        )
+        for j in range(1, N_BODY_JOINTS + 1)
+    ),
+    P("CPG_AMP_GAIN", F, 20.0, "1/s", 0.1, 200.0, "Amplitude gain a (eq. 13); τ = 2/a"),
+    P("CPG_OFS_GAIN", F, 20.0, "1/s", 0.1, 200.0, "Offset gain b (eq. 13); τ = 2/b"),
+    P("CPG_COUPLING", F, 8.0, "1/s", 0.0, 100.0, "Coupling weight ω between neighbours"),
+    P("CPG_LAG", F, 45.0, "deg", 0.0, 180.0, "Phase lag Δφ of each joint behind the one ahead"),
+)
+
+SERVOS = (
+    P("SRV_US_PER_DEG", F, 10.0, "us/deg", 1.0, 50.0, "Pulse change per degree of joint angle"),
+    *(
+        definition
+        for n in range(1, N_JOINTS + 1)
+        for definition in (
+            P(f"SRV{n}_MIN", INT, 800, "us", 500, 2500, f"Channel {n} lower pulse limit"),
+            P(f"SRV{n}_TRIM", INT, 1500, "us", 500, 2500, f"Channel {n} pulse at 0°"),
+            P(f"SRV{n}_MAX", INT, 2200, "us", 500, 2500, f"Channel {n} upper pulse limit"),
+            P(f"SRV{n}_REV", INT, 0, "", 0, 1, f"Channel {n} reversed (1) or not (0)"),
+            P(
+                f"SRV{n}_SLEW",
+                F,
+                0.0,
+                "deg/s",
+                0.0,
+                5000.0,
+                f"Channel {n} slew-rate limit, 0 = none",
+            ),
+        )
+    ),
+)
+
+PARAMS: tuple[ParamDef, ...] = VEHICLE_AND_LOOP + GUIDANCE + MAPPING + CPG + SERVOS
+
+
+if __name__ == "__main__":
+    from firmware_py.config import new_param_store
+
+    print("# Parameters\n")
+    print("Generated from `firmware_py/param_table.py` by `python -m firmware_py.param_table`.\n")
+    print(new_param_store().markdown(), end="")

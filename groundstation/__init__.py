@@ -1,0 +1,1 @@
+"""dolphin-gcs: the ground station and the experiment."""
