@@ -1,0 +1,112 @@
+"""`dolphin-plant` — the plant's command line.
+
+    dolphin-plant maneuver straight|turning-circle|zigzag [--json FILE] [options]
+
+runs a standard maneuvering trial open loop with the paper's gait, in open water, and
+prints the measured characteristics (and writes them as JSON when asked).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+
+from sitl_plant.gait import Gait
+from sitl_plant.maneuver import MANEUVERS, ManeuverResult, ManeuverSettings, run_maneuver
+from sitl_plant.plant import PlantConfig
+from sitl_plant.rigid_body import RigidBodyConfig
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for tests and docs)."""
+    parser = argparse.ArgumentParser(
+        prog="dolphin-plant",
+        description="robodolphin SITL plant: physics of the multi-link robotic dolphin.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    man = sub.add_parser(
+        "maneuver",
+        help="run a standard maneuvering trial open loop, in open water",
+        description=(
+            "Drive the plant open loop with the paper's gait (0.6 Hz, fluke amplitudes "
+            "J5/J6/J7 = 20/40/60 deg) in open water (no pool walls) and report steady "
+            "speed, turning circle (advance, transfer, tactical and steady diameter) or "
+            "zig-zag overshoot angles. Positive --offset-deg bends J1/J3/J4 to starboard."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    man.add_argument("name", choices=MANEUVERS, help="which trial")
+    man.add_argument("--json", type=Path, metavar="FILE", help="also write the results as JSON")
+    man.add_argument(
+        "--offset-deg", type=float, default=30.0, help="yaw offset of J1, J3, J4 ('rudder') [deg]"
+    )
+    man.add_argument(
+        "--threshold-deg", type=float, default=20.0, help="zig-zag heading threshold [deg]"
+    )
+    man.add_argument("--frequency-hz", type=float, default=0.6, help="gait frequency [Hz]")
+    man.add_argument(
+        "--phase-lag-rad",
+        type=float,
+        default=math.pi / 2.0,
+        help="gait phase lag per joint [rad] (see sitl_plant/gait.py)",
+    )
+    man.add_argument(
+        "--coriolis", action="store_true", help="include C(nu) nu (the paper ignores it)"
+    )
+    return parser
+
+
+def _format(r: ManeuverResult) -> str:
+    lines = [f"maneuver: {r.maneuver}  ({r.world})"]
+    lines.append(f"steady straight speed: {r.speed_mps:.3f} m/s = {r.speed_bl_s:.3f} L/s")
+    if r.maneuver == "turning-circle":
+        lines.append(f"yaw offset: {r.yaw_offset_deg:+.1f} deg -> turns to {r.turn_direction}")
+        for label, value in (
+            ("advance (90 deg)", r.advance_m),
+            ("transfer (90 deg)", r.transfer_m),
+            ("tactical diameter (180 deg)", r.tactical_diameter_m),
+            ("steady turning diameter", r.turning_diameter_m),
+        ):
+            lines.append(f"{label}: " + ("n/a" if value is None else f"{value:.3f} m"))
+        if r.steady_yaw_rate_deg_s is not None:
+            lines.append(f"steady yaw rate: {r.steady_yaw_rate_deg_s:.1f} deg/s")
+        lines.append(
+            f"turn steady: {r.turn_steady} after {len(r.diameters_per_turn_m or [])} turns"
+        )
+    if r.maneuver == "zigzag":
+        lines.append(f"zig-zag {r.threshold_deg:.0f}/{r.yaw_offset_deg:.0f} deg")
+        lines.append(
+            "overshoot angles: " + ", ".join(f"{o:.1f} deg" for o in (r.overshoot_deg or []))
+        )
+    lines.append(f"simulated: {r.sim_time_s:.1f} s")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of `dolphin-plant`."""
+    args = build_parser().parse_args(argv)
+    if args.command == "maneuver":
+        settings = ManeuverSettings(
+            gait=Gait(frequency_hz=args.frequency_hz, phase_lag_rad=args.phase_lag_rad),
+            yaw_offset_deg=args.offset_deg,
+            zigzag_threshold_deg=args.threshold_deg,
+        )
+        config = PlantConfig()
+        if args.coriolis:
+            config = replace(config, rigid_body=RigidBodyConfig(coriolis=True))
+        result = run_maneuver(args.name, settings, config)
+        print(_format(result))
+        if args.json is not None:
+            args.json.write_text(json.dumps(dataclasses.asdict(result), indent=2) + "\n")
+            print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

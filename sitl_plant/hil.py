@@ -1,0 +1,146 @@
+"""The plant's half of the MAVLink HIL contract (docs/interface.md).
+
+Out: ``HIL_SENSOR`` every control period (its ``time_usec`` is the simulation clock),
+``HIL_GPS`` when a fix is due, ``HIL_STATE_QUATERNION`` ground truth. In: the firmware's
+``SERVO_OUTPUT_RAW`` (channels 1–9 in µs, ``time_usec`` naming the frame it answers).
+
+Positions cross the wire as WGS84 lat/lon (degE7, 1e-7° of latitude ≈ 1.1 cm) about a home
+position, by the local tangent-plane projection with the WGS84 meridian and prime-vertical
+radii at home (north = Δφ·(R_N + h0), east = Δλ·(R_E + h0)·cos φ0), the standard a GPS
+simulator uses over a few metres. The firmware does its own conversion back by the same
+standard; the plant never imports it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
+
+from sitl_plant.sensors import SensorSample
+from sitl_plant.state import TruthState
+
+WGS84_A_M = 6_378_137.0  # semi-major axis [m]
+WGS84_E2 = (2.0 - 1.0 / 298.257223563) / 298.257223563  # first eccentricity squared [-]
+N_CHANNELS = 9
+UINT32_WRAP = 1 << 32  # SERVO_OUTPUT_RAW.time_usec is uint32: it wraps after 71.6 min
+
+# HIL_SENSOR.fields_updated bits: gyro x/y/z (3–5) and mag x/y/z (6–8)
+_FIELDS_GYRO_MAG = 0b111111000
+_GPS_FIX_3D = 3
+_GPS_NO_FIX = 1
+_UNKNOWN_U16 = 65535
+
+
+@dataclass(frozen=True)
+class Home:
+    """Where the pool's NED origin lies on the Earth. Default: PX4 SITL's home (Zurich),
+    which is also the firmware's default HOME_* parameters; any place works if both agree."""
+
+    lat_deg: float = 47.397742
+    lon_deg: float = 8.545594
+    alt_m: float = 488.0
+
+
+def ned_to_latlon_e7(x_m: float, y_m: float, home: Home) -> tuple[int, int]:
+    phi = math.radians(home.lat_deg)
+    k = 1.0 - WGS84_E2 * math.sin(phi) ** 2
+    r_n = WGS84_A_M * (1.0 - WGS84_E2) / k**1.5  # meridian radius [m]
+    r_e = WGS84_A_M / math.sqrt(k)  # prime-vertical radius [m]
+    lat = home.lat_deg + math.degrees(x_m / (r_n + home.alt_m))
+    lon = home.lon_deg + math.degrees(y_m / ((r_e + home.alt_m) * math.cos(phi)))
+    return round(lat * 1e7), round(lon * 1e7)
+
+
+class HilEncoder:
+    """Builds the plant's outgoing packets with its own MAVLink instance."""
+
+    def __init__(self, sysid: int, home: Home | None = None) -> None:
+        # The plant speaks for the vehicle it simulates (its system id), as HIL hardware does.
+        self.mav: Any = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=1)
+        self.home = home if home is not None else Home()
+
+    def sensors(self, sample: SensorSample) -> bytes:
+        """HIL_GPS (when a fix is due) followed by HIL_SENSOR, as one payload."""
+        out = b""
+        if sample.gps is not None:
+            fix = sample.gps
+            if fix.valid:
+                lat, lon = ned_to_latlon_e7(fix.x_m, fix.y_m, self.home)
+                eph = min(round(fix.eph_m * 100), _UNKNOWN_U16 - 1)
+                fix_type = _GPS_FIX_3D
+            else:
+                lat = lon = 0
+                eph = _UNKNOWN_U16
+                fix_type = _GPS_NO_FIX
+            msg = self.mav.hil_gps_encode(
+                fix.time_usec, fix_type, lat, lon, round(self.home.alt_m * 1000),
+                eph, _UNKNOWN_U16, _UNKNOWN_U16, 0, 0, 0, _UNKNOWN_U16, 10,
+            )  # fmt: skip
+            out += msg.pack(self.mav)
+        gx, gy, gz = sample.gyro_radps
+        mx, my, mz = sample.mag_gauss
+        msg = self.mav.hil_sensor_encode(
+            sample.time_usec, 0.0, 0.0, -9.80665, gx, gy, gz, mx, my, mz,
+            1013.25, 0.0, 0.0, 20.0, _FIELDS_GYRO_MAG,
+        )  # fmt: skip
+        return out + bytes(msg.pack(self.mav))
+
+    def truth(self, truth: TruthState) -> bytes:
+        """HIL_STATE_QUATERNION of the ground truth (yaw only: roll = pitch = 0)."""
+        half = 0.5 * truth.psi_rad
+        quaternion = (math.cos(half), 0.0, 0.0, math.sin(half))
+        lat, lon = ned_to_latlon_e7(truth.x_m, truth.y_m, self.home)
+        c, s = math.cos(truth.psi_rad), math.sin(truth.psi_rad)
+        vn = truth.u_mps * c - truth.v_mps * s
+        ve = truth.u_mps * s + truth.v_mps * c
+        msg = self.mav.hil_state_quaternion_encode(
+            truth.time_usec, quaternion, 0.0, 0.0, truth.r_radps, lat, lon,
+            round(self.home.alt_m * 1000), round(vn * 100), round(ve * 100), 0,
+            0, round(math.hypot(truth.u_mps, truth.v_mps) * 100), 0, 0, 1000,
+        )  # fmt: skip
+        return bytes(msg.pack(self.mav))
+
+
+@dataclass(frozen=True)
+class ServoAnswer:
+    time_usec: int  # SERVO_OUTPUT_RAW.time_usec: the (uint32) time of the frame it answers
+    pwm_us: np.ndarray  # (9,) channels 1–9 [µs], float64 for the servo model
+
+
+class ServoDecoder:
+    """Parses the firmware's payloads; anything that is not SERVO_OUTPUT_RAW is counted."""
+
+    def __init__(self) -> None:
+        self.mav: Any = mavlink.MAVLink(None)
+        self.mav.robust_parsing = True
+        self.bad_packets = 0
+        self.other_messages = 0
+
+    def decode(self, payload: bytes) -> list[ServoAnswer]:
+        answers = []
+        try:
+            messages = self.mav.parse_buffer(payload) or []
+        except mavlink.MAVError:
+            self.bad_packets += 1
+            return []
+        for msg in messages:
+            if msg.get_type() == "BAD_DATA":
+                self.bad_packets += 1
+            elif msg.get_type() == "SERVO_OUTPUT_RAW":
+                pwm = np.array(
+                    [getattr(msg, f"servo{n}_raw") for n in range(1, N_CHANNELS + 1)],
+                    dtype=np.float64,
+                )
+                answers.append(ServoAnswer(int(msg.time_usec), pwm))
+            else:
+                self.other_messages += 1
+        return answers
+
+
+def answers_frame(answer_usec: int, frame_usec: int) -> bool:
+    """Does an answer stamped ``answer_usec`` (uint32) answer the frame at ``frame_usec``?"""
+    return answer_usec == frame_usec % UINT32_WRAP

@@ -1,0 +1,311 @@
+"""dolphin-plant as a process: the plant stepped against a firmware over Zenoh.
+
+Lockstep (default): publish the sensor frame for time t, wait until the firmware's
+SERVO_OUTPUT_RAW stamped t arrives, step the physics one control period with those pulses,
+repeat. The plant owns the clock, so runs are deterministic and as fast as the two
+processes allow. A frame that goes unanswered is sent again every ``resend_s`` of wall
+clock; before the firmware's first answer that is normal start-up, afterwards every resend
+is a dropped frame and counted. A firmware that stays silent for ``peer_timeout_s`` ends the
+run with a clear error instead of a silent hang.
+
+Real time (``--realtime``): the plant steps on the wall clock (period / speed-up), always
+with the latest answer it has (latest-sample semantics), and counts answers that came late
+or not at all.
+
+Everything the run saw is counted in ``FrameCounters`` and written as JSON on exit.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import IO, Any, Protocol
+
+import numpy as np
+
+from sitl_plant.hil import HilEncoder, ServoDecoder, answers_frame
+from sitl_plant.plant import Plant
+from sitl_plant.plant import step as plant_step
+from sitl_plant.state import TruthState
+
+
+class Link(Protocol):
+    def send(self, key: str, payload: bytes) -> None: ...
+
+    def recv(self, timeout_s: float) -> tuple[str, bytes] | None: ...
+
+
+class PeerTimeout(RuntimeError):
+    """The firmware stopped answering in lockstep."""
+
+
+@dataclass
+class FrameCounters:
+    frames_sent: int = 0  # sensor frames published, resends included
+    resends: int = 0  # frames published again because no answer came (after start-up)
+    startup_resends: int = 0  # the same before the firmware's first answer
+    answers: int = 0  # answers applied to a step
+    answers_late: int = 0  # answers to an older frame (a duplicate, or too late in real time)
+    answers_unexpected: int = 0  # answers naming a frame not yet sent
+    missed: int = 0  # real time: steps taken without an answer to the current frame
+    bad_packets: int = 0  # undecodable bytes on the servo key
+
+    @property
+    def dropped(self) -> int:
+        """Frames lost on the way after start-up: resends in lockstep, misses in real time."""
+        return self.resends + self.missed
+
+
+@dataclass
+class RunReport:
+    mode: str
+    sim_s: float
+    wall_s: float
+    rtf: float  # simulated seconds per wall second
+    steps: int
+    wall_contacts: int
+    counters: FrameCounters
+    step_us_p50: float
+    step_us_p99: float
+    period_us_p99: float = math.nan  # real time: wall period between steps
+    overruns: int = 0  # real time: steps that started more than a period late
+    error: str = ""
+    final_truth: dict[str, float] = field(default_factory=dict)
+
+    def to_json(self) -> str:
+        body = asdict(self)
+        body["frames_dropped"] = self.counters.dropped
+        return json.dumps(body, indent=1, default=float)
+
+
+class RecentSamples:
+    """The last ``capacity`` samples of a duration, for percentiles; memory stays flat."""
+
+    def __init__(self, capacity: int = 1 << 16) -> None:
+        self._values = np.full(capacity, math.nan)
+        self._n = 0
+
+    def add(self, value: float) -> None:
+        self._values[self._n % len(self._values)] = value
+        self._n += 1
+
+    def percentile(self, q: float) -> float:
+        if self._n == 0:
+            return math.nan
+        return float(np.percentile(self._values[: min(self._n, len(self._values))], q))
+
+
+class TruthLog:
+    """Full-precision ground truth, one CSV row per control period."""
+
+    HEADER = ("time_usec", "x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps", "wall_contacts")
+
+    def __init__(self, path: Path | None) -> None:
+        self._file: IO[str] | None = None
+        self._writer: Any = None
+        if path is not None:
+            self._file = open(path, "w", newline="")  # noqa: SIM115 - closed by close()
+            self._writer = csv.writer(self._file)
+            self._writer.writerow(self.HEADER)
+
+    def write(self, t: TruthState) -> None:
+        if self._writer is not None:
+            self._writer.writerow(
+                (t.time_usec, repr(t.x_m), repr(t.y_m), repr(t.psi_rad), repr(t.u_mps),
+                 repr(t.v_mps), repr(t.r_radps), t.wall_contacts)
+            )  # fmt: skip
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def read_truth_log(path: Path) -> np.ndarray:
+    """Rows of (time_usec, x, y, psi, u, v, r, wall_contacts) as float64."""
+    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    duration_s: float = 0.0  # stop after this much simulated time; 0 = until stopped
+    resend_s: float = 0.2  # lockstep: wall time before an unanswered frame is sent again
+    peer_timeout_s: float = 10.0  # lockstep: wall time of silence that ends the run
+    speedup: float = 1.0  # real time: simulated seconds per wall second
+    truth_every: int = 1  # publish HIL_STATE_QUATERNION every n-th step
+
+
+class PlantRunner:
+    def __init__(
+        self,
+        plant: Plant,
+        link: Link,
+        sensors_key: str,
+        truth_key: str,
+        encoder: HilEncoder,
+        options: RunOptions,
+        truth_log: TruthLog | None = None,
+        stop: Callable[[], bool] = lambda: False,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.plant = plant
+        self.link = link
+        self.keys = (sensors_key, truth_key)
+        self.encoder = encoder
+        self.decoder = ServoDecoder()
+        self.options = options
+        self.truth_log = truth_log if truth_log is not None else TruthLog(None)
+        self.stop = stop
+        self.clock = clock
+        self.counters = FrameCounters()
+        self._step_us = RecentSamples()
+        self._started = False  # the firmware has answered at least once
+
+    # -- shared pieces --------------------------------------------------------------------
+    def _publish(self, payload: bytes, step: int) -> None:
+        truth = self.plant.truth()
+        self.truth_log.write(truth)
+        self.link.send(self.keys[0], payload)
+        self.counters.frames_sent += 1
+        if step % self.options.truth_every == 0:
+            self.link.send(self.keys[1], self.encoder.truth(truth))
+
+    def _answers(self, payload: bytes) -> list[Any]:
+        before = self.decoder.bad_packets
+        answers = self.decoder.decode(payload)
+        self.counters.bad_packets += self.decoder.bad_packets - before
+        return answers
+
+    def _done(self) -> bool:
+        duration = self.options.duration_s
+        return self.stop() or (duration > 0 and self.plant.state.t_s >= duration - 1e-9)
+
+    def _step(self, pwm: np.ndarray) -> None:
+        t0 = time.perf_counter()
+        config = self.plant.config
+        self.plant.state = plant_step(self.plant.state, pwm, config.control_period_s, config)
+        self._step_us.add((time.perf_counter() - t0) * 1e6)
+
+    def _report(
+        self, mode: str, wall_s: float, steps: int, error: str = "", **extra: Any
+    ) -> RunReport:
+        sim_s = self.plant.state.t_s
+        truth = self.plant.truth()
+        return RunReport(
+            mode=mode,
+            sim_s=sim_s,
+            wall_s=wall_s,
+            rtf=sim_s / wall_s if wall_s > 0 else math.nan,
+            steps=steps,
+            wall_contacts=truth.wall_contacts,
+            counters=self.counters,
+            step_us_p50=self._step_us.percentile(50),
+            step_us_p99=self._step_us.percentile(99),
+            error=error,
+            final_truth={"x_m": truth.x_m, "y_m": truth.y_m, "psi_rad": truth.psi_rad},
+            **extra,
+        )
+
+    # -- lockstep -------------------------------------------------------------------------
+    def run_lockstep(self) -> RunReport:
+        start = self.clock()
+        steps = 0
+        error = ""
+        try:
+            while not self._done():
+                sample = self.plant.sample()
+                pwm = self._exchange(self.encoder.sensors(sample), sample.time_usec, steps)
+                if pwm is None:
+                    break  # stopped while waiting
+                self._step(pwm)
+                steps += 1
+        except PeerTimeout as exc:
+            error = str(exc)
+        return self._report("lockstep", self.clock() - start, steps, error)
+
+    def _exchange(self, payload: bytes, frame_usec: int, step: int) -> np.ndarray | None:
+        """Publish one frame and wait for its answer, resending on silence."""
+        self._publish(payload, step)
+        last_sent = silent_since = self.clock()
+        while True:
+            item = self.link.recv(self.options.resend_s)
+            now = self.clock()
+            if item is not None:
+                for answer in self._answers(item[1]):
+                    if answers_frame(answer.time_usec, frame_usec):
+                        self.counters.answers += 1
+                        self._started = True
+                        pwm: np.ndarray = answer.pwm_us
+                        return pwm
+                    if answer.time_usec < frame_usec % (1 << 32):
+                        self.counters.answers_late += 1
+                    else:
+                        self.counters.answers_unexpected += 1
+            if self.stop():
+                return None
+            if self._started and now - silent_since > self.options.peer_timeout_s:
+                raise PeerTimeout(
+                    f"the firmware did not answer the frame at t = {frame_usec * 1e-6:.3f} s "
+                    f"for {self.options.peer_timeout_s:g} s of wall clock: is dolphin-fw running?"
+                )
+            if now - last_sent >= self.options.resend_s:
+                self.link.send(self.keys[0], payload)
+                self.counters.frames_sent += 1
+                if self._started:
+                    self.counters.resends += 1
+                else:
+                    self.counters.startup_resends += 1
+                last_sent = now
+
+    # -- real time ------------------------------------------------------------------------
+    def run_realtime(self) -> RunReport:
+        period_s = self.plant.config.control_period_s / self.options.speedup
+        start = self.clock()
+        next_step = start
+        pwm = np.zeros(9)  # 0 µs: every servo holds until the firmware speaks
+        steps = overruns = 0
+        periods = RecentSamples()
+        last_start: float | None = None
+        while not self._done():
+            now = self.clock()
+            if now - next_step > period_s:
+                overruns += 1
+                next_step = now  # do not try to catch up a backlog
+            if last_start is not None:
+                periods.add((now - last_start) * 1e6)
+            last_start = now
+            sample = self.plant.sample()
+            self._publish(self.encoder.sensors(sample), steps)
+            next_step += period_s
+            answered = False
+            while (remaining := next_step - self.clock()) > 0:
+                item = self.link.recv(remaining)
+                if item is None:
+                    continue
+                for answer in self._answers(item[1]):
+                    if answers_frame(answer.time_usec, sample.time_usec):
+                        answered = True
+                        self.counters.answers += 1
+                        pwm = answer.pwm_us
+                    elif answer.time_usec < sample.time_usec % (1 << 32):
+                        self.counters.answers_late += 1
+                        if not answered:
+                            pwm = answer.pwm_us  # latest sample: an old answer beats none
+                    else:
+                        self.counters.answers_unexpected += 1
+            if not answered and steps > 0 and self.counters.answers > 0:
+                self.counters.missed += 1
+            self._step(pwm)
+            steps += 1
+        return self._report(
+            "realtime",
+            self.clock() - start,
+            steps,
+            period_us_p99=periods.percentile(99),
+            overruns=overruns,
+        )

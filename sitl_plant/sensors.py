@@ -1,0 +1,174 @@
+"""Stage 6 — sensors: GPS-like position fixes, gyro and magnetometer, from ground truth.
+
+All randomness of the plant comes from ONE `numpy.random.Generator` seeded with an int,
+owned by the `SensorModel`. The truth never draws random numbers, so a different seed
+changes the sensor noise and nothing else. Every sample draws the same number of variates
+in the same order whether or not dropouts/outliers are enabled, so switching them on
+changes only the affected fixes.
+
+Models (per control tick, i.e. each `sample` call):
+
+    gyro   ω_z = r + b_g + n_g,          b_g ~ N(0, σ_bg²) at power-up, + optional random walk
+    mag    m_b = R_z(ψ)ᵀ m_n + b_m + n_m,  m_n = [H, 0, Z] (no declination, see below)
+    GPS    at t = k / f_gps: [x, y] + n_p (σ_p), or an outlier burst (σ_out), or a dropout
+
+Earth field: m_n = [0.30, 0.00, 0.36] gauss (north, east, down), total 0.47 G at 50°
+inclination — the order of the field over central Japan, where the paper's robot was built.
+Declination is set to zero so that magnetic north is grid north and the firmware's
+heading ψ = atan2(−m_y, m_x) is the true heading plus sensor error only.
+
+GPS fixes are NED positions (the pool frame) of the body origin. During a dropout the fix
+is reported with valid = False and x_m = y_m = NaN (use `valid`). During an outlier burst
+the receiver still says valid = True but the error is σ_out: the case an innovation gate
+must catch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitl_plant.state import TruthState
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Noise, bias and timing of the sensors. All rates on the simulation clock."""
+
+    gps_rate_hz: float = 5.0  # position fix rate [Hz]; DESIGN.md default
+    gps_sigma_m: float = 0.1  # white position noise per axis [m]; DESIGN.md default
+    # Dropouts: Poisson starts at this rate [1/s] (0 = none), each lasting the duration [s],
+    # plus fixed windows ((start_s, end_s), ...) for scripted tests.
+    gps_dropout_rate_hz: float = 0.0
+    gps_dropout_duration_s: float = 2.0
+    gps_dropout_windows_s: tuple[tuple[float, float], ...] = ()
+    # Outlier bursts: same scheme; fixes inside a burst have error σ_out per axis [m].
+    gps_outlier_rate_hz: float = 0.0
+    gps_outlier_duration_s: float = 1.0
+    gps_outlier_windows_s: tuple[tuple[float, float], ...] = ()
+    gps_outlier_sigma_m: float = 3.0
+    # Gyro z; chosen: consumer MEMS class (white noise 0.1 °/s per 50 Hz sample,
+    # power-up bias 0.3 °/s 1σ). Bias random walk [rad/s/√s] off by default.
+    gyro_sigma_radps: float = 0.002
+    gyro_bias_sigma_radps: float = 0.005
+    gyro_bias_walk_radps_sqrt_s: float = 0.0
+    # Magnetometer; earth field in NED [gauss], see module docstring.
+    earth_field_n_gauss: tuple[float, float, float] = (0.30, 0.0, 0.36)
+    # chosen: 3 mG noise ≈ 0.6° heading noise; 5 mG hard-iron residual ≈ 1° heading error.
+    mag_sigma_gauss: float = 0.003
+    mag_bias_sigma_gauss: float = 0.005
+
+    def __post_init__(self) -> None:
+        if self.gps_rate_hz <= 0.0:
+            raise ValueError("gps_rate_hz must be > 0")
+        for name in ("gps_sigma_m", "gyro_sigma_radps", "mag_sigma_gauss"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"{name} must be ≥ 0")
+
+
+@dataclass(frozen=True)
+class GpsFix:
+    """One GPS-like position fix (HIL_GPS)."""
+
+    time_usec: int  # simulation clock of the fix [µs]
+    x_m: float  # north [m] NED (pool frame); NaN when not valid
+    y_m: float  # east [m] NED; NaN when not valid
+    valid: bool  # receiver has a fix (False during a dropout)
+    eph_m: float  # the receiver's claimed horizontal accuracy, 1σ [m]
+
+
+@dataclass(frozen=True)
+class SensorSample:
+    """One sensor frame (HIL_SENSOR, plus HIL_GPS when `gps` is not None)."""
+
+    time_usec: int  # simulation clock [µs]; the firmware's clock in lockstep
+    gyro_radps: tuple[float, float, float]  # body rates x, y, z [rad/s]; x = y = 0 in 3-DOF
+    mag_gauss: tuple[float, float, float]  # body-frame magnetic field x, y, z [gauss]
+    gps: GpsFix | None  # a fix at the GPS rate, else None
+
+
+class SensorModel:
+    """Sensor simulator with its own seeded generator. Call `sample` once per frame.
+
+    Its state (biases, next GPS epoch, dropout/outlier windows, the generator) is explicit
+    in the attributes below; time comes in with every call, never from a clock.
+    """
+
+    def __init__(self, seed: int, config: SensorConfig | None = None) -> None:
+        self.config = config if config is not None else SensorConfig()
+        self.rng = np.random.default_rng(seed)
+        cfg = self.config
+        self.gyro_bias_radps = float(self.rng.normal(0.0, cfg.gyro_bias_sigma_radps))
+        self.mag_bias_gauss = self.rng.normal(0.0, cfg.mag_bias_sigma_gauss, size=3)
+        self.gps_period_usec = round(1e6 / cfg.gps_rate_hz)
+        self.next_gps_usec = 0
+        self.last_usec: int | None = None
+        self.dropout_until_usec = -1
+        self.outlier_until_usec = -1
+
+    def sample(self, truth: TruthState, time_usec: int | None = None) -> SensorSample:
+        """Sensor frame for `truth` at `time_usec` (default: the truth's own time)."""
+        t = truth.time_usec if time_usec is None else int(time_usec)
+        if self.last_usec is not None and t <= self.last_usec:
+            raise ValueError(f"sensor time must increase: {t} µs after {self.last_usec} µs")
+        cfg = self.config
+        rng = self.rng
+        if self.last_usec is not None and cfg.gyro_bias_walk_radps_sqrt_s > 0.0:
+            dt = (t - self.last_usec) * 1e-6
+            self.gyro_bias_radps += (
+                cfg.gyro_bias_walk_radps_sqrt_s * math.sqrt(dt) * float(rng.standard_normal())
+            )
+        self.last_usec = t
+
+        noise = rng.standard_normal(4)
+        gyro_z = truth.r_radps + self.gyro_bias_radps + cfg.gyro_sigma_radps * float(noise[0])
+        h_n, h_e, h_d = cfg.earth_field_n_gauss
+        c = math.cos(truth.psi_rad)
+        s = math.sin(truth.psi_rad)
+        b = self.mag_bias_gauss
+        sig = cfg.mag_sigma_gauss
+        mag = (
+            c * h_n + s * h_e + float(b[0]) + sig * float(noise[1]),
+            -s * h_n + c * h_e + float(b[1]) + sig * float(noise[2]),
+            h_d + float(b[2]) + sig * float(noise[3]),
+        )
+
+        gps = None
+        if t >= self.next_gps_usec:
+            gps = self._gps_fix(truth, t)
+            self.next_gps_usec = (t // self.gps_period_usec + 1) * self.gps_period_usec
+        return SensorSample(t, (0.0, 0.0, gyro_z), mag, gps)
+
+    def _gps_fix(self, truth: TruthState, t: int) -> GpsFix:
+        cfg = self.config
+        rng = self.rng
+        u_drop, u_out = rng.random(2)
+        noise = rng.standard_normal(2)
+        outlier = rng.standard_normal(2)
+        period_s = self.gps_period_usec * 1e-6
+        if t > self.dropout_until_usec and u_drop < -math.expm1(
+            -cfg.gps_dropout_rate_hz * period_s
+        ):
+            self.dropout_until_usec = t + round(cfg.gps_dropout_duration_s * 1e6)
+        if t > self.outlier_until_usec and u_out < -math.expm1(-cfg.gps_outlier_rate_hz * period_s):
+            self.outlier_until_usec = t + round(cfg.gps_outlier_duration_s * 1e6)
+        t_s = t * 1e-6
+        dropped = t <= self.dropout_until_usec or _in_windows(t_s, cfg.gps_dropout_windows_s)
+        if dropped:
+            return GpsFix(t, math.nan, math.nan, False, math.inf)
+        bursting = t <= self.outlier_until_usec or _in_windows(t_s, cfg.gps_outlier_windows_s)
+        sigma = cfg.gps_outlier_sigma_m if bursting else cfg.gps_sigma_m
+        draw = outlier if bursting else noise
+        return GpsFix(
+            t,
+            truth.x_m + sigma * float(draw[0]),
+            truth.y_m + sigma * float(draw[1]),
+            True,
+            cfg.gps_sigma_m,
+        )
+
+
+def _in_windows(t_s: float, windows: tuple[tuple[float, float], ...]) -> bool:
+    return any(start <= t_s < end for start, end in windows)

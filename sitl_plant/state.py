@@ -1,0 +1,104 @@
+"""State and ground-truth messages of the plant (one frozen dataclass per message)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitl_plant.geometry import N_JOINTS
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """Wrap an angle to (−π, π] [rad] (docs/interface.md: heading convention)."""
+    return math.pi - (math.pi - angle_rad) % (2.0 * math.pi)
+
+
+def _frozen_array(values: object, shape: tuple[int, ...]) -> np.ndarray:
+    arr = np.array(values, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"expected shape {shape}, got {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class PlantState:
+    """The plant's full truth state. Arrays are read-only; `step` returns a new state."""
+
+    time_usec: int  # simulation clock [µs] since the plant started
+    eta: np.ndarray  # (3,) [x_n m north, y_n m east, ψ rad] NED, ψ wrapped to (−π, π]
+    nu: np.ndarray  # (3,) [u m/s, v m/s, r rad/s] body frame, velocity over ground
+    theta_rad: np.ndarray  # (9,) joint angles J1..J9 [rad] (J8/J9 left/right flipper)
+    wall_contacts: int = 0  # wall contact events so far (rising edges) [-]
+    in_contact: bool = False  # touching a wall at the end of the last step
+
+    def __post_init__(self) -> None:
+        for name, shape in (("eta", (3,)), ("nu", (3,)), ("theta_rad", (N_JOINTS,))):
+            value = getattr(self, name)
+            if not (
+                isinstance(value, np.ndarray) and value.shape == shape and not value.flags.writeable
+            ):
+                object.__setattr__(self, name, _frozen_array(value, shape))
+
+    @classmethod
+    def initial(
+        cls,
+        x_m: float = 1.0,
+        y_m: float = 1.0,
+        psi_rad: float = 0.0,
+        u_mps: float = 0.0,
+        theta_rad: tuple[float, ...] | None = None,
+    ) -> PlantState:
+        """A robot at rest (or gliding at u_mps) at (x_m, y_m) heading psi_rad, t = 0.
+
+        The default pose is 1 m into the pool from its south-west corner, heading north
+        along its length.
+        """
+        theta = np.zeros(N_JOINTS) if theta_rad is None else np.asarray(theta_rad, float)
+        return cls(
+            time_usec=0,
+            eta=np.array((x_m, y_m, wrap_pi(psi_rad))),
+            nu=np.array((u_mps, 0.0, 0.0)),
+            theta_rad=theta,
+        )
+
+    @property
+    def t_s(self) -> float:
+        """Simulation time [s]."""
+        return self.time_usec * 1e-6
+
+
+@dataclass(frozen=True)
+class TruthState:
+    """Ground truth at one instant (what HIL_STATE_QUATERNION publishes; firmware never reads)."""
+
+    time_usec: int  # simulation clock [µs]
+    t_s: float  # simulation time [s]
+    x_m: float  # north position of the body origin (mid-length, head frame) [m] NED
+    y_m: float  # east position [m] NED
+    psi_rad: float  # heading of the head link [rad], (−π, π], clockwise from north
+    u_mps: float  # surge velocity [m/s], body frame
+    v_mps: float  # sway velocity [m/s], body frame, + starboard
+    r_radps: float  # yaw rate [rad/s], + nose to starboard
+    joint_rad: tuple[float, ...]  # joint angles J1..J9 [rad]
+    wall_contacts: int  # wall contact events so far [-]
+
+    @classmethod
+    def from_state(cls, state: PlantState) -> TruthState:
+        """Project a `PlantState` onto the truth message."""
+        x, y, psi = (float(v) for v in state.eta)
+        u, v, r = (float(w) for w in state.nu)
+        return cls(
+            time_usec=state.time_usec,
+            t_s=state.t_s,
+            x_m=x,
+            y_m=y,
+            psi_rad=psi,
+            u_mps=u,
+            v_mps=v,
+            r_radps=r,
+            joint_rad=tuple(float(a) for a in state.theta_rad),
+            wall_contacts=state.wall_contacts,
+        )

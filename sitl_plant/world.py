@@ -1,0 +1,104 @@
+"""Stage 5 — world: water, current and the pool walls.
+
+The paper's pool (§IV-A) is 15 m × 2 m × 0.45 m; in NED it spans x ∈ [0, 15] m (north),
+y ∈ [0, 2] m (east) (docs/interface.md). The 3-DOF model has no depth, so the 0.45 m is
+recorded but does not act. The current is uniform and constant in NED, zero by default.
+
+Walls are a position constraint applied after every integration substep: the body is
+translated back by the deepest penetration of any hull outline point (nose, joints, tail
+tip, flipper tips) and the velocity component into that wall is removed (inelastic,
+frictionless contact). Because the pool is a convex box and the correction is computed from
+positions, not from a swept test, no speed and no step size can carry the robot through a
+wall (no tunnelling). Each new contact (rising edge) is counted.
+
+Maneuvering trials need open water (a turning circle does not fit in 2 m):
+`WorldConfig.open_water()` disables the walls.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import NamedTuple
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Water and pool."""
+
+    rho_kg_m3: float = 1000.0  # water density [kg/m³]; paper §II-B
+    walls: bool = True  # False = open water (maneuvering trials)
+    x_min_m: float = 0.0  # pool wall, south [m] NED; paper §IV-A / interface.md
+    x_max_m: float = 15.0  # pool wall, north [m]; paper §IV-A (15 m long)
+    y_min_m: float = 0.0  # pool wall, west [m]
+    y_max_m: float = 2.0  # pool wall, east [m]; paper §IV-A (2 m wide)
+    depth_m: float = 0.45  # pool depth [m]; paper §IV-A; not used by the 3-DOF model
+    current_n_mps: tuple[float, float] = (0.0, 0.0)  # uniform current [north, east] [m/s]
+
+    def __post_init__(self) -> None:
+        if self.walls and not (self.x_min_m < self.x_max_m and self.y_min_m < self.y_max_m):
+            raise ValueError("pool bounds must satisfy min < max")
+        if self.rho_kg_m3 <= 0.0:
+            raise ValueError("water density must be > 0")
+
+    @classmethod
+    def open_water(cls, current_n_mps: tuple[float, float] = (0.0, 0.0)) -> WorldConfig:
+        """Unbounded water (no walls), e.g. for maneuvering trials."""
+        return replace(cls(), walls=False, current_n_mps=current_n_mps)
+
+
+def current_b(psi_rad: float, cfg: WorldConfig) -> tuple[float, float]:
+    """The uniform NED current in {b}, (u_c, v_c) [m/s]: v_c^b = R(ψ)ᵀ v_c^n."""
+    cn, ce = cfg.current_n_mps
+    c = math.cos(psi_rad)
+    s = math.sin(psi_rad)
+    return (c * cn + s * ce, -s * cn + c * ce)
+
+
+class WallResult(NamedTuple):
+    """Outcome of `enforce_walls`."""
+
+    eta: np.ndarray  # (3,) corrected pose [m, m, rad]
+    nu: np.ndarray  # (3,) corrected velocity [m/s, m/s, rad/s]
+    contact: bool  # True if any outline point touched or crossed a wall
+
+
+def may_touch(eta: np.ndarray, reach_m: float, cfg: WorldConfig) -> bool:
+    """False if no point within reach_m of the body origin can touch a wall (cheap test)."""
+    if not cfg.walls:
+        return False
+    x, y = float(eta[0]), float(eta[1])
+    return not (
+        cfg.x_min_m + reach_m < x < cfg.x_max_m - reach_m
+        and cfg.y_min_m + reach_m < y < cfg.y_max_m - reach_m
+    )
+
+
+def enforce_walls(
+    eta: np.ndarray, nu: np.ndarray, hull_b: np.ndarray, cfg: WorldConfig
+) -> WallResult:
+    """Project the body back inside the pool; remove the velocity into the wall.
+
+    hull_b: (n, 3) outline points in {b} [m] (only x, y are used).
+    """
+    if not cfg.walls:
+        return WallResult(eta, nu, False)
+    c = math.cos(eta[2])
+    s = math.sin(eta[2])
+    px = eta[0] + c * hull_b[:, 0] - s * hull_b[:, 1]
+    py = eta[1] + s * hull_b[:, 0] + c * hull_b[:, 1]
+    dx = max(0.0, cfg.x_min_m - float(px.min())) - max(0.0, float(px.max()) - cfg.x_max_m)
+    dy = max(0.0, cfg.y_min_m - float(py.min())) - max(0.0, float(py.max()) - cfg.y_max_m)
+    if dx == 0.0 and dy == 0.0:
+        return WallResult(eta, nu, False)
+    vn = c * nu[0] - s * nu[1]
+    ve = s * nu[0] + c * nu[1]
+    if (dx > 0.0 and vn < 0.0) or (dx < 0.0 and vn > 0.0):
+        vn = 0.0
+    if (dy > 0.0 and ve < 0.0) or (dy < 0.0 and ve > 0.0):
+        ve = 0.0
+    eta_c = np.array((eta[0] + dx, eta[1] + dy, eta[2]))
+    nu_c = np.array((c * vn + s * ve, -s * vn + c * ve, nu[2]))
+    return WallResult(eta_c, nu_c, True)

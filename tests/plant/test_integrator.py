@@ -1,0 +1,64 @@
+"""The one integrator: RK4 order, and the servo→body cascade equals the coupled step."""
+
+import math
+
+import numpy as np
+
+from sitl_plant.integrator import rk4_stages, rk4_step
+from sitl_plant.kinematics import link_kinematics
+from sitl_plant.plant import (
+    BodyStage,
+    PlantConfig,
+    body_derivative,
+    plant_model,
+    servo_derivative,
+    step,
+)
+from sitl_plant.servos import pwm_to_command
+from sitl_plant.state import PlantState
+
+
+def test_rk4_is_fourth_order() -> None:
+    def f(x, u):
+        return -x
+
+    errors = []
+    for n in (10, 20):
+        x = np.array([1.0])
+        for _ in range(n):
+            x = rk4_step(f, x, None, 1.0 / n)
+        errors.append(abs(x[0] - math.exp(-1.0)))
+    assert 14.0 < errors[0] / errors[1] < 18.0
+
+
+def test_cascade_equals_coupled_rk4() -> None:
+    """plant.step (servo stages first, then body) = RK4 of the coupled [η, ν, θ]."""
+    cfg = PlantConfig()
+    m = plant_model(cfg)
+    pwm = np.array([1700, 1450, 1650, 1600, 1900, 1100, 2100, 1550, 1450], float)
+    cmd = pwm_to_command(pwm, cfg.servo)
+    s0 = PlantState.initial(u_mps=0.2, theta_rad=tuple(np.radians([5, 0, 3, 2, 10, -5, 8, 0, 0])))
+
+    def coupled(x, _):
+        theta = x[6:]
+        rate = servo_derivative(theta, (cmd, cfg.servo))
+        kin = link_kinematics(theta[None, :], rate[None, :], m.km)
+        body = body_derivative(x[:6], BodyStage(kin, 0, m))
+        return np.concatenate((body, rate))
+
+    x_ref = np.concatenate((s0.eta, s0.nu, s0.theta_rad))
+    n_sub = round(0.02 / cfg.max_substep_s)
+    for _ in range(n_sub):
+        x_ref = rk4_step(coupled, x_ref, None, 0.02 / n_sub)
+    s1 = step(s0, pwm, 0.02, cfg)
+    np.testing.assert_allclose(np.concatenate((s1.eta, s1.nu, s1.theta_rad)), x_ref, atol=1e-14)
+
+
+def test_rk4_stages_matches_rk4_step() -> None:
+    def f(x, u):
+        return np.sin(x) * u
+
+    x = np.array([0.3, -1.0])
+    x1, xs, ks = rk4_stages(f, x, 2.0, 0.1)
+    np.testing.assert_array_equal(x1, rk4_step(f, x, 2.0, 0.1))
+    assert xs.shape == ks.shape == (4, 2)
