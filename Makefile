@@ -20,7 +20,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 
 typecheck: $(STAMP)
-	$(VENV)/bin/mypy firmware_py sitl_plant groundstation
+	$(VENV)/bin/mypy firmware_py sitl_plant groundstation mavzenoh bench
 
 unit: $(STAMP)
 	$(VENV)/bin/pytest

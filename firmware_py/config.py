@@ -6,8 +6,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from enum import IntEnum
 
 from firmware_py.cpg import CpgConfig
+from firmware_py.ekf import EkfConfig
 from firmware_py.guidance.los import GuidanceConfig, Switching
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
 from firmware_py.mapping import MappingConfig
@@ -16,14 +18,21 @@ from firmware_py.params import ParamStore, Value
 from firmware_py.servo import ServoChannel, ServoConfig
 
 
+class EstimatorType(IntEnum):
+    DIRECT = 0  # the latest fix and compass as they come: truth feedback on ideal sensors
+    EKF = 1
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     loop_hz: int
+    estimator: EstimatorType
     body_length_m: float
     guidance: GuidanceConfig
     mapping: MappingConfig
     cpg: CpgConfig
     servo: ServoConfig
+    ekf: EkfConfig
 
 
 def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
@@ -69,11 +78,31 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
     )
     return ControllerConfig(
         loop_hz=int(p["SCHED_LOOP_HZ"]),
+        estimator=EstimatorType(int(p["EST_TYPE"])),
         body_length_m=body_length,
         guidance=guidance,
         mapping=mapping,
         cpg=cpg,
         servo=servo,
+        ekf=ekf_config(p),
+    )
+
+
+def ekf_config(p: Mapping[str, Value]) -> EkfConfig:
+    """The estimator's tuning in SI units (degrees → radians here, as everywhere)."""
+    rad = math.radians
+    return EkfConfig(
+        gps_sigma_m=float(p["EKF_GPS_NOISE"]),
+        heading_sigma_rad=rad(p["EKF_HDG_NOISE"]),
+        gyro_sigma_radps=rad(p["EKF_GYR_NOISE"]),
+        gyro_bias_init_radps=rad(p["EKF_GB_INIT"]),
+        q_acc=float(p["EKF_Q_ACC"]),
+        q_yaw=rad(p["EKF_Q_YAW"]),
+        q_gyro_bias=rad(p["EKF_Q_GBIAS"]),
+        gate_sigma=float(p["EKF_GATE"]),
+        reject_timeout_s=float(p["EKF_REJ_TIME"]),
+        pos_sigma_max_m=float(p["EKF_POS_SMAX"]),
+        heading_sigma_max_rad=rad(p["EKF_HDG_SMAX"]),
     )
 
 

@@ -21,7 +21,8 @@ import numpy.typing as npt
 
 from firmware_py import cpg
 from firmware_py.angles import wrap_pi
-from firmware_py.config import ControllerConfig, controller_config, new_param_store
+from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
+from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
 from firmware_py.guidance.los import GuidanceOutput, GuidanceState, los_step
 from firmware_py.guidance.path import WaypointPath
@@ -64,9 +65,13 @@ class TickReport:
 
 
 class Controller:
+    """``estimator`` overrides the one parameter EST_TYPE selects (tests use this)."""
+
     def __init__(self, params: ParamStore | None = None, estimator: Estimator | None = None):
         self.params = params if params is not None else new_param_store()
+        self._fixed_estimator = estimator is not None
         self.estimator: Estimator = estimator if estimator is not None else DirectFeedback()
+        self._estimator_type: EstimatorType | None = None
         self.modes = ModeMachine(self)
         self.mission: WaypointPath | None = None
         self.statustext: deque[tuple[Severity, str]] = deque(maxlen=EVENT_QUEUE_LEN)
@@ -89,7 +94,20 @@ class Controller:
         if self._config_version != self.params.version:
             self._config = controller_config(self.params.values())
             self._config_version = self.params.version
+            self._configure_estimator(self._config)
         return self._config
+
+    def _configure_estimator(self, cfg: ControllerConfig) -> None:
+        if self._fixed_estimator:
+            return
+        if cfg.estimator != self._estimator_type:
+            self._estimator_type = cfg.estimator
+            if cfg.estimator is EstimatorType.EKF:
+                self.estimator = EkfEstimator(cfg.ekf)
+            else:
+                self.estimator = DirectFeedback()
+        elif isinstance(self.estimator, EkfEstimator):
+            self.estimator.configure(cfg.ekf)
 
     # -- operator requests ----------------------------------------------------------------
     def status(self) -> VehicleStatus:
@@ -129,6 +147,16 @@ class Controller:
         if path is None and self.modes.id == ModeId.AUTO:
             self._request(ModeId.HOLD)
 
+    def set_current_waypoint(self, waypoint: int) -> str:
+        """MISSION_SET_CURRENT: head for path waypoint ``waypoint`` (≥ 1) next."""
+        if self.mission is None:
+            return "no mission loaded"
+        if not 0 <= waypoint < self.mission.n_waypoints:
+            return f"waypoint {waypoint} outside the mission"
+        segment = max(waypoint - 1, 0)
+        self._guidance = GuidanceState(segment=segment, beta_hat_rad=self._guidance.beta_hat_rad)
+        return ""
+
     def raise_failsafe(self, reason: str) -> None:
         if self.failsafe_reason == reason:
             return
@@ -161,11 +189,18 @@ class Controller:
             return 0.0
         return min((time_usec - last) * 1e-6, MAX_TICK_DT_S)
 
-    def tick(self, frame: SensorFrame) -> ServoFrame:
+    def tick(self, frame: SensorFrame, now_usec: int | None = None) -> ServoFrame:
+        """One control step for ``frame``. The step's time comes from the frame (lockstep) or,
+        in real time, from the firmware's own timer ``now_usec`` [µs], so that a frame used
+        twice (latest-sample semantics) still advances the gait by the loop period."""
         cfg = self.config
-        dt = self._dt(frame.time_usec)
+        dt = self._dt(frame.time_usec if now_usec is None else now_usec)
         nav = self.estimator.update(frame, dt)
         self._nav = nav
+        if isinstance(self.estimator, EkfEstimator):
+            health = self.estimator.health
+            if not health.healthy:
+                self.raise_failsafe(f"estimator: {health.reason}")
         behaviour = self.modes.mode.update(self.status())
         report_guidance: GuidanceOutput | None = None
         heading_error = math.nan
@@ -205,6 +240,10 @@ class Controller:
             pwm_us=pwm,
         )
         return ServoFrame(time_usec=frame.time_usec, pwm_us=pwm)
+
+    @property
+    def guidance_state(self) -> GuidanceState:
+        return self._guidance
 
     @property
     def servo_clamps(self) -> tuple[int, ...]:

@@ -9,8 +9,12 @@ The amplitude and offset laws are critically damped: both poles sit at −a/2 (�
 and χ reach a step target like 1 − (1 + t/τ)·e^{−t/τ} with τ = 2/a (2/b). Oscillators are
 coupled as a chain, each to its neighbours, with the aft joint lagging its fore neighbour by
 ``lag_rad`` so that a wave travels from head to fluke. The paper gives no values for ω, Δφ,
-a or b; the defaults follow Ijspeert-style swimming CPGs (FIELD-NOTES.md): a = b = 20 s⁻¹
-(τ = 0.1 s), ω = 8 s⁻¹, Δφ = 2π/8 per joint.
+a or b; the gains follow Ijspeert-style swimming CPGs (FIELD-NOTES.md): a = b = 20 s⁻¹
+(τ = 0.1 s), ω = 8 s⁻¹. The lag is π/2 per joint, not the 2π/8 of many-segment anguilliform
+robots: only the three tail joints J5–J7 oscillate, and with relative joint angles a quarter
+period per joint makes the fluke pitch lag its heave by about a quarter period, which is what
+lift-based (thunniform) thrust needs; with 2π/8 the three amplitudes stack to ±101° of fluke
+pitch and the fluke paddles (docs/plant.md measures half the speed).
 
 The flippers are not driven by the CPG: they are held at their trim (0°, feathered), so that
 turning comes from the body alone as in the paper.
@@ -40,7 +44,7 @@ class CpgConfig:
     amp_gain: float = 20.0  # a [1/s]
     offset_gain: float = 20.0  # b [1/s]
     coupling: float = 8.0  # ω between neighbours [1/s]
-    lag_rad: float = TWO_PI / 8.0  # phase lag of each joint behind the one ahead [rad]
+    lag_rad: float = TWO_PI / 4.0  # phase lag of each joint behind the one ahead [rad]
     weights: FloatArray = field(init=False, repr=False)  # ω_ij, shape (7, 7)
     lags: FloatArray = field(init=False, repr=False)  # Δφ_ij = desired φ_j − φ_i, (7, 7)
 

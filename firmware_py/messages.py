@@ -37,6 +37,8 @@ class NavState:
     psi_rad: float  # heading [rad], (−π, π]
     r_radps: float  # yaw rate [rad/s]
     valid: bool  # position and heading are usable
+    vn_mps: float = math.nan  # north velocity [m/s], NaN when the estimator has none
+    ve_mps: float = math.nan  # east velocity [m/s]
 
     @staticmethod
     def invalid(time_usec: int = 0) -> NavState:

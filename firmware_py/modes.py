@@ -18,10 +18,14 @@ from typing import Protocol
 
 
 class ModeId(IntEnum):
+    """Numbered as ArduSub's modes of the same meaning, because pymavlink and MAVProxy name
+    a submarine's custom modes by ArduSub's table: they show STANDBY as STABILIZE, AUTO as
+    AUTO, FAILSAFE as SURFACE and HOLD as POSHOLD, and ``mode auto`` just works."""
+
     STANDBY = 0  # disarmed: servos at trim, nothing moves
-    HOLD = 1  # armed, not swimming: the gait winds down and the robot glides to rest
-    AUTO = 2  # armed, following the mission with LOS / ALOS guidance
-    FAILSAFE = 3  # armed, something failed: servos at trim until the operator acts
+    AUTO = 3  # armed, following the mission with LOS / ALOS guidance
+    FAILSAFE = 9  # armed, something failed: servos at trim until the operator acts
+    HOLD = 16  # armed, not swimming: the gait winds down and the robot glides to rest
 
 
 class Behaviour(Enum):

@@ -18,6 +18,15 @@ _PAPER_AMPLITUDE_DEG = (0.0, 0.0, 0.0, 0.0, 20.0, 40.0, 60.0)  # R1…R7, paper 
 
 VEHICLE_AND_LOOP = (
     P("VEH_LENGTH", F, 0.758, "m", 0.1, 10.0, "Body length L, nose to fluke tip (Table I)"),
+    P(
+        "EST_TYPE",
+        INT,
+        1,
+        "",
+        0,
+        1,
+        "Estimator: 0 = measurements as they come (truth feedback), 1 = EKF",
+    ),
     P("SCHED_LOOP_HZ", INT, 50, "Hz", 10, 400, "Control loop rate"),
 )
 
@@ -65,7 +74,7 @@ CPG = (
     P("CPG_AMP_GAIN", F, 20.0, "1/s", 0.1, 200.0, "Amplitude gain a (eq. 13); τ = 2/a"),
     P("CPG_OFS_GAIN", F, 20.0, "1/s", 0.1, 200.0, "Offset gain b (eq. 13); τ = 2/b"),
     P("CPG_COUPLING", F, 8.0, "1/s", 0.0, 100.0, "Coupling weight ω between neighbours"),
-    P("CPG_LAG", F, 45.0, "deg", 0.0, 180.0, "Phase lag Δφ of each joint behind the one ahead"),
+    P("CPG_LAG", F, 90.0, "deg", 0.0, 180.0, "Phase lag Δφ of each joint behind the one ahead"),
 )
 
 SERVOS = (
@@ -91,7 +100,59 @@ SERVOS = (
     ),
 )
 
-PARAMS: tuple[ParamDef, ...] = VEHICLE_AND_LOOP + GUIDANCE + MAPPING + CPG + SERVOS
+# EKF tuning; every default is derived in docs/ekf.md from the plant's sensor specification
+# (sitl_plant/sensors.py) and the vehicle's dynamics, not fitted to a trajectory.
+EKF = (
+    P("EKF_GPS_NOISE", F, 0.1, "m", 0.01, 10.0, "EKF: GPS position noise σ per axis"),
+    P("EKF_HDG_NOISE", F, 1.1, "deg", 0.05, 30.0, "EKF: compass heading noise σ per sample"),
+    P("EKF_GYR_NOISE", F, 0.115, "deg/s", 0.001, 10.0, "EKF: gyro yaw-rate noise σ per sample"),
+    P("EKF_GB_INIT", F, 0.3, "deg/s", 0.001, 10.0, "EKF: gyro bias uncertainty σ at start"),
+    P(
+        "EKF_Q_ACC",
+        F,
+        0.045,
+        "m/s^2/sqrt(Hz)",
+        0.001,
+        10.0,
+        "EKF: surge/sway acceleration noise density (process noise)",
+    ),
+    P(
+        "EKF_Q_YAW",
+        F,
+        243.0,
+        "deg/s^2/sqrt(Hz)",
+        0.01,
+        1000.0,
+        "EKF: yaw acceleration noise density (process noise)",
+    ),
+    P("EKF_Q_GBIAS", F, 0.001, "deg/s/sqrt(s)", 0.0, 1.0, "EKF: gyro bias random walk density"),
+    P("EKF_GATE", F, 4.0, "sigma", 1.0, 100.0, "EKF: innovation gate (scalar-equivalent σ)"),
+    P(
+        "EKF_REJ_TIME",
+        F,
+        5.0,
+        "s",
+        0.1,
+        120.0,
+        "EKF: one sensor rejected this long = diverged (failsafe)",
+    ),
+    P("EKF_POS_SMAX", F, 2.0, "m", 0.05, 1000.0, "EKF: position σ above which = diverged"),
+    P("EKF_HDG_SMAX", F, 30.0, "deg", 0.5, 180.0, "EKF: heading σ above which = diverged"),
+)
+
+# Home: the origin of the local NED frame for GLOBAL_POSITION_INT and global mission items
+# (firmware_py/comms/geo.py). PARAM_VALUE carries float32, which resolves 47° only to 0.4 m,
+# so each coordinate is whole degrees (INT, exact) plus a fraction (FLOAT, |x| < 1: ≤ 7 mm).
+# Default: PX4's SITL home (Zurich), a placeholder for "somewhere on land with a pool".
+HOME = (
+    P("HOME_LAT_DEG", INT, 47, "deg", -85, 85, "Home latitude = HOME_LAT_DEG + HOME_LAT_FRAC"),
+    P("HOME_LAT_FRAC", F, 0.397742, "deg", -1.0, 1.0, "Home latitude, fraction of a degree"),
+    P("HOME_LON_DEG", INT, 8, "deg", -180, 180, "Home longitude = HOME_LON_DEG + HOME_LON_FRAC"),
+    P("HOME_LON_FRAC", F, 0.545594, "deg", -1.0, 1.0, "Home longitude, fraction of a degree"),
+    P("HOME_ALT", F, 488.0, "m", -500.0, 9000.0, "Home altitude AMSL (the water surface)"),
+)
+
+PARAMS: tuple[ParamDef, ...] = VEHICLE_AND_LOOP + GUIDANCE + MAPPING + CPG + SERVOS + EKF + HOME
 
 
 if __name__ == "__main__":

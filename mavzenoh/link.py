@@ -9,7 +9,6 @@ ring from its own thread. When the ring is full the oldest payload is dropped an
 from __future__ import annotations
 
 import threading
-import time
 from collections import deque
 from collections.abc import Sequence
 from typing import Any
@@ -36,14 +35,10 @@ class RingQueue:
 
     def get(self, timeout_s: float) -> tuple[str, bytes] | None:
         """The oldest payload, waiting at most ``timeout_s`` (wall clock) for one."""
-        deadline = time.monotonic() + timeout_s
         with self._cond:
-            while not self._items:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0.0 or not self._cond.wait(remaining):
-                    if not self._items:
-                        return None
-            return self._items.popleft()
+            if not self._items:
+                self._cond.wait_for(lambda: bool(self._items), max(timeout_s, 0.0))
+            return self._items.popleft() if self._items else None
 
     def get_nowait(self) -> tuple[str, bytes] | None:
         with self._cond:
@@ -69,8 +64,10 @@ class FrameLink:
         self.queue = RingQueue(capacity)
         self.sent = 0
         self._session: Any = zenoh.open(session_config(endpoints))
-        self._publishers = {key: self._session.declare_publisher(key) for key in publish_keys}
-        self._subscribers = [
+        self._publishers: dict[str, Any] = {
+            key: self._session.declare_publisher(key) for key in publish_keys
+        }
+        self._subscribers: list[Any] = [
             self._session.declare_subscriber(key, self._on_sample) for key in subscribe_keys
         ]
 

@@ -11,6 +11,7 @@ import argparse
 import signal
 import sys
 import threading
+from typing import Any
 
 from mavzenoh.config import ZenohEndpoints, is_loopback, session_config
 
@@ -39,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    session = zenoh.open(session_config(endpoints))
+    session: Any = zenoh.open(session_config(endpoints))
     print(f"zenoh router listening on {', '.join(listen)}", flush=True)
     stop.wait()
     session.close()

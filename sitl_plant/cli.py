@@ -1,5 +1,9 @@
 """`dolphin-plant` — the plant's command line.
 
+    dolphin-plant run [--lockstep | --realtime [--speedup X]] [options]
+
+runs the plant as a process against a firmware over Zenoh (sitl_plant/process.py);
+
     dolphin-plant maneuver straight|turning-circle|zigzag [--json FILE] [options]
 
 runs a standard maneuvering trial open loop with the paper's gait, in open water, and
@@ -20,6 +24,7 @@ from pathlib import Path
 from sitl_plant.gait import Gait
 from sitl_plant.maneuver import MANEUVERS, ManeuverResult, ManeuverSettings, run_maneuver
 from sitl_plant.plant import PlantConfig
+from sitl_plant.process import add_run_arguments, run_from_args
 from sitl_plant.rigid_body import RigidBodyConfig
 
 
@@ -30,6 +35,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="robodolphin SITL plant: physics of the multi-link robotic dolphin.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser(
+        "run",
+        help="run the plant as a process against dolphin-fw over Zenoh",
+        description=(
+            "Publish HIL_SENSOR/HIL_GPS frames, apply the firmware's SERVO_OUTPUT_RAW, publish "
+            "ground truth (HIL_STATE_QUATERNION). Lockstep by default: the plant waits for "
+            "each answer, so runs are deterministic and as fast as both processes allow."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    add_run_arguments(run)
     man = sub.add_parser(
         "maneuver",
         help="run a standard maneuvering trial open loop, in open water",
@@ -90,7 +106,10 @@ def _format(r: ManeuverResult) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `dolphin-plant`."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "run":
+        return run_from_args(args, parser)
     if args.command == "maneuver":
         settings = ManeuverSettings(
             gait=Gait(frequency_hz=args.frequency_hz, phase_lag_rad=args.phase_lag_rad),

@@ -17,9 +17,13 @@ Everything the run saw is counted in ``FrameCounters`` and written as JSON on ex
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import math
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -28,9 +32,11 @@ from typing import IO, Any, Protocol
 
 import numpy as np
 
-from sitl_plant.hil import HilEncoder, ServoDecoder, answers_frame
+from mavzenoh import FrameLink, VehicleKeys, ZenohEndpoints
+from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answers_frame
 from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
+from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_plant.state import TruthState
 
 
@@ -309,3 +315,140 @@ class PlantRunner:
             period_us_p99=periods.percentile(99),
             overruns=overruns,
         )
+
+
+# -- the command line of `dolphin-plant run` ---------------------------------------------------
+DEFAULT_ZENOH = "tcp/127.0.0.1:7450"
+EXIT_PEER_TIMEOUT = 3
+
+
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--sysid", type=int, default=1, help="the simulated vehicle's system id")
+    parser.add_argument(
+        "--zenoh-listen",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"Zenoh endpoint to listen on (repeatable); default {DEFAULT_ZENOH}",
+    )
+    parser.add_argument(
+        "--zenoh-connect", action="append", metavar="ENDPOINT", help="Zenoh endpoint to connect to"
+    )
+    timing = parser.add_mutually_exclusive_group()
+    timing.add_argument(
+        "--lockstep", dest="realtime", action="store_false", help="wait for every answer (default)"
+    )
+    timing.add_argument("--realtime", action="store_true", help="step on the wall clock")
+    parser.set_defaults(realtime=False)
+    parser.add_argument(
+        "--speedup", type=float, default=1.0, help="real time: simulated seconds per wall second"
+    )
+    parser.add_argument(
+        "--duration", type=float, default=0.0, help="stop after this simulated time [s]; 0 = never"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument(
+        "--start", default="1,1,0", metavar="X,Y,PSI", help="start pose: NED metres, heading deg"
+    )
+    parser.add_argument(
+        "--current", default="0,0", metavar="VN,VE", help="uniform current, NED [m/s]"
+    )
+    parser.add_argument("--gps-sigma", type=float, default=0.1, help="GPS noise per axis [m]")
+    parser.add_argument("--gps-rate", type=float, default=5.0, help="GPS fix rate [Hz]")
+    parser.add_argument(
+        "--gps-dropout", action="append", default=[], metavar="START:END",
+        help="no GPS fix in this window of simulated time [s] (repeatable)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--gps-outliers", action="append", default=[], metavar="START:END",
+        help="GPS outlier burst in this window [s] (repeatable)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--outlier-sigma", type=float, default=3.0, help="error of fixes in a burst [m]"
+    )
+    parser.add_argument(
+        "--ideal-sensors", action="store_true", help="exact fixes at the control rate, no noise"
+    )
+    parser.add_argument("--open-water", action="store_true", help="no pool walls")
+    parser.add_argument(
+        "--home", default=None, metavar="LAT,LON,ALT", help="WGS84 position of the NED origin"
+    )
+    parser.add_argument("--truth-log", type=Path, help="write full-precision truth as CSV")
+    parser.add_argument("--stats-json", type=Path, help="write the run report as JSON on exit")
+    parser.add_argument(
+        "--peer-timeout",
+        type=float,
+        default=10.0,
+        help="lockstep: wall seconds without an answer that end the run with an error",
+    )
+    parser.add_argument(
+        "--allow-remote", action="store_true", help="accept Zenoh endpoints off loopback"
+    )
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    x, y, psi = (float(v) for v in args.start.split(","))
+    return Scenario(
+        seed=args.seed,
+        x_m=x,
+        y_m=y,
+        psi_deg=psi,
+        current_n_mps=parse_pair(args.current, "--current"),
+        ideal_sensors=args.ideal_sensors,
+        gps_sigma_m=args.gps_sigma,
+        gps_rate_hz=args.gps_rate,
+        gps_dropouts_s=tuple(parse_window(w) for w in args.gps_dropout),
+        gps_outliers_s=tuple(parse_window(w) for w in args.gps_outliers),
+        gps_outlier_sigma_m=args.outlier_sigma,
+        open_water=args.open_water,
+    )
+
+
+def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    try:
+        scenario = scenario_from_args(args)
+        home = Home(*(float(v) for v in args.home.split(","))) if args.home else Home()
+        keys = VehicleKeys(args.sysid)
+        listen = tuple(args.zenoh_listen or ([] if args.zenoh_connect else [DEFAULT_ZENOH]))
+        endpoints = ZenohEndpoints(
+            listen=listen, connect=tuple(args.zenoh_connect or ()), allow_remote=args.allow_remote
+        )
+        if not (math.isfinite(args.speedup) and args.speedup > 0):
+            raise ValueError("--speedup must be a positive number")
+    except (ValueError, TypeError) as exc:
+        parser.error(str(exc))
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=scenario.initial_state())
+    options = RunOptions(
+        duration_s=args.duration, peer_timeout_s=args.peer_timeout, speedup=args.speedup
+    )
+    truth_log = TruthLog(args.truth_log)
+    mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
+    print(
+        f"dolphin-plant: vehicle {args.sysid}, {mode}, seed {scenario.seed}, "
+        f"Zenoh {', '.join(endpoints.listen + endpoints.connect)}",
+        flush=True,
+    )
+    with FrameLink(endpoints, [keys.sensors, keys.truth], [keys.servo]) as link:
+        runner = PlantRunner(
+            plant, link, keys.sensors, keys.truth, HilEncoder(args.sysid, home), options,
+            truth_log=truth_log, stop=stop.is_set,
+        )  # fmt: skip
+        try:
+            report = runner.run_realtime() if args.realtime else runner.run_lockstep()
+        finally:
+            truth_log.close()
+    if args.stats_json is not None:
+        args.stats_json.write_text(report.to_json())
+    c = report.counters
+    print(
+        f"dolphin-plant: {report.sim_s:.2f} s simulated in {report.wall_s:.2f} s "
+        f"(×{report.rtf:.1f}); frames {c.frames_sent}, answers {c.answers}, "
+        f"dropped {c.dropped}, late {c.answers_late}",
+        flush=True,
+    )
+    if report.error:
+        print(f"dolphin-plant: error: {report.error}", file=sys.stderr, flush=True)
+        return EXIT_PEER_TIMEOUT
+    return 0

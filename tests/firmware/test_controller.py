@@ -25,16 +25,17 @@ class Unicycle:
         self.x, self.y, self.psi = x, y, psi
         self.t_us = 0
         self.last_fluke = 1500
+        self.r = 0.0
 
     def frame(self) -> SensorFrame:
         fix = PositionFix(self.t_us, self.x, self.y)
-        return SensorFrame(self.t_us, 0.0, math.remainder(self.psi, 2 * math.pi), fix)
+        return SensorFrame(self.t_us, self.r, math.remainder(self.psi, 2 * math.pi), fix)
 
     def step(self, pwm: tuple[int, ...]) -> None:
         angles = np.radians((np.array(pwm) - 1500) / 10.0)
         swimming = pwm[6] != self.last_fluke
         self.last_fluke = pwm[6]
-        r = TURN_GAIN * float(np.mean(angles[[0, 2, 3]]))
+        r = self.r = TURN_GAIN * float(np.mean(angles[[0, 2, 3]]))
         u = SPEED if swimming else 0.0
         dt = DT_US * 1e-6
         self.psi += r * dt
@@ -53,9 +54,17 @@ def fly(ctrl: Controller, plant: Unicycle, seconds: float) -> list[tuple[float, 
     return track
 
 
-def test_tick_steers_onto_and_along_a_straight_path() -> None:
+def truth_feedback() -> Controller:
+    ctrl = Controller()
+    assert ctrl.params.set("EST_TYPE", 0).ok  # the stand-in's measurements are exact
+    return ctrl
+
+
+@pytest.mark.parametrize("estimator", [0, 1])
+def test_tick_steers_onto_and_along_a_straight_path(estimator: int) -> None:
     # Given a vehicle 1 m to starboard of a northbound path, heading 30° further away
     ctrl = Controller()
+    assert ctrl.params.set("EST_TYPE", estimator).ok
     ctrl.params.set("LOS_ADAPTIVE", 0)
     ctrl.set_mission(WaypointPath(np.array([[0.0, 0.0], [30.0, 0.0]])))
     plant = Unicycle(0.0, 1.0, math.radians(30))
@@ -72,7 +81,7 @@ def test_tick_steers_onto_and_along_a_straight_path() -> None:
 
 
 def test_mission_end_drops_to_hold_and_reports_every_waypoint() -> None:
-    ctrl = Controller()
+    ctrl = truth_feedback()
     ctrl.set_mission(WaypointPath(np.array([[0.0, 0.0], [2.0, 0.0], [4.0, 0.0]])))
     plant = Unicycle(0.0, 0.0, 0.0)
     ctrl.tick(plant.frame())
@@ -85,7 +94,7 @@ def test_mission_end_drops_to_hold_and_reports_every_waypoint() -> None:
 
 
 def test_standby_holds_every_channel_at_trim_and_refuses_auto() -> None:
-    ctrl = Controller()
+    ctrl = truth_feedback()
     ctrl.set_mission(WaypointPath(np.array([[0.0, 0.0], [2.0, 0.0]])))
     plant = Unicycle(0.0, 0.0, 0.0)
     out = ctrl.tick(plant.frame())
@@ -102,7 +111,7 @@ def test_arming_needs_a_position_estimate() -> None:
 
 
 def test_failsafe_sends_servos_to_neutral() -> None:
-    ctrl = Controller()
+    ctrl = truth_feedback()
     ctrl.set_mission(WaypointPath(np.array([[0.0, 0.0], [20.0, 0.0]])))
     plant = Unicycle(0.0, 0.3, 0.0)
     ctrl.tick(plant.frame())

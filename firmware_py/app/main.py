@@ -1,0 +1,218 @@
+"""dolphin-fw — the robodolphin firmware as a process.
+
+    dolphin-fw [--sysid 1] [--gcs udpout:127.0.0.1:14550] [--zenoh-connect tcp/127.0.0.1:7450]
+               [--state-dir DIR] [--lockstep | --realtime [--speedup X]] [--param NAME=VALUE]
+
+Talks MAVLink 2 to a ground station over UDP and to the plant over Zenoh (docs/interface.md,
+mavzenoh/keys.py). In lockstep (default) the control loop runs once per sensor frame on the
+frame's clock; in real time it runs on its own fixed-rate timer with the latest frame. The
+link loop (ground station, telemetry) runs at 50 Hz of wall clock in both. Parameters and
+the mission persist in the state directory. SIGINT/SIGTERM stop it cleanly; --stats-json
+writes the loop and frame counters on the way out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from firmware_py.app.udp import UdpLink, UdpUrl
+from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
+from firmware_py.config import new_param_store
+from firmware_py.params import ParamStore
+from mavzenoh import FrameLink, VehicleKeys, ZenohEndpoints
+from mavzenoh.config import is_loopback
+
+DEFAULT_GCS = "udpout:127.0.0.1:14550"
+DEFAULT_ZENOH = "tcp/127.0.0.1:7450"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dolphin-fw",
+        description=(
+            "robodolphin firmware: LOS/ALOS guidance, CPG and servo output for the robotic "
+            "dolphin, speaking MAVLink 2 to a ground station (UDP) and to the plant (Zenoh)."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1–255)")
+    parser.add_argument(
+        "--gcs",
+        default=DEFAULT_GCS,
+        help="ground-station link: udpout:HOST:PORT (we speak first) or udpin:HOST:PORT",
+    )
+    parser.add_argument(
+        "--zenoh-connect",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"Zenoh endpoint to connect to (repeatable); default {DEFAULT_ZENOH}",
+    )
+    parser.add_argument(
+        "--zenoh-listen", action="append", metavar="ENDPOINT", help="Zenoh endpoint to listen on"
+    )
+    parser.add_argument(
+        "--state-dir",
+        type=Path,
+        default=Path("dolphin-fw-state"),
+        help="where parameters and the mission persist",
+    )
+    timing = parser.add_mutually_exclusive_group()
+    timing.add_argument(
+        "--lockstep",
+        dest="realtime",
+        action="store_false",
+        help="run once per sensor frame on the plant's clock (default)",
+    )
+    timing.add_argument(
+        "--realtime", action="store_true", help="run on our own fixed-rate wall-clock timer"
+    )
+    parser.set_defaults(realtime=False)
+    parser.add_argument(
+        "--speedup", type=float, default=1.0, help="real time: simulated seconds per wall second"
+    )
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a parameter at start (after the saved ones are loaded); repeatable",
+    )
+    parser.add_argument("--stats-json", type=Path, help="write loop and frame counters on exit")
+    parser.add_argument(
+        "--allow-remote",
+        action="store_true",
+        help="accept endpoints off loopback (otherwise refused)",
+    )
+    return parser
+
+
+def apply_param_overrides(store: ParamStore, overrides: Sequence[str]) -> list[str]:
+    """NAME=VALUE settings; returns the errors (nothing is applied for a refused one)."""
+    errors = []
+    for item in overrides:
+        name, sep, text = item.partition("=")
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not sep or not math.isfinite(value):
+            errors.append(f"--param {item!r}: expected NAME=NUMBER")
+            continue
+        result = store.set(name.strip().upper(), value)
+        if not result.ok:
+            errors.append(f"--param {item!r}: {result.reason}")
+    return errors
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not 1 <= args.sysid <= 255:
+        parser.error("--sysid must be 1–255")
+    if not (math.isfinite(args.speedup) and args.speedup > 0):
+        parser.error("--speedup must be a positive number")
+    try:
+        gcs_url = UdpUrl.parse(args.gcs, allow_remote=args.allow_remote)
+        endpoints = ZenohEndpoints(
+            listen=tuple(args.zenoh_listen or ()),
+            connect=tuple(args.zenoh_connect or ([] if args.zenoh_listen else [DEFAULT_ZENOH])),
+            allow_remote=args.allow_remote,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    for endpoint in endpoints.listen + endpoints.connect:
+        if not is_loopback(endpoint):
+            print(f"dolphin-fw: warning: Zenoh endpoint {endpoint} is off loopback", flush=True)
+
+    args.state_dir.mkdir(parents=True, exist_ok=True)
+    params = new_param_store()
+    keys = VehicleKeys(args.sysid)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+
+    gcs = UdpLink(gcs_url)
+    zlink = FrameLink(endpoints, [keys.servo], [keys.sensors])
+    vehicle = Vehicle(
+        VehicleOptions(sysid=args.sysid, state_dir=args.state_dir),
+        send_gcs=gcs.send,
+        send_servo=lambda payload: zlink.send(keys.servo, payload),
+        recv_gcs=gcs.recv_all,
+        params=params,
+    )
+    # Overrides after the saved parameters, so that a launcher's settings win.
+    errors = apply_param_overrides(params, args.param)
+    if errors:
+        for error in errors:
+            print(f"dolphin-fw: {error}", file=sys.stderr)
+        zlink.close()
+        gcs.close()
+        return 2
+    mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
+    print(
+        f"dolphin-fw: sysid {args.sysid}, {mode}; ground station {args.gcs}; "
+        f"Zenoh {', '.join(endpoints.connect + endpoints.listen)}; state {args.state_dir}",
+        flush=True,
+    )
+    try:
+        if args.realtime:
+            run_realtime(vehicle, zlink, stop, args.speedup)
+        else:
+            run_lockstep(vehicle, zlink, stop)
+    finally:
+        stats = vehicle.stats()
+        if args.stats_json is not None:
+            args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
+        zlink.close()
+        gcs.close()
+    print(f"dolphin-fw: stopped; frames {stats['frames']}", flush=True)
+    return 0
+
+
+def next_deadline(deadline: float, period: float, now: float) -> float:
+    """The next period boundary after ``now``: a late loop does not try to catch up a
+    backlog (it would only run several loops back to back)."""
+    deadline += period
+    return deadline if deadline > now else now + period
+
+
+def run_lockstep(vehicle: Vehicle, zlink: FrameLink, stop: threading.Event) -> None:
+    period = 1.0 / LINK_HZ
+    next_link = time.monotonic()
+    while not stop.is_set():
+        item = zlink.recv(max(0.0, next_link - time.monotonic()))
+        if item is not None:
+            vehicle.on_sensor_payload(item[1])
+        now = time.monotonic()
+        if now >= next_link:
+            vehicle.service_link(now)
+            next_link = next_deadline(next_link, period, now)
+
+
+def run_realtime(vehicle: Vehicle, zlink: FrameLink, stop: threading.Event, speedup: float) -> None:
+    period = 1.0 / vehicle.controller.config.loop_hz / speedup
+    link_period = 1.0 / LINK_HZ
+    start = next_tick = next_link = time.monotonic()
+    while not stop.is_set():
+        item = zlink.recv(max(0.0, min(next_tick, next_link) - time.monotonic()))
+        if item is not None:
+            vehicle.on_sensor_payload_realtime(item[1])
+        now = time.monotonic()
+        if now >= next_tick:
+            vehicle.tick_realtime(round((now - start) * speedup * 1e6))
+            next_tick = next_deadline(next_tick, period, now)
+        if now >= next_link:
+            vehicle.service_link(now)
+            next_link = next_deadline(next_link, link_period, now)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

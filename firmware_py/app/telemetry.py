@@ -1,0 +1,231 @@
+"""Telemetry to the ground station: the streams at their rates, and the events at once.
+
+Streams (intervals from ``StreamRates``, settable by MAV_CMD_SET_MESSAGE_INTERVAL):
+HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED and GLOBAL_POSITION_INT (the estimate,
+never the truth), SERVO_OUTPUT_RAW, MISSION_CURRENT, and NAMED_VALUE_FLOAT for the guidance
+state. Events: STATUSTEXT and MISSION_ITEM_REACHED, drained from the controller's queues.
+
+NAMED_VALUE_FLOAT names (≤ 10 characters):
+
+    XTE       cross-track error y_e [m], + starboard of the path
+    CRS_D     desired course χ_d [deg]
+    HDG_ERR   heading error χ_d − ψ [deg]
+    BETA      ALOS sideslip estimate β̂ [deg]
+    LOOP_P99  control-loop work time, 99th percentile [µs]
+    OVERRUNS  control loops that took longer than their period [count]
+    FRM_DROP  sensor frames missed or out of order [count]
+    LONG_LOOP control periods longer than 1.2 × nominal [count]
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from firmware_py.comms.codec import MavMessage, Send, mavlink, statustext_messages
+from firmware_py.comms.commands import heartbeat_message
+from firmware_py.comms.gcs import GcsEndpoint
+from firmware_py.comms.geo import Home, ned_to_global, to_e7
+from firmware_py.comms.mission_server import mission_current_message, mission_item_reached_message
+from firmware_py.controller import Controller
+from firmware_py.modes import ModeId
+
+UINT16_MAX = 65535
+# SYS_STATUS sensor bits this vehicle has: 3-D gyro, 3-D magnetometer, GPS
+_SENSORS = (
+    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+)
+
+
+@dataclass(frozen=True)
+class LoopFigures:
+    """Loop and link health the telemetry reports (assembled by the vehicle)."""
+
+    load_permille: int  # control work time / period, ×1000
+    work_us_p99: float
+    overruns: int
+    long_loops: int
+    frames_dropped: int
+    sensors_healthy: bool
+
+
+class Telemetry:
+    def __init__(
+        self,
+        controller: Controller,
+        endpoint: GcsEndpoint,
+        send: Send,
+        figures: Callable[[], LoopFigures],
+    ) -> None:
+        self.controller = controller
+        self.endpoint = endpoint
+        self.send = send
+        self.figures = figures
+        self._chunk = 0
+        self._builders: dict[int, Callable[[int], list[MavMessage]]] = {
+            mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._heartbeat,
+            mavlink.MAVLINK_MSG_ID_SYS_STATUS: self._sys_status,
+            mavlink.MAVLINK_MSG_ID_ATTITUDE: self._attitude,
+            mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: self._local_position,
+            mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self._global_position,
+            mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self._servo_output,
+            mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self._mission_current,
+            mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: self._named_values,
+        }
+
+    def run(self, now_s: float, boot_ms: int) -> None:
+        """Send the events, then every stream that is due at ``now_s`` (the link's clock)."""
+        self.events()
+        rates = self.endpoint.rates
+        for msg_id, build in self._builders.items():
+            if rates.due(msg_id, now_s):
+                for msg in build(boot_ms):
+                    self.send(msg)
+
+    def events(self) -> None:
+        ctrl = self.controller
+        while ctrl.statustext:
+            severity, text = ctrl.statustext.popleft()
+            self._chunk = (self._chunk + 1) % UINT16_MAX
+            for msg in statustext_messages(int(severity), text, self._chunk):
+                self.send(msg)
+        plan = self.endpoint.mission.plan
+        while ctrl.reached:
+            waypoint = ctrl.reached.popleft()
+            if plan is not None:
+                self.send(mission_item_reached_message(plan, waypoint))
+
+    def message(self, msg_id: int, boot_ms: int) -> list[MavMessage]:
+        """The current value of one stream (MAV_CMD_REQUEST_MESSAGE uses this)."""
+        build = self._builders.get(msg_id)
+        return build(boot_ms) if build is not None else []
+
+    # -- builders -------------------------------------------------------------------------
+    def _heartbeat(self, boot_ms: int) -> list[MavMessage]:
+        modes = self.controller.modes
+        return [heartbeat_message(modes.id, modes.armed)]
+
+    def _sys_status(self, boot_ms: int) -> list[MavMessage]:
+        f = self.figures()
+        health = _SENSORS if f.sensors_healthy else 0
+        drop = min(f.frames_dropped, UINT16_MAX)
+        return [
+            mavlink.MAVLink_sys_status_message(
+                _SENSORS,
+                _SENSORS,
+                health,
+                min(f.load_permille, 1000),
+                UINT16_MAX,
+                -1,
+                -1,
+                0,
+                drop,
+                f.overruns % UINT16_MAX,
+                f.long_loops % UINT16_MAX,
+                0,
+                0,
+                0,
+            )
+        ]
+
+    def _nav(self) -> tuple[float, float, float, float, float, float] | None:
+        report = self.controller.last
+        if report is None or not report.nav.valid:
+            return None
+        nav = report.nav
+        vn = nav.vn_mps if math.isfinite(nav.vn_mps) else 0.0
+        ve = nav.ve_mps if math.isfinite(nav.ve_mps) else 0.0
+        return nav.x_m, nav.y_m, nav.psi_rad, nav.r_radps, vn, ve
+
+    def _attitude(self, boot_ms: int) -> list[MavMessage]:
+        nav = self._nav()
+        if nav is None:
+            return []
+        _, _, psi, r, _, _ = nav
+        return [mavlink.MAVLink_attitude_message(boot_ms, 0.0, 0.0, psi, 0.0, 0.0, r)]
+
+    def _local_position(self, boot_ms: int) -> list[MavMessage]:
+        nav = self._nav()
+        if nav is None:
+            return []
+        x, y, _, _, vn, ve = nav
+        return [mavlink.MAVLink_local_position_ned_message(boot_ms, x, y, 0.0, vn, ve, 0.0)]
+
+    def _global_position(self, boot_ms: int) -> list[MavMessage]:
+        nav = self._nav()
+        if nav is None:
+            return []
+        x, y, psi, _, vn, ve = nav
+        home = Home.from_params(self.controller.params.values())
+        lat, lon = ned_to_global(home, x, y)
+        hdg = round(math.degrees(psi) * 100) % 36000
+        return [
+            mavlink.MAVLink_global_position_int_message(
+                boot_ms,
+                to_e7(lat),
+                to_e7(lon),
+                round(home.alt_m * 1000),
+                0,
+                round(vn * 100),
+                round(ve * 100),
+                0,
+                hdg,
+            )
+        ]
+
+    def _servo_output(self, boot_ms: int) -> list[MavMessage]:
+        report = self.controller.last
+        if report is None:
+            return []
+        pwm = report.pwm_us
+        return [
+            mavlink.MAVLink_servo_output_raw_message(
+                report.time_usec % (1 << 32), 0, *pwm[:8], pwm[8]
+            )
+        ]
+
+    def _mission_current(self, boot_ms: int) -> list[MavMessage]:
+        ctrl = self.controller
+        plan = self.endpoint.mission.plan
+        report = ctrl.last
+        auto = ctrl.modes.id == ModeId.AUTO
+        target = None
+        state = mavlink.MISSION_STATE_NOT_STARTED
+        if report is not None and report.guidance is not None:
+            target = report.guidance.segment + 1
+            state = (
+                mavlink.MISSION_STATE_COMPLETE
+                if report.guidance.finished
+                else mavlink.MISSION_STATE_ACTIVE
+            )
+        elif ctrl.guidance_state.finished:
+            target, state = None, mavlink.MISSION_STATE_COMPLETE
+        elif ctrl.guidance_state.segment > 0:
+            target, state = ctrl.guidance_state.segment + 1, mavlink.MISSION_STATE_PAUSED
+        return [mission_current_message(plan, target, state, 1 if auto else 0)]
+
+    def _named_values(self, boot_ms: int) -> list[MavMessage]:
+        f = self.figures()
+        values: list[tuple[str, float]] = [
+            ("LOOP_P99", f.work_us_p99),
+            ("OVERRUNS", float(f.overruns)),
+            ("FRM_DROP", float(f.frames_dropped)),
+            ("LONG_LOOP", float(f.long_loops)),
+        ]
+        report = self.controller.last
+        if report is not None and report.guidance is not None:
+            g = report.guidance
+            values += [
+                ("XTE", g.cross_track_m),
+                ("CRS_D", math.degrees(g.course_rad)),
+                ("HDG_ERR", math.degrees(report.heading_error_rad)),
+                ("BETA", math.degrees(g.beta_hat_rad)),
+            ]
+        return [
+            mavlink.MAVLink_named_value_float_message(boot_ms, name.encode(), value)
+            for name, value in values
+            if math.isfinite(value)
+        ]

@@ -1,0 +1,231 @@
+"""The vehicle: the controller with its protocols, its links' codecs and two schedulers.
+
+* The **control scheduler** runs on the sensor clock — in lockstep the ``time_usec`` of
+  each sensor frame, in real time the firmware's own timer. Its first task is the control
+  tick, which answers the frame with SERVO_OUTPUT_RAW before anything else happens.
+* The **link scheduler** runs on the wall clock at 50 Hz: ground-station input, protocol
+  timeouts and telemetry. Telemetry rates are therefore per wall-clock second even when a
+  lockstep run goes 50× faster than real time — a ground station sees a steady stream,
+  and the run is not slowed down by thousands of messages per second.
+
+Nothing here opens a socket: the process passes ``send_gcs`` and ``send_servo``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from firmware_py.app.frames import FrameKind, FrameTracker
+from firmware_py.app.telemetry import LoopFigures, Telemetry
+from firmware_py.comms.codec import MavMessage, new_mavlink
+from firmware_py.comms.gcs import GcsEndpoint
+from firmware_py.comms.geo import Home, from_e7, global_to_ned
+from firmware_py.config import new_param_store
+from firmware_py.controller import Controller, Severity
+from firmware_py.estimation import Estimator
+from firmware_py.hil import HilDecoder, ServoEncoder
+from firmware_py.messages import SensorFrame
+from firmware_py.params import ParamStore
+from firmware_py.scheduler import Scheduler, Task
+
+LINK_HZ = 50
+CONTROL_BUDGET_US = 5_000  # the tick measures ~0.3 ms; 5 ms leaves room on a loaded CPU
+SendBytes = Callable[[bytes], None]
+RecvBytes = Callable[[], list[bytes]]
+
+
+def perf_counter_us() -> int:
+    return time.perf_counter_ns() // 1000
+
+
+@dataclass(frozen=True)
+class VehicleOptions:
+    sysid: int = 1
+    compid: int = 1
+    state_dir: Path | None = None
+
+
+class Vehicle:
+    def __init__(
+        self,
+        options: VehicleOptions,
+        send_gcs: SendBytes,
+        send_servo: SendBytes,
+        recv_gcs: RecvBytes = list,
+        params: ParamStore | None = None,
+        estimator: Estimator | None = None,
+        timer_us: Callable[[], int] = perf_counter_us,
+    ) -> None:
+        self.options = options
+        self._send_gcs = send_gcs
+        self._send_servo = send_servo
+        self._recv_gcs = recv_gcs
+        self.controller = Controller(params if params is not None else new_param_store(), estimator)
+        self.mav: Any = new_mavlink(options.sysid, options.compid)
+        self.endpoint = GcsEndpoint.create(
+            self.controller,
+            self.send,
+            state_dir=options.state_dir,
+            sysid=options.sysid,
+            compid=options.compid,
+            say=self.controller.say,
+            set_current=self.controller.set_current_waypoint,
+            extra_message=self._requested_message,
+        )
+        for warning in self.endpoint.load_state():
+            self.controller.say(Severity.WARNING, warning)
+        self.telemetry = Telemetry(self.controller, self.endpoint, self.send, self.figures)
+        self.hil = HilDecoder(self._to_ned)
+        self.servo_encoder = ServoEncoder(options.sysid, options.compid)
+        loop_hz = self.controller.config.loop_hz
+        self.frames = FrameTracker(1_000_000 // loop_hz)
+        self.control = Scheduler(
+            [Task("control", loop_hz, CONTROL_BUDGET_US, self._control_task)], loop_hz, timer_us
+        )
+        self.link = Scheduler(
+            [
+                Task("gcs_in", LINK_HZ, 4_000, self._gcs_in_task),
+                Task("gcs_poll", LINK_HZ, 2_000, self._gcs_poll_task),
+                Task("telemetry", LINK_HZ, 4_000, self._telemetry_task),
+            ],
+            LINK_HZ,
+            timer_us,
+        )
+        self._gcs_parser: Any = new_mavlink(options.sysid, options.compid)
+        self._gcs_parser.robust_parsing = True
+        self._frame: SensorFrame | None = None  # the frame the next control tick uses
+        self._frame_fresh = False
+        self._realtime_now_usec: int | None = None
+        self._last_answer = b""
+        self._wall_s = 0.0
+        self.gcs_bad_packets = 0
+
+    # -- wiring ---------------------------------------------------------------------------
+    def send(self, msg: MavMessage) -> None:
+        self._send_gcs(bytes(msg.pack(self.mav)))
+
+    def _to_ned(self, lat_e7: int, lon_e7: int) -> tuple[float, float]:
+        home = Home.from_params(self.controller.params.values())
+        return global_to_ned(home, from_e7(lat_e7), from_e7(lon_e7))
+
+    def _requested_message(self, msg_id: int) -> MavMessage | None:
+        messages = self.telemetry.message(msg_id, self.boot_ms)
+        return messages[0] if messages else None
+
+    @property
+    def boot_ms(self) -> int:
+        last = self.frames.last_time_usec
+        return (last or 0) // 1000 % (1 << 32)
+
+    def figures(self) -> LoopFigures:
+        report = self.control.report()
+        period = self.control.period_us
+        return LoopFigures(
+            load_permille=round(1000 * report.work_us_p50 / period) if report.loops else 0,
+            work_us_p99=report.work_us_p99,
+            overruns=report.overruns,
+            long_loops=report.long_loops,
+            frames_dropped=self.frames.dropped,
+            sensors_healthy=self._frame is not None,
+        )
+
+    # -- sensor side ----------------------------------------------------------------------
+    def on_sensor_payload(self, payload: bytes) -> None:
+        """Lockstep: every new frame runs one control loop at its own time and is answered;
+        a repeated frame is answered again without a tick."""
+        before = self.hil.bad_packets
+        frames = self.hil.decode(payload)
+        self.frames.counters.bad_packets += self.hil.bad_packets - before
+        for frame in frames:
+            kind = self.frames.classify(frame.time_usec)
+            if kind is FrameKind.DUPLICATE:
+                if self._last_answer:
+                    self._send_servo(self._last_answer)
+                continue
+            if kind is FrameKind.OUT_OF_ORDER:
+                continue
+            self._frame, self._frame_fresh = frame, True
+            self.control.run_loop(frame.time_usec)
+
+    def on_sensor_payload_realtime(self, payload: bytes) -> None:
+        """Real time: keep only the newest frame for the next timer tick."""
+        before = self.hil.bad_packets
+        frames = self.hil.decode(payload)
+        self.frames.counters.bad_packets += self.hil.bad_packets - before
+        for frame in frames:
+            kind = self.frames.classify(frame.time_usec)
+            if kind in (FrameKind.NEW, FrameKind.RESET):
+                if self._frame_fresh:
+                    self.frames.counters.skipped += 1
+                self._frame, self._frame_fresh = frame, True
+
+    def tick_realtime(self, now_usec: int) -> None:
+        """Real time: one control loop on the firmware's own timer, with the latest frame."""
+        if self._frame is None:
+            return  # nothing to steer on yet
+        if not self._frame_fresh:
+            self.frames.counters.stale_ticks += 1
+        self._realtime_now_usec = now_usec
+        self.control.run_loop(now_usec)
+
+    def _control_task(self, now_usec: int) -> None:
+        frame = self._frame
+        if frame is None:
+            return
+        self._frame_fresh = False
+        answer = self.controller.tick(frame, self._realtime_now_usec)
+        self.frames.counters.ticks += 1
+        self._last_answer = self.servo_encoder.encode(answer)
+        self._send_servo(self._last_answer)
+
+    # -- ground-station side --------------------------------------------------------------
+    def on_gcs_datagram(self, data: bytes, now_s: float) -> None:
+        try:
+            messages = self._gcs_parser.parse_buffer(data) or []
+        except Exception:  # pymavlink raises on some malformed input; count, never crash
+            self.gcs_bad_packets += 1
+            return
+        for msg in messages:
+            if msg.get_type() == "BAD_DATA":
+                self.gcs_bad_packets += 1
+                continue
+            self.endpoint.handle(msg, now_s)
+
+    def service_link(self, now_s: float) -> None:
+        """One link-scheduler loop on the wall clock [s]."""
+        self._wall_s = now_s
+        self.link.run_loop(round(now_s * 1e6))
+
+    def _gcs_in_task(self, now_usec: int) -> None:
+        for datagram in self._recv_gcs():
+            self.on_gcs_datagram(datagram, self._wall_s)
+
+    def _gcs_poll_task(self, now_usec: int) -> None:
+        self.endpoint.poll(self._wall_s)
+
+    def _telemetry_task(self, now_usec: int) -> None:
+        self.telemetry.run(self._wall_s, self.boot_ms)
+
+    def stats(self) -> dict[str, Any]:
+        control = self.control.report()
+        link = self.link.report()
+        return {
+            "frames": vars(self.frames.counters),
+            "frames_dropped": self.frames.dropped,
+            "control_loop": vars(control),
+            "link_loop": vars(link),
+            "tasks": {
+                name: {"runs": s.runs, "overruns": s.overruns, "slips": s.slips}
+                for sched in (self.control, self.link)
+                for name, s in sched.stats.items()
+            },
+            "gcs_bad_packets": self.gcs_bad_packets,
+            "gcs_handler_errors": self.endpoint.errors,
+            "servo_clamps": list(self.controller.servo_clamps),
+            "clock_resets": self.controller.clock_resets,
+            "mode": self.controller.modes.id.name,
+        }

@@ -1,0 +1,89 @@
+"""The firmware's half of the MAVLink HIL contract (docs/interface.md).
+
+In: ``HIL_GPS`` (held until the next sensor frame) and ``HIL_SENSOR``, which becomes one
+``SensorFrame``. Out: ``SERVO_OUTPUT_RAW`` stamped with the ``time_usec`` of the frame it
+answers. The compass heading is computed here from the magnetometer vector,
+ψ = atan2(−m_y, m_x): the robot swims level, so no tilt compensation is needed, and the
+plant's field has no declination.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
+
+from firmware_py.messages import PositionFix, SensorFrame, ServoFrame
+
+GPS_FIX_3D = 3
+UINT32_WRAP = 1 << 32
+LatLonToNed = Callable[[int, int], tuple[float, float]]  # (lat, lon) degE7 → (x, y) [m]
+
+
+def compass_heading(mag_x: float, mag_y: float) -> float:
+    """Heading [rad] from a level body-frame magnetometer; NaN when the field is zero/NaN."""
+    if not (math.isfinite(mag_x) and math.isfinite(mag_y)) or (mag_x == 0.0 and mag_y == 0.0):
+        return math.nan
+    return math.atan2(-mag_y, mag_x)
+
+
+class HilDecoder:
+    """Turns the plant's payloads into sensor frames; counts what it cannot use."""
+
+    def __init__(self, to_ned: LatLonToNed) -> None:
+        self._to_ned = to_ned
+        self._mav: Any = mavlink.MAVLink(None)
+        self._mav.robust_parsing = True
+        self._pending_fix: PositionFix | None = None
+        self.bad_packets = 0
+        self.other_messages = 0
+        self.gps_no_fix = 0
+
+    def decode(self, payload: bytes) -> list[SensorFrame]:
+        frames: list[SensorFrame] = []
+        try:
+            messages = self._mav.parse_buffer(payload) or []
+        except mavlink.MAVError:
+            self.bad_packets += 1
+            return frames
+        for msg in messages:
+            kind = msg.get_type()
+            if kind == "HIL_GPS":
+                self._on_gps(msg)
+            elif kind == "HIL_SENSOR":
+                frames.append(
+                    SensorFrame(
+                        time_usec=int(msg.time_usec),
+                        gyro_z_radps=float(msg.zgyro),
+                        heading_rad=compass_heading(float(msg.xmag), float(msg.ymag)),
+                        fix=self._pending_fix,
+                    )
+                )
+                self._pending_fix = None
+            elif kind == "BAD_DATA":
+                self.bad_packets += 1
+            else:
+                self.other_messages += 1
+        return frames
+
+    def _on_gps(self, msg: Any) -> None:
+        if int(msg.fix_type) < GPS_FIX_3D:
+            self.gps_no_fix += 1
+            self._pending_fix = None
+            return
+        x_m, y_m = self._to_ned(int(msg.lat), int(msg.lon))
+        self._pending_fix = PositionFix(int(msg.time_usec), x_m, y_m)
+
+
+class ServoEncoder:
+    def __init__(self, sysid: int, compid: int = 1) -> None:
+        self._mav: Any = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+
+    def encode(self, frame: ServoFrame) -> bytes:
+        """SERVO_OUTPUT_RAW for channels 1–9 (9 is a MAVLink 2 extension field).
+        Its time_usec is uint32: the frame time modulo 2³² µs (71.6 min)."""
+        pwm = frame.pwm_us
+        msg = self._mav.servo_output_raw_encode(frame.time_usec % UINT32_WRAP, 0, *pwm[:8], pwm[8])
+        return bytes(msg.pack(self._mav))

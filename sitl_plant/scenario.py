@@ -1,0 +1,107 @@
+"""A simulation scenario: what differs between runs of the plant (pose, seed, water, faults).
+
+The same ``Scenario`` builds the in-process plant and the command line of a
+``dolphin-plant run`` process, so both start from identical settings.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from sitl_plant.plant import PlantConfig
+from sitl_plant.sensors import SensorConfig
+from sitl_plant.state import PlantState
+
+Window = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    seed: int = 0
+    x_m: float = 1.0  # start pose, NED [m]; default: 1 m into the pool's south end
+    y_m: float = 1.0
+    psi_deg: float = 0.0  # start heading [deg]; 0 = north, along the pool
+    current_n_mps: tuple[float, float] = (0.0, 0.0)  # uniform current, north and east [m/s]
+    ideal_sensors: bool = False  # exact fixes every period, no noise or bias (truth feedback)
+    gps_sigma_m: float = 0.1
+    gps_rate_hz: float = 5.0
+    gps_dropouts_s: tuple[Window, ...] = ()  # (start, end) windows of sim time [s]
+    gps_outliers_s: tuple[Window, ...] = ()
+    gps_outlier_sigma_m: float = 3.0
+    open_water: bool = False  # no pool walls
+
+    def __post_init__(self) -> None:
+        values = (self.x_m, self.y_m, self.psi_deg, *self.current_n_mps, self.gps_sigma_m)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"scenario values must be finite, got {values}")
+        for start, end in self.gps_dropouts_s + self.gps_outliers_s:
+            if not 0.0 <= start < end:
+                raise ValueError(f"fault window ({start}, {end}) needs 0 ≤ start < end")
+
+    def plant_config(self) -> PlantConfig:
+        base = PlantConfig()
+        sensors = replace(
+            base.sensors,
+            gps_sigma_m=self.gps_sigma_m,
+            gps_rate_hz=self.gps_rate_hz,
+            gps_dropout_windows_s=self.gps_dropouts_s,
+            gps_outlier_windows_s=self.gps_outliers_s,
+            gps_outlier_sigma_m=self.gps_outlier_sigma_m,
+        )
+        if self.ideal_sensors:
+            sensors = ideal(sensors, base.control_period_s)
+        world = replace(base.world, walls=not self.open_water, current_n_mps=self.current_n_mps)
+        return replace(base, sensors=sensors, world=world)
+
+    def initial_state(self) -> PlantState:
+        return PlantState.initial(self.x_m, self.y_m, math.radians(self.psi_deg))
+
+    def to_args(self) -> list[str]:
+        """The ``dolphin-plant run`` options that reproduce this scenario."""
+        args = [
+            "--seed", str(self.seed),
+            "--start", f"{self.x_m!r},{self.y_m!r},{self.psi_deg!r}",
+            "--current", f"{self.current_n_mps[0]!r},{self.current_n_mps[1]!r}",
+            "--gps-sigma", repr(self.gps_sigma_m),
+            "--gps-rate", repr(self.gps_rate_hz),
+            "--outlier-sigma", repr(self.gps_outlier_sigma_m),
+        ]  # fmt: skip
+        for start, end in self.gps_dropouts_s:
+            args += ["--gps-dropout", f"{start!r}:{end!r}"]
+        for start, end in self.gps_outliers_s:
+            args += ["--gps-outliers", f"{start!r}:{end!r}"]
+        if self.ideal_sensors:
+            args.append("--ideal-sensors")
+        if self.open_water:
+            args.append("--open-water")
+        return args
+
+
+def ideal(sensors: SensorConfig, control_period_s: float) -> SensorConfig:
+    """Perfect sensors: an exact fix every control period, no noise, no bias."""
+    return replace(
+        sensors,
+        gps_rate_hz=1.0 / control_period_s,
+        gps_sigma_m=0.0,
+        gyro_sigma_radps=0.0,
+        gyro_bias_sigma_radps=0.0,
+        gyro_bias_walk_radps_sqrt_s=0.0,
+        mag_sigma_gauss=0.0,
+        mag_bias_sigma_gauss=0.0,
+    )
+
+
+def parse_pair(text: str, name: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise ValueError(f"{name}: expected A,B, got {text!r}")
+    a, b = (float(p) for p in parts)
+    return a, b
+
+
+def parse_window(text: str) -> Window:
+    start, sep, end = text.partition(":")
+    if not sep:
+        raise ValueError(f"expected START:END in seconds, got {text!r}")
+    return float(start), float(end)
