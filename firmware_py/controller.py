@@ -78,6 +78,10 @@ class Controller:
         self.reached: deque[int] = deque(maxlen=EVENT_QUEUE_LEN)  # MISSION_ITEM_REACHED seqs
         self.failsafe_reason = ""
         self.clock_resets = 0  # sensor clock went backwards (plant restarted)
+        # Sensor-clock times [µs] of the first AUTO tick of a mission and of its last
+        # waypoint, for run reports (None until they happen).
+        self.mission_started_usec: int | None = None
+        self.mission_completed_usec: int | None = None
         self._config_version = -1
         self._config = self.config
         self._cpg = cpg.CpgState.initial(self._config.cpg)
@@ -137,6 +141,7 @@ class Controller:
     def start_mission(self) -> str:
         """MAV_CMD_MISSION_START: follow the mission from its first waypoint."""
         self._guidance = GuidanceState()
+        self.mission_started_usec = self.mission_completed_usec = None
         return self._request(ModeId.AUTO)
 
     def set_mission(self, path: WaypointPath | None) -> None:
@@ -208,6 +213,8 @@ class Controller:
             behaviour = Behaviour.GLIDE  # nothing to steer on this tick
         if behaviour is Behaviour.FOLLOW:
             assert self.mission is not None
+            if self.mission_started_usec is None:
+                self.mission_started_usec = frame.time_usec
             self._guidance, report_guidance = los_step(
                 self.mission, self._guidance, nav.x_m, nav.y_m, dt, cfg.guidance
             )
@@ -215,6 +222,7 @@ class Controller:
             heading_error = wrap_pi(report_guidance.course_rad - nav.psi_rad)
             amp_target, offset_target = cpg_targets(heading_error, cfg.mapping)
             if report_guidance.finished:
+                self.mission_completed_usec = frame.time_usec
                 self.say(Severity.INFO, "mission complete")
                 self._request(ModeId.HOLD)
         else:

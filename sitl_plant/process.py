@@ -58,6 +58,7 @@ class FrameCounters:
     answers: int = 0  # answers applied to a step
     answers_late: int = 0  # answers to an older frame (a duplicate, or too late in real time)
     answers_unexpected: int = 0  # answers naming a frame not yet sent
+    answers_while_paused: int = 0  # answers to the first frame while held at t = 0
     missed: int = 0  # real time: steps taken without an answer to the current frame
     bad_packets: int = 0  # undecodable bytes on the servo key
 
@@ -158,6 +159,7 @@ class PlantRunner:
         truth_log: TruthLog | None = None,
         stop: Callable[[], bool] = lambda: False,
         clock: Callable[[], float] = time.monotonic,
+        paused: threading.Event | None = None,
     ) -> None:
         self.plant = plant
         self.link = link
@@ -168,6 +170,7 @@ class PlantRunner:
         self.truth_log = truth_log if truth_log is not None else TruthLog(None)
         self.stop = stop
         self.clock = clock
+        self.paused = paused  # lockstep: while set, hold at the first frame (t = 0)
         self.counters = FrameCounters()
         self._step_us = RecentSamples()
         self._started = False  # the firmware has answered at least once
@@ -225,7 +228,10 @@ class PlantRunner:
         try:
             while not self._done():
                 sample = self.plant.sample()
-                pwm = self._exchange(self.encoder.sensors(sample), sample.time_usec, steps)
+                payload = self.encoder.sensors(sample)
+                pwm = self._exchange(payload, sample.time_usec, steps)
+                if pwm is not None and steps == 0:
+                    pwm = self._hold(payload, sample.time_usec, pwm)
                 if pwm is None:
                     break  # stopped while waiting
                 self._step(pwm)
@@ -233,6 +239,27 @@ class PlantRunner:
         except PeerTimeout as exc:
             error = str(exc)
         return self._report("lockstep", self.clock() - start, steps, error)
+
+    def _hold(self, payload: bytes, frame_usec: int, pwm: np.ndarray) -> np.ndarray | None:
+        """Start paused: keep offering the first frame (so the firmware knows the stream is
+        alive) until ``paused`` is cleared, and step with the latest answer to it. Nothing
+        here is a dropped frame: the clock has not started."""
+        last_sent = self.clock()
+        while self.paused is not None and self.paused.is_set():
+            if self.stop():
+                return None
+            item = self.link.recv(self.options.resend_s)
+            if item is not None:
+                for answer in self._answers(item[1]):
+                    if answers_frame(answer.time_usec, frame_usec):
+                        self.counters.answers_while_paused += 1
+                        pwm = answer.pwm_us
+            if self.clock() - last_sent >= self.options.resend_s:
+                self.link.send(self.keys[0], payload)
+                self.counters.frames_sent += 1
+                self.counters.startup_resends += 1
+                last_sent = self.clock()
+        return pwm
 
     def _exchange(self, payload: bytes, frame_usec: int, step: int) -> np.ndarray | None:
         """Publish one frame and wait for its answer, resending on silence."""
@@ -375,6 +402,14 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--truth-log", type=Path, help="write full-precision truth as CSV")
     parser.add_argument("--stats-json", type=Path, help="write the run report as JSON on exit")
     parser.add_argument(
+        "--start-paused",
+        action="store_true",
+        help=(
+            "lockstep: after the first frame is answered, hold the clock at t = 0 until "
+            "SIGUSR1 (a launcher uploads and starts a mission at a deterministic time)"
+        ),
+    )
+    parser.add_argument(
         "--peer-timeout",
         type=float,
         default=10.0,
@@ -419,6 +454,10 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    paused = threading.Event()
+    if args.start_paused:
+        paused.set()
+        signal.signal(signal.SIGUSR1, lambda *_: paused.clear())
     plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=scenario.initial_state())
     options = RunOptions(
         duration_s=args.duration, peer_timeout_s=args.peer_timeout, speedup=args.speedup
@@ -433,7 +472,7 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     with FrameLink(endpoints, [keys.sensors, keys.truth], [keys.servo]) as link:
         runner = PlantRunner(
             plant, link, keys.sensors, keys.truth, HilEncoder(args.sysid, home), options,
-            truth_log=truth_log, stop=stop.is_set,
+            truth_log=truth_log, stop=stop.is_set, paused=paused,
         )  # fmt: skip
         try:
             report = runner.run_realtime() if args.realtime else runner.run_lockstep()

@@ -86,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="set a parameter at start (after the saved ones are loaded); repeatable",
     )
     parser.add_argument("--stats-json", type=Path, help="write loop and frame counters on exit")
+    parser.add_argument("--flight-log", type=Path, help="write one CSV row per control tick")
     parser.add_argument(
         "--allow-remote",
         action="store_true",
@@ -142,7 +143,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     gcs = UdpLink(gcs_url)
     zlink = FrameLink(endpoints, [keys.servo], [keys.sensors])
     vehicle = Vehicle(
-        VehicleOptions(sysid=args.sysid, state_dir=args.state_dir),
+        VehicleOptions(sysid=args.sysid, state_dir=args.state_dir, flight_log=args.flight_log),
         send_gcs=gcs.send,
         send_servo=lambda payload: zlink.send(keys.servo, payload),
         recv_gcs=gcs.recv_all,
@@ -153,6 +154,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if errors:
         for error in errors:
             print(f"dolphin-fw: {error}", file=sys.stderr)
+        vehicle.close()
         zlink.close()
         gcs.close()
         return 2
@@ -171,6 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stats = vehicle.stats()
         if args.stats_json is not None:
             args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
+        vehicle.close()
         zlink.close()
         gcs.close()
     print(f"dolphin-fw: stopped; frames {stats['frames']}", flush=True)

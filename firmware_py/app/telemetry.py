@@ -38,6 +38,10 @@ _SENSORS = (
     | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
     | mavlink.MAV_SYS_STATUS_SENSOR_GPS
 )
+# Health bits of subsystems we do not have, reported healthy (a health bit of 0 means "has
+# an error"). The geofence one matters: MAVProxy's fence module announces "fence breach"
+# when it is clear, and ArduPilot sets it whenever no fence is breached, fence or not.
+_ABSENT_HEALTHY = mavlink.MAV_SYS_STATUS_GEOFENCE
 
 
 @dataclass(frozen=True)
@@ -110,7 +114,7 @@ class Telemetry:
 
     def _sys_status(self, boot_ms: int) -> list[MavMessage]:
         f = self.figures()
-        health = _SENSORS if f.sensors_healthy else 0
+        health = (_SENSORS if f.sensors_healthy else 0) | _ABSENT_HEALTHY
         drop = min(f.frames_dropped, UINT16_MAX)
         return [
             mavlink.MAVLink_sys_status_message(
@@ -202,7 +206,11 @@ class Telemetry:
                 else mavlink.MISSION_STATE_ACTIVE
             )
         elif ctrl.guidance_state.finished:
-            target, state = None, mavlink.MISSION_STATE_COMPLETE
+            # Stay on the last item, as PX4 and ArduPilot do: MAVSDK takes MISSION_CURRENT's
+            # seq as its progress (only the last reached seq is ignored), and seq 0 here would
+            # turn a finished mission back into "at item 0 of n" (MAVProxy: "waypoint 0").
+            target = ctrl.guidance_state.segment + 1
+            state = mavlink.MISSION_STATE_COMPLETE
         elif ctrl.guidance_state.segment > 0:
             target, state = ctrl.guidance_state.segment + 1, mavlink.MISSION_STATE_PAUSED
         return [mission_current_message(plan, target, state, 1 if auto else 0)]

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from firmware_py.app.flightlog import FlightLog
 from firmware_py.app.frames import FrameKind, FrameTracker
 from firmware_py.app.telemetry import LoopFigures, Telemetry
 from firmware_py.comms.codec import MavMessage, new_mavlink
@@ -47,6 +48,7 @@ class VehicleOptions:
     sysid: int = 1
     compid: int = 1
     state_dir: Path | None = None
+    flight_log: Path | None = None  # one CSV row per control tick (flightlog.py)
 
 
 class Vehicle:
@@ -97,6 +99,7 @@ class Vehicle:
         )
         self._gcs_parser: Any = new_mavlink(options.sysid, options.compid)
         self._gcs_parser.robust_parsing = True
+        self.flight_log = FlightLog(options.flight_log) if options.flight_log else None
         self._frame: SensorFrame | None = None  # the frame the next control tick uses
         self._frame_fresh = False
         self._realtime_now_usec: int | None = None
@@ -181,6 +184,12 @@ class Vehicle:
         self.frames.counters.ticks += 1
         self._last_answer = self.servo_encoder.encode(answer)
         self._send_servo(self._last_answer)
+        if self.flight_log is not None and self.controller.last is not None:
+            self.flight_log.write(self.controller.last)
+
+    def close(self) -> None:
+        if self.flight_log is not None:
+            self.flight_log.close()
 
     # -- ground-station side --------------------------------------------------------------
     def on_gcs_datagram(self, data: bytes, now_s: float) -> None:
@@ -228,4 +237,6 @@ class Vehicle:
             "servo_clamps": list(self.controller.servo_clamps),
             "clock_resets": self.controller.clock_resets,
             "mode": self.controller.modes.id.name,
+            "mission_started_usec": self.controller.mission_started_usec,
+            "mission_completed_usec": self.controller.mission_completed_usec,
         }

@@ -6,7 +6,9 @@ stream). ``handle`` never raises: a well-formed message with odd values (NaN, hu
 wrong targets, unknown ids) is answered per the spec or ignored, and should a handler still
 fail, the error is counted (``errors``, ``last_error``) and the loop goes on.
 
-It also tracks ground-station heartbeats (MAV_TYPE_GCS) for the GCS-lost failsafe.
+It also tracks ground-station heartbeats (MAV_TYPE_GCS) for the GCS-lost failsafe, and
+refuses MAVLink FTP at once (``ftp.FtpRefuser``) so that a GCS trying it falls back without
+waiting for its timeouts.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from firmware_py.comms.codec import (
     peer_of,
 )
 from firmware_py.comms.commands import CommandHandler
+from firmware_py.comms.ftp import FtpRefuser
 from firmware_py.comms.geo import Home
 from firmware_py.comms.mission_server import MissionServer, SetCurrent
 from firmware_py.comms.param_server import ParamServer
@@ -61,12 +64,14 @@ class GcsEndpoint:
         mission: MissionServer,
         params: ParamServer,
         commands: CommandHandler,
+        ftp: FtpRefuser | None = None,
         sysid: int = 1,
         compid: int = 1,
     ) -> None:
         self.mission = mission
         self.params = params
         self.commands = commands
+        self.ftp = ftp
         self.rates = commands.rates
         self.sysid, self.compid = sysid, compid
         self.counters = EndpointCounters()
@@ -125,7 +130,15 @@ class GcsEndpoint:
             compid=compid,
             extra_message=extra_message,
         )
-        return cls(mission=mission, params=params, commands=commands, sysid=sysid, compid=compid)
+        ftp = FtpRefuser(send, sysid=sysid, compid=compid)
+        return cls(
+            mission=mission,
+            params=params,
+            commands=commands,
+            ftp=ftp,
+            sysid=sysid,
+            compid=compid,
+        )
 
     def load_state(self) -> list[str]:
         """Parameters, then the mission (its conversion needs the saved home), from the state
@@ -188,4 +201,6 @@ class GcsEndpoint:
         for server in (self.mission, self.params, self.commands):
             if server.handle(msg, now_s):
                 return
+        if self.ftp is not None and self.ftp.handle(msg, now_s):
+            return
         self.counters.unhandled += 1

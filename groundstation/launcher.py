@@ -1,0 +1,195 @@
+"""Start and stop dolphin-plant and dolphin-fw as real processes with matching settings.
+
+Used by ``dolphin-sitl`` (the launcher users run, as ArduPilot's sim_vehicle.py is) and by
+the integration tests. Both processes are started with this interpreter
+(``python -m …``), so no PATH lookup is involved, and their output goes to log files in
+the run directory. ``stop()`` sends SIGINT, waits a bounded time for a clean exit (each
+writes its stats JSON on the way out), then kills.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+from sitl_plant.scenario import Scenario
+
+STOP_TIMEOUT_S = 10.0
+
+
+def free_tcp_port(host: str = "127.0.0.1") -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind((host, 0))
+        return int(sock.getsockname()[1])
+
+
+def free_udp_port(host: str = "127.0.0.1") -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind((host, 0))
+        return int(sock.getsockname()[1])
+
+
+@dataclass(frozen=True)
+class SitlConfig:
+    run_dir: Path  # logs, stats, truth and the firmware's state directory go here
+    sysid: int = 1
+    zenoh_port: int = 7450
+    gcs_url: str = "udpout:127.0.0.1:14550"  # the firmware's ground-station link
+    realtime: bool = False
+    speedup: float = 1.0
+    scenario: Scenario = field(default_factory=Scenario)
+    fw_params: Mapping[str, float] = field(default_factory=dict)
+    duration_s: float = 0.0  # plant stops after this simulated time; 0 = until stopped
+    peer_timeout_s: float = 10.0
+    state_dir: Path | None = None  # default run_dir / "fw-state"
+    start_paused: bool = False  # lockstep: the plant holds t = 0 until release()
+
+    @property
+    def firmware_state_dir(self) -> Path:
+        return self.state_dir if self.state_dir is not None else self.run_dir / "fw-state"
+
+    @property
+    def truth_log(self) -> Path:
+        return self.run_dir / "truth.csv"
+
+    @property
+    def plant_stats(self) -> Path:
+        return self.run_dir / "plant-stats.json"
+
+    @property
+    def fw_stats(self) -> Path:
+        return self.run_dir / "fw-stats.json"
+
+    @property
+    def flight_log(self) -> Path:
+        return self.run_dir / "flight.csv"
+
+    def zenoh_endpoint(self) -> str:
+        return f"tcp/127.0.0.1:{self.zenoh_port}"
+
+    def plant_command(self) -> list[str]:
+        cmd = [
+            sys.executable, "-m", "sitl_plant.cli", "run",
+            "--sysid", str(self.sysid),
+            "--zenoh-listen", self.zenoh_endpoint(),
+            "--truth-log", str(self.truth_log),
+            "--stats-json", str(self.plant_stats),
+            "--duration", repr(self.duration_s),
+            "--peer-timeout", repr(self.peer_timeout_s),
+            *self.scenario.to_args(),
+        ]  # fmt: skip
+        if self.realtime:
+            cmd += ["--realtime", "--speedup", repr(self.speedup)]
+        elif self.start_paused:
+            cmd.append("--start-paused")
+        return cmd
+
+    def fw_command(self) -> list[str]:
+        cmd = [
+            sys.executable, "-m", "firmware_py.app.main",
+            "--sysid", str(self.sysid),
+            "--gcs", self.gcs_url,
+            "--zenoh-connect", self.zenoh_endpoint(),
+            "--state-dir", str(self.firmware_state_dir),
+            "--stats-json", str(self.fw_stats),
+            "--flight-log", str(self.flight_log),
+        ]  # fmt: skip
+        if self.realtime:
+            cmd += ["--realtime", "--speedup", repr(self.speedup)]
+        for name, value in self.fw_params.items():
+            cmd += ["--param", f"{name}={value!r}"]
+        return cmd
+
+
+class ProcessDied(RuntimeError):
+    pass
+
+
+class SitlProcesses:
+    """The two processes of one simulated vehicle. A context manager: leaving it stops both."""
+
+    def __init__(self, config: SitlConfig) -> None:
+        self.config = config
+        self.plant: subprocess.Popen[bytes] | None = None
+        self.firmware: subprocess.Popen[bytes] | None = None
+        self._logs: list[IO[bytes]] = []
+
+    def start(self) -> None:
+        cfg = self.config
+        cfg.run_dir.mkdir(parents=True, exist_ok=True)
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        # Firmware first: it waits for frames, the plant resends its first frame until then.
+        self.firmware = self._spawn(cfg.fw_command(), cfg.run_dir / "fw.log", env)
+        self.plant = self._spawn(cfg.plant_command(), cfg.run_dir / "plant.log", env)
+
+    def _spawn(self, cmd: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen[bytes]:
+        handle = open(log, "wb")  # noqa: SIM115 - closed in stop()
+        self._logs.append(handle)
+        return subprocess.Popen(cmd, stdout=handle, stderr=subprocess.STDOUT, env=env)
+
+    def check_alive(self) -> None:
+        """Raise ``ProcessDied`` with the tail of its log if either process has exited."""
+        for name, proc in (("dolphin-fw", self.firmware), ("dolphin-plant", self.plant)):
+            if proc is not None and proc.poll() is not None:
+                raise ProcessDied(
+                    f"{name} exited with code {proc.returncode}:\n{self.log_tail(name)}"
+                )
+
+    def check_alive_firmware(self) -> None:
+        """Like ``check_alive`` for the firmware only (the plant ends by itself at its
+        duration)."""
+        proc = self.firmware
+        if proc is not None and proc.poll() is not None:
+            raise ProcessDied(
+                f"dolphin-fw exited with code {proc.returncode}:\n{self.log_tail('dolphin-fw')}"
+            )
+
+    def log_tail(self, name: str, lines: int = 20) -> str:
+        path = self.config.run_dir / ("fw.log" if name == "dolphin-fw" else "plant.log")
+        try:
+            return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+        except OSError:
+            return "(no log)"
+
+    def release(self) -> None:
+        """Let a plant started paused run (SIGUSR1)."""
+        if self.plant is not None and self.plant.poll() is None:
+            self.plant.send_signal(signal.SIGUSR1)
+
+    def plant_finished(self) -> bool:
+        return self.plant is not None and self.plant.poll() is not None
+
+    def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> dict[str, int | None]:
+        """SIGINT both (plant first, so it stops asking), wait, kill what remains."""
+        codes: dict[str, int | None] = {}
+        for name, proc in (("dolphin-plant", self.plant), ("dolphin-fw", self.firmware)):
+            if proc is None:
+                continue
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+            deadline = time.monotonic() + timeout_s
+            try:
+                proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            codes[name] = proc.returncode
+        for handle in self._logs:
+            handle.close()
+        self._logs.clear()
+        return codes
+
+    def __enter__(self) -> SitlProcesses:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
