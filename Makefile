@@ -13,6 +13,10 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
+	# MAVProxy for the stock-ground-station tests, without opencv-python and vtk (~850 MB
+	# that only its map and camera modules use; the tests load neither).
+	$(PY) -m pip install --quiet --no-deps 'mavproxy>=1.8.75,<1.9'
+	$(PY) -m pip install --quiet pynmeagps defusedxml pyserial
 	touch $(STAMP)
 
 lint: $(STAMP)

@@ -31,7 +31,7 @@ class MappingConfig:
     gauss_b_rad, gauss_c_rad : b, c of eq. (15) [rad]; the paper uses b = 1.0, c = 0.0.
     """
 
-    k_per_rad: float = 2.0
+    k_per_rad: float = 1.0
     yaw_max_rad: tuple[float, float, float] = (math.radians(30.0),) * 3
     amp_max_rad: tuple[float, ...] = tuple(
         math.radians(a) for a in (0.0, 0.0, 0.0, 0.0, 20.0, 40.0, 60.0)

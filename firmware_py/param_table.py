@@ -33,7 +33,7 @@ VEHICLE_AND_LOOP = (
 GUIDANCE = (
     P("LOS_DELTA_L", F, 1.75, "L", 0.25, 10.0, "Look-ahead distance Δ in body lengths"),
     P("LOS_ADAPTIVE", INT, 1, "", 0, 1, "Guidance law: 0 = LOS (eq. 8), 1 = ALOS (eq. 11–12)"),
-    P("LOS_GAMMA", F, 0.05, "rad/m/s", 0.0, 10.0, "ALOS adaptation gain γ (eq. 12)"),
+    P("LOS_GAMMA", F, 0.01, "rad/m/s", 0.0, 10.0, "ALOS adaptation gain γ (eq. 12)"),
     P(
         "LOS_BETA_MAX",
         F,
@@ -44,11 +44,11 @@ GUIDANCE = (
         "Bound on |ALOS sideslip estimate β̂|",
     ),
     P("WP_SWITCH", INT, 0, "", 0, 1, "Waypoint switching: 0 = along-track, 1 = circle"),
-    P("WP_RADIUS", F, 0.2, "m", 0.0, 10.0, "Default switching radius R (param2 overrides)"),
+    P("WP_RADIUS", F, 0.25, "m", 0.0, 10.0, "Default switching radius R (param2 overrides)"),
 )
 
 MAPPING = (
-    P("MAP_K", F, 2.0, "1/rad", 0.01, 50.0, "Gradient k of the yaw-offset tanh (eq. 14)"),
+    P("MAP_K", F, 1.0, "1/rad", 0.01, 50.0, "Gradient k of the yaw-offset tanh (eq. 14)"),
     P("MAP_X1", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X1 of J1 (eq. 14)"),
     P("MAP_X3", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X3 of J3 (eq. 14)"),
     P("MAP_X4", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X4 of J4 (eq. 14)"),

@@ -17,6 +17,7 @@ from firmware_py.angles import wrap_pi
 from firmware_py.guidance.path import WaypointPath
 
 BODY_LENGTH_M = 0.758  # L, Table I of the paper; look-ahead is given in multiples of it
+ALONG_TRACK_MAX_FRACTION = 0.9  # along-track switching: R is capped at this × segment length
 
 
 class Switching(IntEnum):
@@ -43,7 +44,7 @@ class GuidanceConfig:
     gamma: float = 0.0
     beta_max_rad: float = math.radians(30.0)
     switching: Switching = Switching.ALONG_TRACK
-    switch_radius_m: float = 0.2
+    switch_radius_m: float = 0.25
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lookahead_m) and self.lookahead_m > 0.0):
@@ -132,7 +133,10 @@ def _reached_end(
         return math.hypot(x_m - x_k1, y_m - y_k1) <= radius
     x_k, y_k = path.points[segment]
     along, _ = track_errors(x_m, y_m, x_k, y_k, float(path.course_rad[segment]))
-    return along >= float(path.length_m[segment]) - radius
+    length = float(path.length_m[segment])
+    # A radius as long as the segment would switch the moment the segment begins and run
+    # through every short segment in one update; keep at least a tenth of each segment.
+    return along >= length - min(radius, ALONG_TRACK_MAX_FRACTION * length)
 
 
 def los_step(
@@ -202,7 +206,7 @@ class LosGuidance:
         *,
         beta_max_rad: float = math.radians(30.0),
         switching: Switching = Switching.ALONG_TRACK,
-        switch_radius_m: float = 0.2,
+        switch_radius_m: float = 0.25,
     ) -> None:
         self.path = path
         self.config = GuidanceConfig(

@@ -141,3 +141,14 @@ def test_los_course_offset_is_bounded_by_a_right_angle(y_e: float, delta: float)
     _, out = los_step(path, GuidanceState(), 10.0, y_e, 0.02, GuidanceConfig(lookahead_m=delta))
     assert abs(out.course_rad) < math.pi / 2
     assert out.course_rad * y_e <= 0.0
+
+
+def test_along_track_radius_longer_than_a_segment_does_not_skip_the_path() -> None:
+    # Given short segments (0.1 m) and a switching radius longer than them
+    points = np.column_stack((np.arange(11) * 0.1, np.zeros(11)))
+    g = LosGuidance(WaypointPath(points), lookahead_m=1.0, switch_radius_m=0.5)
+    # when the vehicle stands at the start, then it still heads for the first waypoints
+    out = g.update(0.0, 0.0, 0.02)
+    assert out.segment == 0 and not out.finished
+    out = g.update(0.095, 0.0, 0.02)  # within a tenth of the first segment's end
+    assert out.segment == 1 and out.reached == (1,)

@@ -50,7 +50,7 @@ def test_targets_land_on_the_papers_joints() -> None:
     np.testing.assert_allclose(
         np.degrees(amplitude), [0, 0, 0, 0, 20 * g, 40 * g, 60 * g], atol=1e-9
     )
-    t = math.tanh(2.0) * 30.0
+    t = math.tanh(1.0) * 30.0
     np.testing.assert_allclose(np.degrees(offset), [t, 0, t, t, 0, 0, 0], atol=1e-9)
 
 

@@ -85,7 +85,7 @@ def test_load_skips_unknown_and_refused_entries_with_warnings(tmp_path: Path) ->
     store = new_param_store()
     warnings = store.load(path)
     assert store["LOS_GAMMA"] == 0.2
-    assert store["MAP_K"] == 2.0 and store["CPG_FREQ"] == 0.6
+    assert store["MAP_K"] == 1.0 and store["CPG_FREQ"] == 0.6
     assert len(warnings) == 3
 
 

@@ -1,0 +1,78 @@
+"""Telemetry as stock ground stations read it (firmware_py/app/telemetry.py): what MAVSDK's
+mission progress and MAVProxy's console make of MISSION_CURRENT and SYS_STATUS."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from firmware_py.app.telemetry import LoopFigures, Telemetry
+from firmware_py.comms.codec import mavlink
+from firmware_py.comms.gcs import GcsEndpoint
+from firmware_py.comms.geo import global_to_ned
+from firmware_py.controller import Controller
+from firmware_py.messages import PositionFix, SensorFrame
+from firmware_py.modes import ModeId
+from tests.firmware.comms.wire import HOME, Wire, count, paper_mission
+
+
+class Vehicle:
+    """A controller on truth feedback (fixes are the position), its endpoint and telemetry."""
+
+    def __init__(self) -> None:
+        self.wire = Wire()
+        self.ctrl = Controller()
+        assert self.ctrl.params.set("EST_TYPE", 0).ok
+        self.out: list[Any] = []
+        self.endpoint = GcsEndpoint.create(self.ctrl, self.out.append, say=self.ctrl.say)
+        self.telemetry = Telemetry(
+            self.ctrl, self.endpoint, self.out.append, lambda: LoopFigures(0, 0.0, 0, 0, 0, True)
+        )
+        self.t_us = 0
+
+    def at(self, north: float, east: float) -> None:
+        self.t_us += 20_000
+        self.ctrl.tick(SensorFrame(self.t_us, 0.0, 0.0, PositionFix(self.t_us, north, east)))
+
+    def upload(self, items: list[Any]) -> None:
+        self.endpoint.handle(self.wire.up(count(len(items))), 0.0)
+        while self.out[-1].get_type() == "MISSION_REQUEST_INT":
+            seq = self.out[-1].seq
+            self.endpoint.handle(self.wire.up(items[seq]), 0.0)
+        acks = [m for m in self.out if m.get_type() == "MISSION_ACK"]
+        assert [a.type for a in acks] == [mavlink.MAV_MISSION_ACCEPTED]
+
+    def stream(self, msg_id: int) -> Any:
+        (msg,) = self.telemetry.message(msg_id, 0)
+        return self.wire.down(msg)
+
+
+def test_mission_current_stays_on_the_last_item_after_the_mission() -> None:
+    v = Vehicle()
+    items = paper_mission(5)
+    v.upload(items)
+    v.at(1.0, 1.0)
+    assert v.ctrl.arm() == "" and v.ctrl.start_mission() == ""
+    current = v.stream(mavlink.MAVLINK_MSG_ID_MISSION_CURRENT)
+    assert (current.seq, current.total) == (0, 5)
+    last = global_to_ned(HOME, items[-1].x / 1e7, items[-1].y / 1e7)
+    for _ in range(3):
+        v.at(*last)  # at the last waypoint: every segment's end is passed
+    assert v.ctrl.guidance_state.finished and v.ctrl.modes.id is ModeId.HOLD
+    # MAVSDK: progress = MISSION_CURRENT.seq unless it is the last reached seq; 0 would send
+    # a finished mission back to "item 0 of 5", and MAVProxy would print "waypoint 0"
+    current = v.stream(mavlink.MAVLINK_MSG_ID_MISSION_CURRENT)
+    assert (current.seq, current.total) == (4, 5)
+    assert current.mission_state == mavlink.MISSION_STATE_COMPLETE
+    assert current.mission_mode == 0  # HOLD is not the mission mode
+    # a restart goes back to the first item
+    assert v.ctrl.start_mission() == ""
+    assert v.stream(mavlink.MAVLINK_MSG_ID_MISSION_CURRENT).seq == 0
+
+
+def test_sys_status_reports_the_absent_geofence_healthy() -> None:
+    # MAVProxy's fence module says "fence breach" when this health bit is clear
+    status = Vehicle().stream(mavlink.MAVLINK_MSG_ID_SYS_STATUS)
+    fence = mavlink.MAV_SYS_STATUS_GEOFENCE
+    assert status.onboard_control_sensors_health & fence
+    assert not status.onboard_control_sensors_present & fence
+    assert not status.onboard_control_sensors_enabled & fence
