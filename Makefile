@@ -34,7 +34,7 @@ test: lint typecheck unit
 
 # The main job: see README "Quick start".
 run: $(STAMP)
-	$(PY) -m groundstation.main_job --out results
+	$(VENV)/bin/dolphin-gcs experiment --out results
 
 bench: $(STAMP)
 	$(PY) -m bench.run --out bench/results.json

@@ -15,6 +15,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
+from firmware_py.comms.codec import pack
 from firmware_py.messages import PositionFix, SensorFrame, ServoFrame
 
 GPS_FIX_3D = 3
@@ -86,4 +87,4 @@ class ServoEncoder:
         Its time_usec is uint32: the frame time modulo 2³² µs (71.6 min)."""
         pwm = frame.pwm_us
         msg = self._mav.servo_output_raw_encode(frame.time_usec % UINT32_WRAP, 0, *pwm[:8], pwm[8])
-        return bytes(msg.pack(self._mav))
+        return pack(self._mav, msg)

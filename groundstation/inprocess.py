@@ -12,6 +12,7 @@ MAVLink packets a UDP ground station would exchange, delivered in memory.
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
 from collections.abc import Mapping
 from typing import Any
@@ -56,6 +57,7 @@ class InProcessSim:
         self.truth: list[tuple[int, float, float, float]] = []  # (t_us, x, y, psi) per frame
         self.estimate: list[tuple[int, float, float]] = []  # (t_us, x̂, ŷ) per tick
         self._pwm: np.ndarray | None = None
+        self.step_ns: list[int] = []  # wall time of each plant step (benchmarks read it)
 
     def _drain_inbox(self) -> list[bytes]:
         out = list(self.gcs_inbox)
@@ -89,7 +91,9 @@ class InProcessSim:
         """Step the plant one control period with the last answer, then exchange again."""
         assert self._pwm is not None, "exchange() first"
         cfg = self.plant.config
+        t0 = time.perf_counter_ns()
         self.plant.state = step(self.plant.state, self._pwm, cfg.control_period_s, cfg)
+        self.step_ns.append(time.perf_counter_ns() - t0)
         self.exchange()
 
     @property
@@ -127,6 +131,7 @@ class InMemoryTransport:
 
     def send(self, msg: Any) -> None:
         packet = bytes(msg.pack(self.mav))
+        self.mav.seq = (self.mav.seq + 1) % 256  # as MAVLink.send does
         self.sent_packets.append(packet)
         self.sim.gcs_inbox.append(packet)
 

@@ -51,6 +51,9 @@ class SitlConfig:
     peer_timeout_s: float = 10.0
     state_dir: Path | None = None  # default run_dir / "fw-state"
     start_paused: bool = False  # lockstep: the plant holds t = 0 until release()
+    # A Zenoh router both processes connect to (several vehicles on one network); None:
+    # the plant listens on zenoh_port and the firmware connects to it.
+    zenoh_router: str | None = None
 
     @property
     def firmware_state_dir(self) -> Path:
@@ -79,7 +82,11 @@ class SitlConfig:
         cmd = [
             sys.executable, "-m", "sitl_plant.cli", "run",
             "--sysid", str(self.sysid),
-            "--zenoh-listen", self.zenoh_endpoint(),
+            *(
+                ("--zenoh-connect", self.zenoh_router, "--zenoh-mode", "client")
+                if self.zenoh_router
+                else ("--zenoh-listen", self.zenoh_endpoint())
+            ),
             "--truth-log", str(self.truth_log),
             "--stats-json", str(self.plant_stats),
             "--duration", repr(self.duration_s),
@@ -97,7 +104,8 @@ class SitlConfig:
             sys.executable, "-m", "firmware_py.app.main",
             "--sysid", str(self.sysid),
             "--gcs", self.gcs_url,
-            "--zenoh-connect", self.zenoh_endpoint(),
+            "--zenoh-connect", self.zenoh_router or self.zenoh_endpoint(),
+            *(("--zenoh-mode", "client") if self.zenoh_router else ()),
             "--state-dir", str(self.firmware_state_dir),
             "--stats-json", str(self.fw_stats),
             "--flight-log", str(self.flight_log),
@@ -107,6 +115,13 @@ class SitlConfig:
         for name, value in self.fw_params.items():
             cmd += ["--param", f"{name}={value!r}"]
         return cmd
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(errors="replace")
+    except OSError:
+        return ""
 
 
 class ProcessDied(RuntimeError):
@@ -142,6 +157,22 @@ class SitlProcesses:
                 raise ProcessDied(
                     f"{name} exited with code {proc.returncode}:\n{self.log_tail(name)}"
                 )
+
+    def wait_ready(self, timeout_s: float = 60.0) -> None:
+        """Until both processes have printed their start line (set up, signals handled);
+        raises ``ProcessDied`` if one exits first, ``TimeoutError`` after ``timeout_s``."""
+        banners = {"fw.log": "dolphin-fw: sysid", "plant.log": "dolphin-plant: vehicle"}
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.check_alive()
+            ready = all(
+                banner in _read(self.config.run_dir / log) for log, banner in banners.items()
+            )
+            if ready:
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"the processes did not start within {timeout_s:g} s")
+            time.sleep(0.05)  # polling two log files while the processes import and start
 
     def check_alive_firmware(self) -> None:
         """Like ``check_alive`` for the firmware only (the plant ends by itself at its

@@ -63,6 +63,13 @@ class HilEncoder:
         self.mav: Any = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=1)
         self.home = home if home is not None else Home()
 
+    def _pack(self, msg: Any) -> bytes:
+        """Wire bytes, advancing the sequence number as MAVLink.send does (pack alone
+        does not, and a receiver could not count lost packets)."""
+        data = bytes(msg.pack(self.mav))
+        self.mav.seq = (self.mav.seq + 1) % 256
+        return data
+
     def sensors(self, sample: SensorSample) -> bytes:
         """HIL_GPS (when a fix is due) followed by HIL_SENSOR, as one payload."""
         out = b""
@@ -80,14 +87,14 @@ class HilEncoder:
                 fix.time_usec, fix_type, lat, lon, round(self.home.alt_m * 1000),
                 eph, _UNKNOWN_U16, _UNKNOWN_U16, 0, 0, 0, _UNKNOWN_U16, 10,
             )  # fmt: skip
-            out += msg.pack(self.mav)
+            out += self._pack(msg)
         gx, gy, gz = sample.gyro_radps
         mx, my, mz = sample.mag_gauss
         msg = self.mav.hil_sensor_encode(
             sample.time_usec, 0.0, 0.0, -9.80665, gx, gy, gz, mx, my, mz,
             1013.25, 0.0, 0.0, 20.0, _FIELDS_GYRO_MAG,
         )  # fmt: skip
-        return out + bytes(msg.pack(self.mav))
+        return out + self._pack(msg)
 
     def truth(self, truth: TruthState) -> bytes:
         """HIL_STATE_QUATERNION of the ground truth (yaw only: roll = pitch = 0)."""
@@ -102,7 +109,7 @@ class HilEncoder:
             round(self.home.alt_m * 1000), round(vn * 100), round(ve * 100), 0,
             0, round(math.hypot(truth.u_mps, truth.v_mps) * 100), 0, 0, 1000,
         )  # fmt: skip
-        return bytes(msg.pack(self.mav))
+        return self._pack(msg)
 
 
 @dataclass(frozen=True)

@@ -360,6 +360,12 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--zenoh-connect", action="append", metavar="ENDPOINT", help="Zenoh endpoint to connect to"
     )
+    parser.add_argument(
+        "--zenoh-mode",
+        choices=("peer", "client"),
+        default="peer",
+        help="client when connecting to a Zenoh router (several vehicles on one network)",
+    )
     timing = parser.add_mutually_exclusive_group()
     timing.add_argument(
         "--lockstep", dest="realtime", action="store_false", help="wait for every answer (default)"
@@ -445,7 +451,10 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         keys = VehicleKeys(args.sysid)
         listen = tuple(args.zenoh_listen or ([] if args.zenoh_connect else [DEFAULT_ZENOH]))
         endpoints = ZenohEndpoints(
-            listen=listen, connect=tuple(args.zenoh_connect or ()), allow_remote=args.allow_remote
+            mode=args.zenoh_mode,
+            listen=listen,
+            connect=tuple(args.zenoh_connect or ()),
+            allow_remote=args.allow_remote,
         )
         if not (math.isfinite(args.speedup) and args.speedup > 0):
             raise ValueError("--speedup must be a positive number")

@@ -59,6 +59,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--zenoh-listen", action="append", metavar="ENDPOINT", help="Zenoh endpoint to listen on"
     )
     parser.add_argument(
+        "--zenoh-mode",
+        choices=("peer", "client"),
+        default="peer",
+        help="client when connecting to a Zenoh router (several vehicles on one network)",
+    )
+    parser.add_argument(
         "--state-dir",
         type=Path,
         default=Path("dolphin-fw-state"),
@@ -123,6 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         gcs_url = UdpUrl.parse(args.gcs, allow_remote=args.allow_remote)
         endpoints = ZenohEndpoints(
+            mode=args.zenoh_mode,
             listen=tuple(args.zenoh_listen or ()),
             connect=tuple(args.zenoh_connect or ([] if args.zenoh_listen else [DEFAULT_ZENOH])),
             allow_remote=args.allow_remote,

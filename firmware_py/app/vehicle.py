@@ -22,7 +22,7 @@ from typing import Any
 from firmware_py.app.flightlog import FlightLog
 from firmware_py.app.frames import FrameKind, FrameTracker
 from firmware_py.app.telemetry import LoopFigures, Telemetry
-from firmware_py.comms.codec import MavMessage, new_mavlink
+from firmware_py.comms.codec import MavMessage, new_mavlink, pack
 from firmware_py.comms.gcs import GcsEndpoint
 from firmware_py.comms.geo import Home, from_e7, global_to_ned
 from firmware_py.config import new_param_store
@@ -109,7 +109,7 @@ class Vehicle:
 
     # -- wiring ---------------------------------------------------------------------------
     def send(self, msg: MavMessage) -> None:
-        self._send_gcs(bytes(msg.pack(self.mav)))
+        self._send_gcs(pack(self.mav, msg))
 
     def _to_ned(self, lat_e7: int, lon_e7: int) -> tuple[float, float]:
         home = Home.from_params(self.controller.params.values())

@@ -87,9 +87,32 @@ def text_field(raw: object) -> str:
     return str(raw).split("\x00", 1)[0]
 
 
+# The firmware's messages use the notation of its docs; a ground station's char[] fields
+# are ASCII, so the usual symbols are spelled out rather than turned into '?'.
+_ASCII_SPELLING = str.maketrans(
+    {"→": "->", "≥": ">=", "≤": "<=", "×": "x", "°": " deg", "±": "+/-", "Δ": "delta",
+     "β": "beta", "γ": "gamma", "χ": "chi", "ψ": "psi", "σ": "sigma", "µ": "u", "–": "-",
+     "—": "-", "\u0302": ""}
+)  # fmt: skip
+
+
+def to_ascii(text: str) -> bytes:
+    """``text`` for a MAVLink char[] field: symbols spelled out, anything else '?'."""
+    return text.translate(_ASCII_SPELLING).encode("ascii", errors="replace")
+
+
 def ascii_bytes(text: str, length: int) -> bytes:
-    """Text for a char[length] field: ASCII (others replaced by '?'), at most length bytes."""
-    return text.encode("ascii", errors="replace")[:length]
+    """Text for a char[length] field: ASCII (see ``to_ascii``), at most length bytes."""
+    return to_ascii(text)[:length]
+
+
+def pack(mav: Any, msg: MavMessage) -> bytes:
+    """The wire bytes of ``msg`` from codec ``mav``, advancing the packet sequence number
+    as ``MAVLink.send`` does (``pack`` alone leaves it at 0, and a GCS could not count
+    lost packets)."""
+    data = bytes(msg.pack(mav))
+    mav.seq = (mav.seq + 1) % 256
+    return data
 
 
 def float32(value: float) -> float:
@@ -116,7 +139,7 @@ def statustext_messages(severity: int, text: str, chunk_id: int) -> list[MavMess
     """STATUSTEXT for ``text``: one message when it fits in 50 characters, else chunks that
     share ``chunk_id`` (1–65535) with chunk_seq 0, 1, … as the spec defines (the last chunk is
     NUL-terminated, or a final empty chunk is added when the text fills every chunk)."""
-    data = text.encode("ascii", errors="replace")
+    data = to_ascii(text)
     if len(data) <= STATUSTEXT_LEN:
         return [mavlink.MAVLink_statustext_message(severity, data, 0, 0)]
     chunks = [data[i : i + STATUSTEXT_LEN] for i in range(0, len(data), STATUSTEXT_LEN)]

@@ -19,8 +19,8 @@ when the vehicle refuses in its current state (arming checks, mode transitions) 
 controller queues the reason as STATUSTEXT itself, comms-level refusals send their own.
 Commands for another system or component are ignored.
 
-custom_mode (HEARTBEAT and DO_SET_MODE param2) is the ``ModeId`` value: STANDBY 0, HOLD 1,
-AUTO 2, FAILSAFE 3 (never requestable). DO_SET_MODE also understands, because stock ground
+custom_mode (HEARTBEAT and DO_SET_MODE param2) is the ``ModeId`` value: STANDBY 0, AUTO 3,
+FAILSAFE 9 (never requestable), HOLD 16. DO_SET_MODE also understands, because stock ground
 stations send them to a generic-autopilot submarine:
 
 * PX4's encoding (MAVSDK sends it for any autopilot that is not ArduPilot):

@@ -152,11 +152,13 @@ def check_item(item: MissionItem) -> ItemError | None:
     if item.frame in GLOBAL_FRAMES:
         if not abs(item.x) <= 90 * E7:  # INT32_MAX ("use current position") lands here too
             return ItemError(
-                mavlink.MAV_MISSION_INVALID_PARAM5_X, f"item {seq}: latitude {item.x} × 1e-7°"
+                mavlink.MAV_MISSION_INVALID_PARAM5_X,
+                f"item {seq}: latitude {item.x / E7:g} deg outside -90..90",
             )
         if not abs(item.y) <= 180 * E7:
             return ItemError(
-                mavlink.MAV_MISSION_INVALID_PARAM6_Y, f"item {seq}: longitude {item.y} × 1e-7°"
+                mavlink.MAV_MISSION_INVALID_PARAM6_Y,
+                f"item {seq}: longitude {item.y / E7:g} deg outside -180..180",
             )
     return None
 

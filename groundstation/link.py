@@ -1,0 +1,169 @@
+"""The ground station's transports: anything that can ``send`` and ``recv`` MAVLink messages.
+
+``VehicleClient`` only ever calls ``send(msg)`` and ``recv(timeout_s)``, so the same client
+runs over UDP/TCP (``UdpTransport``, pymavlink underneath) or over an in-memory transport
+for in-process runs. A transport packs outgoing messages with its own MAVLink 2 instance
+(source system 255, component 190 by default — MAV_COMP_ID_MISSIONPLANNER) and returns
+parsed messages; ``UdpTransport`` also hands every raw packet, received and sent, to its
+packet hooks (``TlogWriter`` is one), because pymavlink's own log hook skips UDP.
+
+URLs as pymavlink spells them: ``udpin:HOST:PORT`` (listen; can answer only once the
+vehicle has spoken), ``udpout:HOST:PORT`` (send first), ``tcp:HOST:PORT`` (connect),
+``tcpin:HOST:PORT`` (accept one client). The host is whatever the user names — loopback by
+default everywhere — but broadcast and multicast are refused.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import os
+import time
+from collections.abc import Callable, Iterable
+from typing import Any, Literal, Protocol
+
+os.environ["MAVLINK20"] = "1"  # before pymavlink is imported, or it starts in MAVLink 1
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink
+
+__all__ = [
+    "DEFAULT_URL",
+    "GCS_COMPONENT",
+    "GCS_SYSTEM",
+    "Direction",
+    "MavMessage",
+    "MavTransport",
+    "PacketHook",
+    "UdpTransport",
+    "mavlink",
+    "parse_url",
+]
+
+MavMessage = Any  # a pymavlink MAVLink_message (pymavlink is untyped)
+Direction = Literal["rx", "tx"]
+PacketHook = Callable[[bytes, Direction], None]  # raw packet, received or sent
+
+DEFAULT_URL = "udpin:127.0.0.1:14550"
+GCS_SYSTEM = 255  # the usual ground-station system id
+GCS_COMPONENT = 190  # MAV_COMP_ID_MISSIONPLANNER
+SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
+
+
+class MavTransport(Protocol):
+    """What the client needs from a link to one vehicle."""
+
+    def send(self, msg: MavMessage) -> None:
+        """Pack ``msg`` with the transport's own MAVLink instance and send it."""
+        ...
+
+    def recv(self, timeout_s: float) -> MavMessage | None:
+        """The next parsed message, waiting at most ``timeout_s``; None when there is none.
+        Corrupt packets are dropped (and may be counted), never returned."""
+        ...
+
+
+def parse_url(url: str) -> tuple[str, str, int]:
+    """(scheme, host, port) of ``SCHEME:HOST:PORT``; ValueError with the reason otherwise."""
+    scheme, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if scheme not in SCHEMES or not host or not port.isdigit():
+        raise ValueError(f"{url!r}: expected one of {', '.join(SCHEMES)} as SCHEME:HOST:PORT")
+    if not 0 < int(port) < 65536:
+        raise ValueError(f"{url!r}: port must be 1–65535")
+    try:
+        address = ipaddress.ip_address(host)
+    except ValueError:
+        raise ValueError(f"{url!r}: HOST must be an IPv4 address (e.g. 127.0.0.1)") from None
+    if address.version != 4:
+        raise ValueError(f"{url!r}: only IPv4 is supported by pymavlink's UDP link")
+    if address.is_multicast or host.endswith(".255"):
+        raise ValueError(f"{url!r}: broadcast and multicast addresses are refused")
+    return scheme, host, int(port)
+
+
+class UdpTransport:
+    """A pymavlink connection (UDP or TCP) as a ``MavTransport``, with packet hooks.
+
+    Parameters
+    ----------
+    url : see the module docstring; default ``udpin:127.0.0.1:14550``.
+    source_system, source_component : our MAVLink ids.
+    hooks : called with (raw packet bytes, "rx" | "tx") for every valid packet.
+    clock : monotonic seconds, for the receive timeout.
+    """
+
+    def __init__(
+        self,
+        url: str = DEFAULT_URL,
+        *,
+        source_system: int = GCS_SYSTEM,
+        source_component: int = GCS_COMPONENT,
+        hooks: Iterable[PacketHook] = (),
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        scheme, host, _port = parse_url(url)
+        self.url = url
+        self.hooks: list[PacketHook] = list(hooks)
+        self._clock = clock
+        self.bad_packets = 0
+        self.packets_received = 0
+        self.packets_sent = 0
+        self.packets_unsendable = 0  # udpin before the vehicle spoke
+        self.conn: Any = mavutil.mavlink_connection(
+            url,
+            source_system=source_system,
+            source_component=source_component,
+            dialect="common",
+            autoreconnect=False,
+        )
+        if scheme == "udpout" and ipaddress.ip_address(host).is_loopback:
+            # pymavlink leaves the socket unbound: the first send would bind the wildcard
+            # address. Bind loopback explicitly (network rule: loopback unless told otherwise).
+            self.conn.port.bind(("127.0.0.1", 0))
+        self.conn.mav.robust_parsing = True
+
+    @property
+    def mav(self) -> Any:
+        """The pymavlink MAVLink instance that packs what we send."""
+        return self.conn.mav
+
+    @property
+    def can_send(self) -> bool:
+        """False for ``udpin`` until a peer has spoken (pymavlink would drop the packet)."""
+        return not (getattr(self.conn, "udp_server", False) and not self.conn.clients)
+
+    def send(self, msg: MavMessage) -> None:
+        if not self.can_send:
+            self.packets_unsendable += 1
+            return
+        self.conn.mav.send(msg)
+        self.packets_sent += 1
+        raw = bytes(msg.get_msgbuf())
+        for hook in self.hooks:
+            hook(raw, "tx")
+
+    def recv(self, timeout_s: float) -> MavMessage | None:
+        deadline = self._clock() + max(0.0, timeout_s)
+        while True:
+            msg = self.conn.recv_msg()
+            if msg is not None:
+                if msg.get_type() == "BAD_DATA":
+                    self.bad_packets += 1
+                    continue
+                self.packets_received += 1
+                raw = bytes(msg.get_msgbuf())
+                for hook in self.hooks:
+                    hook(raw, "rx")
+                return msg
+            remaining = deadline - self._clock()
+            if remaining <= 0.0:
+                return None
+            self.conn.select(remaining)
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def __enter__(self) -> UdpTransport:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

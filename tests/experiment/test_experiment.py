@@ -1,0 +1,125 @@
+"""The experiment's bookkeeping (on synthetic results) and a small real grid."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from groundstation import experiment
+from groundstation.sitl_cli import main as sitl_main
+from groundstation.sitl_run import RunResult, RunSpec, run_inprocess
+
+PATH = np.array([[0.0, 0.0], [1.0, 0.0]])
+
+
+def fake(spec: RunSpec, rmse: float) -> RunResult:
+    return RunResult(
+        spec=spec, transport="inprocess", rmse_m=rmse, mae_m=0.8 * rmse, max_error_m=2 * rmse,
+        completed=True, sim_s=60.0, mission_s=59.0, wall_s=3.0, rtf=20.0, est_rmse_m=0.06,
+        overruns=0, frames_dropped=0, wall_contacts=0, samples=3000, path_xy=PATH,
+        track_xy=PATH,
+    )  # fmt: skip
+
+
+def paper_like(spec: RunSpec) -> float:
+    """An error landscape shaped as the paper claims: 1.75 L best, ALOS and amplitude
+    control each lower the error."""
+    base = 0.10 + 0.05 * abs(spec.lookahead_L - 1.75)
+    return base - 0.01 * (spec.guidance == "alos") - 0.005 * spec.amp_control
+
+
+def test_grid_is_the_papers() -> None:
+    specs = experiment.grid_specs("ekf", seeds=2)
+    assert len(specs) == 24
+    keys = {(s.lookahead_L, s.guidance, s.amp_control) for s in specs}
+    assert keys == {
+        (la, g, a) for la in (1.5, 1.75, 2.0) for g in ("los", "alos") for a in (False, True)
+    }
+    assert {s.seed for s in specs} == {0, 1} and {s.feedback for s in specs} == {"ekf"}
+
+
+def test_summary_verdicts_follow_the_numbers() -> None:
+    results = [fake(s, paper_like(s)) for s in experiment.grid_specs("ekf")]
+    text = experiment.summary_markdown(experiment.cells(results), "ekf")
+    assert text.count("**agrees**") == 4 and "**disagrees**" not in text
+    flipped = [
+        fake(s, paper_like(s) + (0.05 if s.guidance == "alos" else 0.0))
+        for s in experiment.grid_specs("ekf")
+    ]
+    text = experiment.summary_markdown(experiment.cells(flipped), "ekf")
+    assert "ALOS beats LOS in 0 of 6 cases — **disagrees**" in text
+
+
+def test_table2_shows_the_paper_beside_ours_with_spread() -> None:
+    specs = experiment.grid_specs("truth", seeds=2)
+    results = [fake(s, paper_like(s) + 0.001 * s.seed) for s in specs]
+    md = experiment.table2_markdown(experiment.cells(results), "truth")
+    row = next(line for line in md.splitlines() if line.startswith("| Adaptive LOS with"))
+    assert "| 0.0893 | 0.0712 |" in row and " ± " in row
+    assert md.count("\n| 1.5 |") == 4 and "TRUTH feedback, 2 seeds" in md
+
+
+def test_a_short_real_grid_writes_every_file(tmp_path: Path) -> None:
+    # Given a grid cut to 8 simulated seconds per run (the files are under test, not the
+    # physics), when the experiment runs on two local workers
+    results = experiment.run_experiment(tmp_path, feedback="truth", jobs=2, timeout_s=8.0)
+    # then one CSV row per run with the issue's columns, and every figure and table exist
+    with open(tmp_path / "table2.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 12 == len(results)
+    for column in ("lookahead_L", "guidance", "amplitude_control", "feedback", "rmse_m",
+                   "mae_m", "completed", "sim_s", "wall_s"):  # fmt: skip
+        assert column in rows[0]
+    assert {r["completed"] for r in rows} == {"False"}  # 8 s is too short to finish
+    for name in ("table2.md", "summary.md", "fig8_1.5L.png", "fig8_1.75L.png", "fig8_2.0L.png"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+def test_dolphin_sitl_run_inprocess_writes_the_json_keys(tmp_path: Path) -> None:
+    out = tmp_path / "run.json"
+    code = sitl_main(
+        ["run", "--inprocess", "--timeout", "6", "--seed", "3", "--json", str(out),
+         "--guidance", "los", "--no-amp-control", "--feedback", "truth"]
+    )  # fmt: skip
+    assert code == 1  # not completed in 6 s, and it says so
+    body = json.loads(out.read_text())
+    for key in ("rmse_m", "mae_m", "completed", "sim_s", "wall_s", "rtf", "est_rmse_m",
+                "overruns", "frames_dropped"):  # fmt: skip
+        assert key in body
+    assert body["completed"] is False and body["spec"]["guidance"] == "los"
+    assert body["spec"]["amp_control"] is False and body["frames_dropped"] == 0
+
+
+def test_bad_run_options_are_refused_with_a_usage_error(capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        sitl_main(["run", "--inprocess", "--current", "1,2,3"])
+    assert exit_info.value.code == 2
+    assert "--current" in capsys.readouterr().err
+
+
+def test_same_spec_same_result() -> None:
+    spec = RunSpec(seed=4, timeout_s=5.0)
+    a, b = run_inprocess(spec), run_inprocess(spec)
+    assert np.array_equal(a.track_xy, b.track_xy) and a.rmse_m == b.rmse_m
+
+
+def test_the_grid_runs_on_a_dask_cluster_as_it_does_locally() -> None:
+    from dask.distributed import LocalCluster
+
+    from groundstation.batch import run_many
+
+    specs = [RunSpec(seed=s, timeout_s=4.0, feedback="truth") for s in (0, 1, 2)]
+    local = run_many(specs, jobs=1)
+    # a cluster on loopback with no dashboard, as every cluster in the tests must be
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        remote = run_many(specs, scheduler=cluster.scheduler_address)
+    assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+    assert [r.spec.seed for r in remote] == [0, 1, 2]
+    for a, b in zip(local, remote, strict=True):
+        assert np.array_equal(a.track_xy, b.track_xy)

@@ -1,0 +1,129 @@
+"""The processes as processes: several vehicles on one Zenoh network, a firmware that stops
+answering, and the dolphin-sitl launcher's start, stop and failure behaviour."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from tests.support import wait_for
+
+
+def test_two_vehicles_on_one_zenoh_router_do_not_hear_each_other(tmp_path) -> None:
+    router_port = free_tcp_port()
+    router_endpoint = f"tcp/127.0.0.1:{router_port}"
+    router = subprocess.Popen(
+        [sys.executable, "-m", "mavzenoh.router", "--listen", router_endpoint],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+    )
+    vehicles = []
+    try:
+        assert router.stdout is not None and b"listening" in router.stdout.readline()
+        for sysid in (1, 2):
+            config = SitlConfig(
+                run_dir=tmp_path / f"vehicle{sysid}",
+                sysid=sysid,
+                zenoh_port=router_port,
+                zenoh_router=router_endpoint,
+                gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+                duration_s=15.0,
+            )
+            procs = SitlProcesses(config)
+            procs.start()
+            vehicles.append(procs)
+        for procs in vehicles:
+            wait_for(procs.plant_finished, 120.0, "a plant to finish its 15 s")
+        for procs in vehicles:
+            assert procs.stop() == {"dolphin-plant": 0, "dolphin-fw": 0}
+    finally:
+        for procs in vehicles:
+            procs.stop()
+        router.send_signal(signal.SIGINT)
+        router.wait(10)
+    for procs in vehicles:
+        plant = json.loads(procs.config.plant_stats.read_text())
+        fw = json.loads(procs.config.fw_stats.read_text())
+        c = plant["counters"]
+        # every answer was for this plant's own frames, and each firmware saw only its plant
+        assert c["answers"] == plant["steps"] == 750
+        assert c["answers_late"] == c["answers_unexpected"] == 0
+        assert plant["frames_dropped"] == 0
+        assert fw["frames"]["ticks"] == 750
+        assert fw["frames"]["duplicates"] == fw["frames"]["out_of_order"] == 0
+
+
+def test_the_plant_stops_with_a_clear_error_when_the_firmware_goes_silent(tmp_path) -> None:
+    config = SitlConfig(
+        run_dir=tmp_path / "silent",
+        zenoh_port=free_tcp_port(),
+        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        peer_timeout_s=2.0,
+    )
+    procs = SitlProcesses(config)
+    procs.start()
+    try:
+        assert procs.firmware is not None and procs.plant is not None
+        wait_for(lambda: config.truth_log.exists() and config.truth_log.stat().st_size > 2000,
+                 60.0, "the run to be under way")  # fmt: skip
+        procs.firmware.kill()
+        code = procs.plant.wait(timeout=30)
+    finally:
+        procs.stop()
+    assert code == 3
+    log = (config.run_dir / "plant.log").read_text()
+    assert "did not answer the frame" in log and "is dolphin-fw running?" in log
+    plant = json.loads(config.plant_stats.read_text())
+    assert "did not answer" in plant["error"]
+
+
+def _launcher(tmp_path, *extra: str) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "groundstation.sitl_cli", "--run-dir", str(tmp_path / "sitl"),
+         "--zenoh-port", str(free_tcp_port()), "--gcs",
+         f"udpout:127.0.0.1:{free_udp_port()}", *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+
+
+def test_dolphin_sitl_says_where_to_connect_and_stops_cleanly_on_ctrl_c(tmp_path) -> None:
+    launcher = _launcher(tmp_path, "--speedup", "2")
+    try:
+        assert launcher.stdout is not None
+        first = launcher.stdout.readline()
+        assert "running (real time ×2)" in first
+        assert "connect a ground station on UDP port" in launcher.stdout.readline()
+        wait_for(lambda: (tmp_path / "sitl" / "truth.csv").exists(), 60.0, "the plant to run")
+        launcher.send_signal(signal.SIGINT)
+        out, _ = launcher.communicate(timeout=30)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+    assert launcher.returncode == 0, out
+    assert "stopped" in out
+
+
+def test_dolphin_sitl_exits_non_zero_when_a_process_dies(tmp_path) -> None:
+    launcher = _launcher(tmp_path, "--lockstep")
+    try:
+        wait_for(lambda: (tmp_path / "sitl" / "fw.log").exists(), 60.0, "the firmware log")
+        deadline = time.monotonic() + 60.0
+        victim = None
+        while victim is None and time.monotonic() < deadline:
+            ps = subprocess.run(
+                ["pgrep", "-f", f"firmware_py.app.main.*{tmp_path}"],
+                capture_output=True, text=True,
+            )  # fmt: skip
+            victim = int(ps.stdout.split()[0]) if ps.stdout.strip() else None
+        assert victim is not None
+        subprocess.run(["kill", "-9", str(victim)], check=True)
+        out, _ = launcher.communicate(timeout=60)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+    assert launcher.returncode == 1
+    assert "dolphin-fw exited with code -9" in out
