@@ -55,11 +55,12 @@ class FrameCounters:
     frames_sent: int = 0  # sensor frames published, resends included
     resends: int = 0  # frames published again because no answer came (after start-up)
     startup_resends: int = 0  # the same before the firmware's first answer
-    answers: int = 0  # answers applied to a step
-    answers_late: int = 0  # answers to an older frame (a duplicate, or too late in real time)
+    answers: int = 0  # answers to the frame being stepped, applied
+    answers_late: int = 0  # answers to an older frame (lockstep: a duplicate; real time:
+    # the frame before, still applied when nothing newer has come — one frame of latency)
     answers_unexpected: int = 0  # answers naming a frame not yet sent
     answers_while_paused: int = 0  # answers to the first frame while held at t = 0
-    missed: int = 0  # real time: steps taken without an answer to the current frame
+    missed: int = 0  # real time: steps with no answer newer than the last one applied
     bad_packets: int = 0  # undecodable bytes on the servo key
 
     @property
@@ -304,6 +305,7 @@ class PlantRunner:
         steps = overruns = 0
         periods = RecentSamples()
         last_start: float | None = None
+        last_applied_usec = -1  # stamp of the answer applied last
         while not self._done():
             now = self.clock()
             if now - next_step > period_s:
@@ -315,23 +317,26 @@ class PlantRunner:
             sample = self.plant.sample()
             self._publish(self.encoder.sensors(sample), steps)
             next_step += period_s
-            answered = False
+            fresh = False  # an answer newer than the one applied last came this period
             while (remaining := next_step - self.clock()) > 0:
                 item = self.link.recv(remaining)
                 if item is None:
                     continue
                 for answer in self._answers(item[1]):
-                    if answers_frame(answer.time_usec, sample.time_usec):
-                        answered = True
-                        self.counters.answers += 1
-                        pwm = answer.pwm_us
-                    elif answer.time_usec < sample.time_usec % (1 << 32):
-                        self.counters.answers_late += 1
-                        if not answered:
-                            pwm = answer.pwm_us  # latest sample: an old answer beats none
-                    else:
+                    stamp = answer.time_usec
+                    if stamp > sample.time_usec % (1 << 32):
                         self.counters.answers_unexpected += 1
-            if not answered and steps > 0 and self.counters.answers > 0:
+                    elif stamp > last_applied_usec:
+                        fresh = True
+                        last_applied_usec = stamp
+                        pwm = answer.pwm_us  # latest sample wins
+                        if answers_frame(stamp, sample.time_usec):
+                            self.counters.answers += 1
+                        else:
+                            self.counters.answers_late += 1  # for the frame before
+                    else:
+                        self.counters.answers_late += 1  # older than what we hold
+            if not fresh and last_applied_usec >= 0:
                 self.counters.missed += 1
             self._step(pwm)
             steps += 1
@@ -399,6 +404,12 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         "--outlier-sigma", type=float, default=3.0, help="error of fixes in a burst [m]"
     )
     parser.add_argument(
+        "--outlier-rate", type=float, default=0.0, help="random outlier bursts per second"
+    )
+    parser.add_argument(
+        "--outlier-duration", type=float, default=0.1, help="length of a random burst [s]"
+    )
+    parser.add_argument(
         "--ideal-sensors", action="store_true", help="exact fixes at the control rate, no noise"
     )
     parser.add_argument("--open-water", action="store_true", help="no pool walls")
@@ -440,6 +451,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         gps_dropouts_s=tuple(parse_window(w) for w in args.gps_dropout),
         gps_outliers_s=tuple(parse_window(w) for w in args.gps_outliers),
         gps_outlier_sigma_m=args.outlier_sigma,
+        gps_outlier_rate_hz=args.outlier_rate,
+        gps_outlier_duration_s=args.outlier_duration,
         open_water=args.open_water,
     )
 

@@ -29,6 +29,8 @@ class Scenario:
     gps_dropouts_s: tuple[Window, ...] = ()  # (start, end) windows of sim time [s]
     gps_outliers_s: tuple[Window, ...] = ()
     gps_outlier_sigma_m: float = 3.0
+    gps_outlier_rate_hz: float = 0.0  # random outlier bursts: Poisson rate [1/s] …
+    gps_outlier_duration_s: float = 0.1  # … each this long (0.1 s: one fix at 5 Hz)
     open_water: bool = False  # no pool walls
 
     def __post_init__(self) -> None:
@@ -48,6 +50,8 @@ class Scenario:
             gps_dropout_windows_s=self.gps_dropouts_s,
             gps_outlier_windows_s=self.gps_outliers_s,
             gps_outlier_sigma_m=self.gps_outlier_sigma_m,
+            gps_outlier_rate_hz=self.gps_outlier_rate_hz,
+            gps_outlier_duration_s=self.gps_outlier_duration_s,
         )
         if self.ideal_sensors:
             sensors = ideal(sensors, base.control_period_s)
@@ -66,6 +70,8 @@ class Scenario:
             "--gps-sigma", repr(self.gps_sigma_m),
             "--gps-rate", repr(self.gps_rate_hz),
             "--outlier-sigma", repr(self.gps_outlier_sigma_m),
+            "--outlier-rate", repr(self.gps_outlier_rate_hz),
+            "--outlier-duration", repr(self.gps_outlier_duration_s),
         ]  # fmt: skip
         for start, end in self.gps_dropouts_s:
             args += ["--gps-dropout", f"{start!r}:{end!r}"]

@@ -15,6 +15,14 @@ NAMED_VALUE_FLOAT names (≤ 10 characters):
     OVERRUNS  control loops that took longer than their period [count]
     FRM_DROP  sensor frames missed or out of order [count]
     LONG_LOOP control periods longer than 1.2 × nominal [count]
+    EKF_GREJ  GPS fixes the EKF's innovation gate rejected [count]
+    EKF_HREJ  compass samples rejected [count]
+    EKF_DR_S  seconds since the last fused fix (dead reckoning) [s]
+
+ESTIMATOR_STATUS (when the EKF is the estimator): pos_horiz_ratio and mag_ratio are the
+GPS and compass innovation test ratios (> 1: rejected), pos_horiz_accuracy the 1σ position
+uncertainty [m]; flags say attitude, horizontal velocity and position are good, and
+GPS_GLITCH while fixes are being rejected.
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ from firmware_py.comms.gcs import GcsEndpoint
 from firmware_py.comms.geo import Home, ned_to_global, to_e7
 from firmware_py.comms.mission_server import mission_current_message, mission_item_reached_message
 from firmware_py.controller import Controller
+from firmware_py.ekf import EkfEstimator
 from firmware_py.modes import ModeId
 
 UINT16_MAX = 65535
@@ -78,6 +87,7 @@ class Telemetry:
             mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self._servo_output,
             mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self._mission_current,
             mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: self._named_values,
+            mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS: self._estimator_status,
         }
 
     def run(self, now_s: float, boot_ms: int) -> None:
@@ -232,8 +242,50 @@ class Telemetry:
                 ("HDG_ERR", math.degrees(report.heading_error_rad)),
                 ("BETA", math.degrees(g.beta_hat_rad)),
             ]
+        estimator = self.controller.estimator
+        if isinstance(estimator, EkfEstimator):
+            health = estimator.health
+            values += [
+                ("EKF_GREJ", float(health.gps.rejected)),
+                ("EKF_HREJ", float(health.heading.rejected)),
+                ("EKF_DR_S", health.since_fix_s),
+            ]
         return [
             mavlink.MAVLink_named_value_float_message(boot_ms, name.encode(), value)
             for name, value in values
             if math.isfinite(value)
+        ]
+
+    def _estimator_status(self, boot_ms: int) -> list[MavMessage]:
+        estimator = self.controller.estimator
+        if not isinstance(estimator, EkfEstimator):
+            return []
+        health = estimator.health
+        flags = 0
+        if health.initialised and health.healthy:
+            flags = (
+                mavlink.ESTIMATOR_ATTITUDE
+                | mavlink.ESTIMATOR_VELOCITY_HORIZ
+                | mavlink.ESTIMATOR_POS_HORIZ_REL
+                | mavlink.ESTIMATOR_POS_HORIZ_ABS
+            )
+        if health.gps.test_ratio > 1.0:
+            flags |= mavlink.ESTIMATOR_GPS_GLITCH
+
+        def finite(value: float) -> float:
+            return value if math.isfinite(value) else 0.0
+
+        return [
+            mavlink.MAVLink_estimator_status_message(
+                boot_ms * 1000,
+                flags,
+                0.0,
+                finite(health.gps.test_ratio),
+                0.0,
+                finite(health.heading.test_ratio),
+                0.0,
+                0.0,
+                finite(health.pos_sigma_m),
+                0.0,
+            )
         ]

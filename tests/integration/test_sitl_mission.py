@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from sitl_plant.process import read_truth_log
+from sitl_plant.scenario import Scenario
 from tests.mavclient import GroundStation, mavlink, ned_to_latlon_e7, sine_waypoints
 
 HOME = (47.397742, 8.545594, 488.0)  # the firmware's default HOME_* parameters
@@ -43,7 +44,13 @@ def fly_paper_mission(procs, gcs: GroundStation, timeout_s: float) -> list[tuple
 
 
 def test_lockstep_mission_to_the_last_waypoint(sitl) -> None:
-    procs, gcs = sitl.start("lockstep")
+    # Waypoints switch by circle of acceptance — MAVLink's meaning of param2 — and the
+    # vehicle steers on ideal sensors, so "reached" can be checked against the truth.
+    procs, gcs = sitl.start(
+        "lockstep",
+        scenario=Scenario(ideal_sensors=True),
+        fw_params={"WP_SWITCH": 1, "EST_TYPE": 0},
+    )
     waypoints = fly_paper_mission(procs, gcs, timeout_s=120.0)
     codes = procs.stop()
     assert codes == {"dolphin-plant": 0, "dolphin-fw": 0}, (
@@ -52,11 +59,13 @@ def test_lockstep_mission_to_the_last_waypoint(sitl) -> None:
     )
     cfg = procs.config
     truth = read_truth_log(cfg.truth_log)
-    last = np.array(waypoints[-1])
-    closest = float(np.min(np.hypot(truth[:, 1] - last[0], truth[:, 2] - last[1])))
-    assert closest <= RADIUS_M, closest
     plant = json.loads(cfg.plant_stats.read_text())
     fw = json.loads(cfg.fw_stats.read_text())
+    # the true position when the firmware declared the last waypoint reached
+    at_completion = truth[truth[:, 0] == fw["mission_completed_usec"]][0]
+    last = np.array(waypoints[-1])
+    closest = float(np.hypot(at_completion[1] - last[0], at_completion[2] - last[1]))
+    assert closest <= RADIUS_M + 0.01, closest  # the estimate is the truth rounded to 1e-7°
     assert plant["mode"] == "lockstep" and plant["error"] == ""
     assert plant["frames_dropped"] == 0 and plant["counters"]["answers_late"] == 0
     assert fw["frames"]["missed"] == 0 and fw["frames"]["out_of_order"] == 0
@@ -64,7 +73,7 @@ def test_lockstep_mission_to_the_last_waypoint(sitl) -> None:
     assert fw["frames"]["ticks"] == plant["counters"]["answers"]
     print(
         f"lockstep: {plant['sim_s']:.1f} s simulated at ×{plant['rtf']:.1f}, "
-        f"closest {closest:.3f} m"
+        f"{closest:.3f} m from the last waypoint when it was reached"
     )
 
 

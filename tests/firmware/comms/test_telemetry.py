@@ -76,3 +76,28 @@ def test_sys_status_reports_the_absent_geofence_healthy() -> None:
     assert status.onboard_control_sensors_health & fence
     assert not status.onboard_control_sensors_present & fence
     assert not status.onboard_control_sensors_enabled & fence
+
+
+def test_estimator_status_reports_the_ekfs_health() -> None:
+    # Given the EKF as estimator, fed a consistent stream at rest
+    ctrl = Controller()
+    assert ctrl.params.set("EST_TYPE", 1).ok
+    out: list[Any] = []
+    endpoint = GcsEndpoint.create(ctrl, out.append, say=ctrl.say)
+    telemetry = Telemetry(ctrl, endpoint, out.append, lambda: LoopFigures(0, 0.0, 0, 0, 0, True))
+    (before,) = telemetry.message(mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS, 0)
+    assert before.flags == 0  # nothing is good before the first fix
+    for k in range(1, 101):
+        fix = PositionFix(k * 20_000, 2.0, 1.0) if k % 10 == 0 else None
+        ctrl.tick(SensorFrame(k * 20_000, 0.0, 0.3, fix))
+    (msg,) = telemetry.message(mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS, 2000)
+    msg = Wire().down(msg)
+    # then it says position and attitude are good, with the gate's ratios and a sigma
+    assert msg.flags & mavlink.ESTIMATOR_POS_HORIZ_ABS and msg.flags & mavlink.ESTIMATOR_ATTITUDE
+    assert not msg.flags & mavlink.ESTIMATOR_GPS_GLITCH
+    assert 0.0 <= msg.pos_horiz_ratio < 1.0 and 0.0 < msg.pos_horiz_accuracy < 0.2
+    names = {
+        Wire().down(m).name
+        for m in telemetry.message(mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, 2000)
+    }
+    assert {"EKF_GREJ", "EKF_HREJ", "EKF_DR_S"} <= names
