@@ -9,6 +9,7 @@ them. Figures (simulated seconds per wall second = real-time factor, RTF):
     tick_us_p50/p99/max   one full control tick (estimator, guidance, mapping, CPG, servos,
                           and encoding the answer), as the firmware's scheduler times it
     plant_step_us_p50/p99 one 20 ms plant step
+    ekf_us_p50/p99        the EKF's share of a tick: one predict and that frame's updates
 """
 
 from __future__ import annotations
@@ -19,11 +20,13 @@ import os
 import platform
 import statistics
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from firmware_py.messages import NavState, SensorFrame
 from groundstation.sitl_run import RunSpec, run_inprocess, run_processes
 
 SPEC = RunSpec(guidance="alos", lookahead_L=1.75, amp_control=True, feedback="ekf", seed=0)
@@ -53,16 +56,29 @@ def tick_and_step_costs() -> dict[str, float]:
     sim.exchange()
     fly_mission(SPEC, VehicleClient(InMemoryTransport(sim)))
     controller = sim.vehicle.controller
+    ekf_ns: list[int] = []
+    update = controller.estimator.update
+
+    def timed_update(frame: SensorFrame, dt_s: float) -> NavState:
+        t0 = time.perf_counter_ns()  # one predict + the updates of this frame
+        out = update(frame, dt_s)
+        ekf_ns.append(time.perf_counter_ns() - t0)
+        return out
+
+    controller.estimator.update = timed_update  # type: ignore[method-assign]
     while controller.mission_completed_usec is None and sim.sim_s < SPEC.timeout_s:
         sim.advance()
     tick = sim.vehicle.control.stats["control"].time
     steps = np.array(sim.step_ns) / 1000.0
+    ekf = np.array(ekf_ns) / 1000.0
     return {
         "tick_us_p50": tick.percentile(50),
         "tick_us_p99": tick.percentile(99),
         "tick_us_max": float(tick.max_us),
         "plant_step_us_p50": float(np.percentile(steps, 50)),
         "plant_step_us_p99": float(np.percentile(steps, 99)),
+        "ekf_us_p50": float(np.percentile(ekf, 50)),
+        "ekf_us_p99": float(np.percentile(ekf, 99)),
         "ticks": tick.count,
     }
 

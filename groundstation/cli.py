@@ -690,7 +690,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="ekf",
         help="steer on the EKF over noisy sensors (default) or on ideal sensors",
     )
-    p.add_argument("--seeds", type=int, default=1, help="runs per configuration (mean ± sd)")
+    p.add_argument(
+        "--seeds", type=int, default=3, help="runs per configuration, seeds 0…K−1 (mean ± sd)"
+    )
     p.add_argument("--jobs", type=int, default=0, help="local worker processes; 0 = all cores")
     p.add_argument(
         "--scheduler", metavar="tcp://HOST:PORT", help="run the grid on this Dask cluster"

@@ -216,6 +216,11 @@ def summary_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) -
     first, rest = (
         statistics.fmean(v) for v in zip(*map(split_by_first_period, aim_runs), strict=True)
     )
+    at_paper = [grid[(PAPER_LOOKAHEAD_L, *k)] for k in PAPER_TABLE2]
+    spread_of_means = max(c.mean("rmse_m") for c in at_paper) - min(
+        c.mean("rmse_m") for c in at_paper
+    )
+    seed_sd = statistics.fmean(c.spread("rmse_m") for c in at_paper)
     lines = [
         "# What our results say about the paper's",
         "",
@@ -242,6 +247,18 @@ def summary_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) -
         f"at the path's origin and meets the first bend before it is up to speed, and "
         f"{rest:.4f} m over the rest of the path ({'below' if rest <= 0.0893 else 'above'} "
         f"the paper's 0.0893 m). error_1.75L.png shows it over time.",
+        f"8. *Are the configurations different at all?* At 1.75 L the four mean RMSEs span "
+        f"{spread_of_means:.4f} m; "
+        + (
+            f"the seed-to-seed standard deviation is {seed_sd:.4f} m, so "
+            + (
+                "the differences are within the noise of the runs."
+                if spread_of_means <= seed_sd
+                else "the differences are larger than the noise of the runs."
+            )
+            if seed_sd > 0
+            else "with one seed per configuration the noise of a run is not known (use --seeds K)."
+        ),
         "",
         "Differences in kind, not only in numbers: the paper's robot swims in Webots with "
         "its joints' drag and damping identified on the real machine; ours is the "

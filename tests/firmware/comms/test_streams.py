@@ -16,6 +16,7 @@ def test_defaults_cover_every_telemetry_stream_of_the_design() -> None:
         "SERVO_OUTPUT_RAW",
         "NAMED_VALUE_FLOAT",
         "MISSION_CURRENT",
+        "ESTIMATOR_STATUS",
     }
     assert StreamRates().interval_s(HEARTBEAT) == 1.0
 
