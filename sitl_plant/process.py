@@ -32,7 +32,8 @@ from typing import IO, Any, Protocol
 
 import numpy as np
 
-from mavzenoh import FrameLink, VehicleKeys, ZenohEndpoints
+from mavzenoh import FrameLink, VehicleKeys
+from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answers_frame
 from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
@@ -350,27 +351,12 @@ class PlantRunner:
 
 
 # -- the command line of `dolphin-plant run` ---------------------------------------------------
-DEFAULT_ZENOH = "tcp/127.0.0.1:7450"
 EXIT_PEER_TIMEOUT = 3
 
 
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sysid", type=int, default=1, help="the simulated vehicle's system id")
-    parser.add_argument(
-        "--zenoh-listen",
-        action="append",
-        metavar="ENDPOINT",
-        help=f"Zenoh endpoint to listen on (repeatable); default {DEFAULT_ZENOH}",
-    )
-    parser.add_argument(
-        "--zenoh-connect", action="append", metavar="ENDPOINT", help="Zenoh endpoint to connect to"
-    )
-    parser.add_argument(
-        "--zenoh-mode",
-        choices=("peer", "client"),
-        default="peer",
-        help="client when connecting to a Zenoh router (several vehicles on one network)",
-    )
+    add_zenoh_arguments(parser, default_role="listen")
     timing = parser.add_mutually_exclusive_group()
     timing.add_argument(
         "--lockstep", dest="realtime", action="store_false", help="wait for every answer (default)"
@@ -462,13 +448,7 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         scenario = scenario_from_args(args)
         home = Home(*(float(v) for v in args.home.split(","))) if args.home else Home()
         keys = VehicleKeys(args.sysid)
-        listen = tuple(args.zenoh_listen or ([] if args.zenoh_connect else [DEFAULT_ZENOH]))
-        endpoints = ZenohEndpoints(
-            mode=args.zenoh_mode,
-            listen=listen,
-            connect=tuple(args.zenoh_connect or ()),
-            allow_remote=args.allow_remote,
-        )
+        endpoints = endpoints_from_args(args, "listen", args.allow_remote)
         if not (math.isfinite(args.speedup) and args.speedup > 0):
             raise ValueError("--speedup must be a positive number")
     except (ValueError, TypeError) as exc:

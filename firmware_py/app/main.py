@@ -27,11 +27,11 @@ from firmware_py.app.udp import UdpLink, UdpUrl
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.config import new_param_store
 from firmware_py.params import ParamStore
-from mavzenoh import FrameLink, VehicleKeys, ZenohEndpoints
+from mavzenoh import FrameLink, VehicleKeys
+from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from mavzenoh.config import is_loopback
 
 DEFAULT_GCS = "udpout:127.0.0.1:14550"
-DEFAULT_ZENOH = "tcp/127.0.0.1:7450"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -49,21 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=DEFAULT_GCS,
         help="ground-station link: udpout:HOST:PORT (we speak first) or udpin:HOST:PORT",
     )
-    parser.add_argument(
-        "--zenoh-connect",
-        action="append",
-        metavar="ENDPOINT",
-        help=f"Zenoh endpoint to connect to (repeatable); default {DEFAULT_ZENOH}",
-    )
-    parser.add_argument(
-        "--zenoh-listen", action="append", metavar="ENDPOINT", help="Zenoh endpoint to listen on"
-    )
-    parser.add_argument(
-        "--zenoh-mode",
-        choices=("peer", "client"),
-        default="peer",
-        help="client when connecting to a Zenoh router (several vehicles on one network)",
-    )
+    add_zenoh_arguments(parser, default_role="connect")
     parser.add_argument(
         "--state-dir",
         type=Path,
@@ -128,12 +114,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--speedup must be a positive number")
     try:
         gcs_url = UdpUrl.parse(args.gcs, allow_remote=args.allow_remote)
-        endpoints = ZenohEndpoints(
-            mode=args.zenoh_mode,
-            listen=tuple(args.zenoh_listen or ()),
-            connect=tuple(args.zenoh_connect or ([] if args.zenoh_listen else [DEFAULT_ZENOH])),
-            allow_remote=args.allow_remote,
-        )
+        endpoints = endpoints_from_args(args, "connect", args.allow_remote)
     except ValueError as exc:
         parser.error(str(exc))
     for endpoint in endpoints.listen + endpoints.connect:
