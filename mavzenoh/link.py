@@ -63,6 +63,8 @@ class FrameLink:
 
         self.queue = RingQueue(capacity)
         self.sent = 0
+        # Always the project's one config: multicast and gossip scouting off, explicit
+        # loopback endpoints (mavzenoh/config.py).
         self._session: Any = zenoh.open(session_config(endpoints))
         self._publishers: dict[str, Any] = {
             key: self._session.declare_publisher(key) for key in publish_keys

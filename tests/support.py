@@ -24,8 +24,8 @@ def wait_for(
     poll: Callable[[], None] | None = None,
 ) -> T:
     """Return the first truthy value of ``condition()`` within ``timeout_s`` of wall clock,
-    or fail with ``what``. ``poll`` (e.g. draining a queue) runs between checks; without it
-    the wait yields the CPU briefly between checks rather than spinning."""
+    or fail with ``what``. ``poll`` (e.g. draining a queue, or checking that a process is
+    alive) runs between checks, which are 1 ms apart so that the wait does not spin."""
     deadline = time.monotonic() + timeout_s
     while True:
         value = condition()
@@ -35,5 +35,4 @@ def wait_for(
             raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
         if poll is not None:
             poll()
-        else:
-            time.sleep(0.001)  # a yield between checks of a bounded wait, not a wait itself
+        time.sleep(0.001)  # the interval between checks of this bounded wait

@@ -81,6 +81,8 @@ class Vehicle:
         for warning in self.endpoint.load_state():
             self.controller.say(Severity.WARNING, warning)
         self.telemetry = Telemetry(self.controller, self.endpoint, self.send, self.figures)
+        self._home_version = -1
+        self._home = Home.from_params(self.controller.params.values())
         self.hil = HilDecoder(self._to_ned)
         self.servo_encoder = ServoEncoder(options.sysid, options.compid)
         loop_hz = self.controller.config.loop_hz
@@ -112,8 +114,11 @@ class Vehicle:
         self._send_gcs(pack(self.mav, msg))
 
     def _to_ned(self, lat_e7: int, lon_e7: int) -> tuple[float, float]:
-        home = Home.from_params(self.controller.params.values())
-        return global_to_ned(home, from_e7(lat_e7), from_e7(lon_e7))
+        params = self.controller.params
+        if self._home_version != params.version:  # every fix passes here: rebuild on change
+            self._home = Home.from_params(params.values())
+            self._home_version = params.version
+        return global_to_ned(self._home, from_e7(lat_e7), from_e7(lon_e7))
 
     def _requested_message(self, msg_id: int) -> MavMessage | None:
         messages = self.telemetry.message(msg_id, self.boot_ms)

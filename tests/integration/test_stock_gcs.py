@@ -45,6 +45,7 @@ import pytest
 from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from sitl_plant.process import read_truth_log
 from tests.mavclient import mavlink, ned_to_latlon_e7, sine_waypoints
+from tests.support import wait_for
 
 pytestmark = pytest.mark.timeout(150)
 
@@ -173,17 +174,13 @@ class Vehicle:
 
     def until(self, cond: Callable[[], Any], timeout_s: float, what: str, *others: Any) -> Any:
         """Poll ``cond`` until it is truthy (bounded); fail at once if a process died."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            value = cond()
-            if value:
-                return value
+
+        def alive() -> None:
             self.procs.check_alive()
             for other in others:
                 other.check_alive()
-            if time.monotonic() > deadline:
-                raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
-            time.sleep(0.02)  # the poll interval of this bounded wait
+
+        return wait_for(cond, timeout_s, what, poll=alive)
 
     def start_pose(self) -> tuple[float, float, float]:
         pos = self.until(
