@@ -1,15 +1,25 @@
-"""make bench: how fast the simulator and the controller run, as JSON.
+"""make bench: how fast and how steady the simulator and the controller run, as JSON.
 
-Each figure is measured ``--repeat`` times; the JSON holds the median and the spread
-(min, max) and names the machine. These are measurements, never pass/fail: CI does not run
-them. Figures (simulated seconds per wall second = real-time factor, RTF):
+    python -m bench.run [--out bench/results.json] [--repeat 3] [--only SECTION ...] [--quick]
 
-    rtf_inprocess         the paper's mission, firmware and plant in one process
-    rtf_lockstep_zenoh    the same mission, dolphin-fw and dolphin-plant over Zenoh lockstep
-    tick_us_p50/p99/max   one full control tick (estimator, guidance, mapping, CPG, servos,
-                          and encoding the answer), as the firmware's scheduler times it
-    plant_step_us_p50/p99 one 20 ms plant step
-    ekf_us_p50/p99        the EKF's share of a tick: one predict and that frame's updates
+Each figure is measured ``--repeat`` times (the one-hour memory run and the speed-up
+search once); the JSON holds the median under the figure's name, as a number, and
+``<name>_spread`` = {min, max, n} beside it, and names the machine (``machine``) and its
+load average before each section (``load_avg``). These are measurements, never pass/fail:
+CI does not run them, and only correctness checks inside them (a mission that must
+complete, a mission that must come back as it was uploaded) can fail. Sections, in order:
+
+    speed     rtf_inprocess, rtf_lockstep_zenoh, the time split of a lockstep step,
+              tick_us_*, plant_step_us_*, ekf_us_*                         (bench/speed.py)
+    realtime  rt_period_dev_us_* idle and with the other core loaded, and the largest
+              steady real-time speed-up                                  (bench/realtime.py)
+    sweep     sweep12_wall_s serial and on all cores; runs per minute for 12, 48, 192 runs
+              (shortened missions)                                          (bench/sweep.py)
+    upload    upload10_s, upload100_s, upload1000_s over UDP loopback       (bench/upload.py)
+    memory    rss_growth_mb and the peak resident memory of both processes over one
+              simulated hour in lockstep                                   (bench/memory.py)
+
+It also writes ``bench/results.md``, the table that the README's Benchmarks section shows.
 """
 
 from __future__ import annotations
@@ -17,100 +27,116 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import statistics
-import tempfile
+import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from bench import memory, realtime, speed, sweep, upload
+from bench.common import SPEC, Figures, machine
+from bench.report import markdown
 
-from firmware_py.messages import NavState, SensorFrame
-from groundstation.sitl_run import RunSpec, run_inprocess, run_processes
-
-SPEC = RunSpec(guidance="alos", lookahead_L=1.75, amp_control=True, feedback="ekf", seed=0)
-
-
-def machine() -> dict[str, Any]:
-    return {
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "cpus": os.cpu_count(),
-        "processor": platform.processor() or platform.machine(),
-    }
+SECTIONS = ("speed", "realtime", "sweep", "upload", "memory")
 
 
-def spread(values: list[float]) -> dict[str, float]:
-    return {"median": statistics.median(values), "min": min(values), "max": max(values)}
-
-
-def tick_and_step_costs() -> dict[str, float]:
-    """Per-call costs over one in-process mission: the control task's own timing (the
-    scheduler measures every run of it) and the wall time of each plant step."""
-    from groundstation.client import VehicleClient
-    from groundstation.inprocess import InMemoryTransport, InProcessSim
-    from groundstation.sitl_run import fly_mission
-
-    sim = InProcessSim(SPEC.scenario(), SPEC.firmware_params())
-    sim.exchange()
-    fly_mission(SPEC, VehicleClient(InMemoryTransport(sim)))
-    controller = sim.vehicle.controller
-    ekf_ns: list[int] = []
-    update = controller.estimator.update
-
-    def timed_update(frame: SensorFrame, dt_s: float) -> NavState:
-        t0 = time.perf_counter_ns()  # one predict + the updates of this frame
-        out = update(frame, dt_s)
-        ekf_ns.append(time.perf_counter_ns() - t0)
-        return out
-
-    controller.estimator.update = timed_update  # type: ignore[method-assign]
-    while controller.mission_completed_usec is None and sim.sim_s < SPEC.timeout_s:
-        sim.advance()
-    tick = sim.vehicle.control.stats["control"].time
-    steps = np.array(sim.step_ns) / 1000.0
-    ekf = np.array(ekf_ns) / 1000.0
-    return {
-        "tick_us_p50": tick.percentile(50),
-        "tick_us_p99": tick.percentile(99),
-        "tick_us_max": float(tick.max_us),
-        "plant_step_us_p50": float(np.percentile(steps, 50)),
-        "plant_step_us_p99": float(np.percentile(steps, 99)),
-        "ekf_us_p50": float(np.percentile(ekf, 50)),
-        "ekf_us_p99": float(np.percentile(ekf, 99)),
-        "ticks": tick.count,
-    }
-
-
-def main() -> int:
-    parser = argparse.ArgumentParser(prog="python -m bench.run", description=__doc__)
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m bench.run",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--out", type=Path, default=Path("bench/results.json"))
-    parser.add_argument("--repeat", type=int, default=3)
-    args = parser.parse_args()
-    results: dict[str, Any] = {"machine": machine(), "spec": SPEC.label()}
-    rtf_in = []
-    for _ in range(args.repeat):
-        r = run_inprocess(SPEC)
-        assert r.completed, "the benchmark mission must complete"
-        rtf_in.append(r.rtf)
-    results["rtf_inprocess"] = spread(rtf_in)
-    rtf_z = []
-    for _ in range(args.repeat):
-        with tempfile.TemporaryDirectory() as tmp:
-            r = run_processes(SPEC, Path(tmp))
-        assert r.completed and r.frames_dropped == 0
-        rtf_z.append(r.rtf)
-    results["rtf_lockstep_zenoh"] = spread(rtf_z)
-    costs = [tick_and_step_costs() for _ in range(args.repeat)]
-    for key in costs[0]:
-        results[key] = spread([c[key] for c in costs])
+    parser.add_argument("--markdown", type=Path, help="default: --out with .md")
+    parser.add_argument("--repeat", type=int, default=3, help="measurements per figure")
+    parser.add_argument("--only", nargs="+", choices=SECTIONS, help="run only these sections")
+    parser.add_argument(
+        "--memory-sim-s", type=float, default=3600.0, help="simulated length of the memory run"
+    )
+    parser.add_argument(
+        "--rt-wall-s", type=float, default=20.0, help="wall length of each 1× real-time run"
+    )
+    parser.add_argument(
+        "--search-wall-s", type=float, default=8.0, help="wall length of each speed-up trial"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="a smoke run: 1 repeat, 5-minute memory run, short real-time runs",
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.quick:
+        args.repeat, args.memory_sim_s, args.rt_wall_s, args.search_wall_s = 1, 300.0, 6.0, 4.0
+    sections = args.only or SECTIONS
+    results: dict[str, Any] = {
+        "machine": machine(),
+        "spec": SPEC.label(),
+        "repeat": args.repeat,
+        "load_avg": {},
+        "notes": {},
+    }
+    previous: dict[str, Any] = {}
+    if args.only and args.out.exists():  # a partial run keeps the other sections' figures
+        previous = json.loads(args.out.read_text())
+    plan: dict[str, Callable[[], Figures]] = {
+        "speed": lambda: merge(
+            speed.rtf_inprocess(args.repeat), speed.lockstep(args.repeat), speed.costs(args.repeat)
+        ),
+        "realtime": lambda: run_realtime(args, results),
+        "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling(args.repeat)),
+        "upload": lambda: upload.measure(args.repeat),
+        "memory": lambda: run_memory(args, results),
+    }
+    for name in SECTIONS:
+        if name not in sections:
+            continue
+        results["load_avg"][name] = list(os.getloadavg())
+        t0 = time.perf_counter()
+        print(f"bench: {name} …", file=sys.stderr, flush=True)
+        figures = plan[name]()
+        results.update(figures.as_json())
+        results["notes"].update(figures.notes)
+        print(f"bench: {name} took {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    for key, value in previous.items():
+        if key not in results:
+            results[key] = value
+        elif isinstance(value, dict) and key in ("load_avg", "notes"):
+            results[key] = {**value, **results[key]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=1) + "\n")
-    for key, value in results.items():
-        print(f"{key}: {value}")
-    print(f"wrote {args.out}")
+    args.out.write_text(json.dumps(results, indent=1, default=float) + "\n")
+    table = markdown(results)
+    md_path = args.markdown if args.markdown is not None else args.out.with_suffix(".md")
+    md_path.write_text(table)
+    print(table)
+    print(f"wrote {args.out} and {md_path}")
     return 0
+
+
+def merge(*parts: Figures) -> Figures:
+    out = Figures()
+    for part in parts:
+        out.values.update(part.values)
+        out.spreads.update(part.spreads)
+        out.notes.update(part.notes)
+    return out
+
+
+def run_memory(args: argparse.Namespace, results: dict[str, Any]) -> Figures:
+    figures, series = memory.measure(args.memory_sim_s)
+    results["rss_series_mb"] = series
+    return figures
+
+
+def run_realtime(args: argparse.Namespace, results: dict[str, Any]) -> Figures:
+    steady = realtime.steadiness(args.repeat, args.rt_wall_s)
+    search, trials = realtime.search(args.repeat, args.search_wall_s)
+    results["realtime_search_trials"] = trials
+    results["notes"]["steady"] = realtime.STEADY_DEFINITION
+    return merge(steady, search)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ from enum import IntEnum
 
 from firmware_py.cpg import CpgConfig
 from firmware_py.ekf import EkfConfig
+from firmware_py.failsafe import FailsafeConfig, FenceConfig, GcsAction
 from firmware_py.guidance.los import GuidanceConfig, Switching
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
 from firmware_py.mapping import MappingConfig
@@ -33,6 +34,8 @@ class ControllerConfig:
     cpg: CpgConfig
     servo: ServoConfig
     ekf: EkfConfig
+    failsafe: FailsafeConfig
+    fence: FenceConfig
 
 
 def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
@@ -85,6 +88,23 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
         cpg=cpg,
         servo=servo,
         ekf=ekf_config(p),
+        failsafe=FailsafeConfig(
+            sensor_timeout_s=float(p["FS_SENSOR_TMO"]),
+            sensor_resume=bool(p["FS_SENSOR_RESUME"]),
+            gcs_timeout_s=float(p["FS_GCS_TMO"]),
+            gcs_action=GcsAction(int(p["FS_GCS_ACT"])),
+        ),
+        fence=FenceConfig(
+            enabled=bool(p["FENCE_ENABLE"]),
+            x_min_m=float(p["FENCE_X_MIN"]),
+            x_max_m=float(p["FENCE_X_MAX"]),
+            y_min_m=float(p["FENCE_Y_MIN"]),
+            y_max_m=float(p["FENCE_Y_MAX"]),
+            margin_m=float(p["FENCE_MARGIN"]),
+            predict_s=float(p["FENCE_PREDICT"]),
+            turn_radius_m=float(p["FENCE_TURN_R"]),
+            nose_m=body_length / 2.0,  # the position estimate is the mid-length point
+        ),
     )
 
 

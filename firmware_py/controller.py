@@ -7,6 +7,12 @@ and reads no clock: time comes from the frames. Operator requests (arm, mode, mi
 as method calls from whatever carries the ground-station link and return "" on success or
 the reason for refusing. Events for the ground station (STATUSTEXT, waypoints reached) are
 queued in bounded deques for the telemetry task to drain.
+
+Failsafes are kept by kind (``FailsafeKind``), each with its reason; while any is active
+the vehicle cannot arm, enter HOLD or AUTO. The tick raises and clears the estimator, fence
+and plant-reset ones itself; the process reports the sensor stream and the ground station
+(``on_sensor_lost``/``on_sensor_back``, ``on_gcs_lost``/``on_gcs_back``, ``on_sensor_reset``),
+because only it has a wall clock.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from firmware_py.angles import wrap_pi
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
+from firmware_py.failsafe import GcsAction, fence_breach, turn_away_sign
 from firmware_py.guidance.los import GuidanceOutput, GuidanceState, los_step
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
@@ -51,6 +58,14 @@ class Severity(IntEnum):
     DEBUG = 7
 
 
+class FailsafeKind(IntEnum):
+    SENSOR = 0  # no sensor frame for FS_SENSOR_TMO: servos neutral
+    GCS = 1  # no ground-station heartbeat for FS_GCS_TMO: FS_GCS_ACT says what happens
+    ESTIMATOR = 2  # the EKF diverged: servos neutral; cleared by disarming (filter reset)
+    RESET = 3  # the sensor clock jumped back (plant restarted); cleared once nav is valid
+    FENCE = 4  # about to leave the pool fence: HOLD; cleared once no longer heading out
+
+
 @dataclass(frozen=True)
 class TickReport:
     """What one tick saw and decided, for telemetry and tests."""
@@ -76,8 +91,12 @@ class Controller:
         self.mission: WaypointPath | None = None
         self.statustext: deque[tuple[Severity, str]] = deque(maxlen=EVENT_QUEUE_LEN)
         self.reached: deque[int] = deque(maxlen=EVENT_QUEUE_LEN)  # MISSION_ITEM_REACHED seqs
-        self.failsafe_reason = ""
+        self.failsafes: dict[FailsafeKind, str] = {}  # active failsafes and their reasons
+        self.failsafe_count = 0  # failsafes raised since start
         self.clock_resets = 0  # sensor clock went backwards (plant restarted)
+        self._resume_pending = False  # FS_SENSOR_RESUME: resume AUTO once nav is valid
+        self._resume_allowed = False  # the sensor failsafe stopped a running mission
+        self._circling = 0.0  # HOLD after a fence breach: circle this way (+1 starboard)
         # Sensor-clock times [µs] of the first AUTO tick of a mission and of its last
         # waypoint, for run reports (None until they happen).
         self.mission_started_usec: int | None = None
@@ -130,6 +149,12 @@ class Controller:
     def arm(self) -> str:
         if self.modes.armed:
             return ""
+        if FailsafeKind.ESTIMATOR in self.failsafes:
+            # A filter that diverged while disarmed is started again; arming succeeds once
+            # it has a valid estimate (the check below refuses until then).
+            self.estimator.reset()
+            self._nav = NavState.invalid()
+            self.clear_failsafe(FailsafeKind.ESTIMATOR)
         return self._request(ModeId.HOLD)
 
     def disarm(self) -> str:
@@ -162,24 +187,97 @@ class Controller:
         self._guidance = GuidanceState(segment=segment, beta_hat_rad=self._guidance.beta_hat_rad)
         return ""
 
-    def raise_failsafe(self, reason: str) -> None:
-        if self.failsafe_reason == reason:
-            return
-        self.failsafe_reason = reason
-        self.say(Severity.CRITICAL, f"failsafe: {reason}")
-        self.modes.failsafe()
+    @property
+    def failsafe_reason(self) -> str:
+        """The active failsafes' reasons, "" when none."""
+        return "; ".join(self.failsafes.values())
 
-    def clear_failsafe(self) -> None:
-        if self.failsafe_reason:
-            self.say(Severity.NOTICE, f"failsafe cleared: {self.failsafe_reason}")
-        self.failsafe_reason = ""
+    def raise_failsafe(
+        self, reason: str, kind: FailsafeKind = FailsafeKind.SENSOR, hold: bool = False
+    ) -> None:
+        """Make ``kind`` active with ``reason``: FAILSAFE (servos neutral), or HOLD when
+        ``hold``. Announced once per kind; a new reason for an active kind only replaces
+        the text."""
+        if kind in self.failsafes:
+            self.failsafes[kind] = reason
+            return
+        self.failsafes[kind] = reason
+        self.failsafe_count += 1
+        self.say(Severity.CRITICAL, f"failsafe: {reason}")
+        if hold:
+            self.modes.hold()
+        else:
+            self.modes.failsafe()
+
+    def clear_failsafe(self, kind: FailsafeKind | None = None) -> None:
+        """Clear one failsafe kind (every kind when None). The mode stays where the
+        failsafe put it: the operator recovers (FAILSAFE → HOLD, HOLD → AUTO)."""
+        kinds = list(self.failsafes) if kind is None else [kind]
+        for k in kinds:
+            reason = self.failsafes.pop(k, None)
+            if reason is not None:
+                self.say(Severity.NOTICE, f"failsafe cleared: {reason}")
+
+    # -- reports from the process (it owns the wall clock) -------------------------------
+    def on_sensor_lost(self, silent_s: float) -> None:
+        """No sensor frame for ``silent_s`` of wall clock. The estimator is reset — it has
+        nothing to go on, and would only diverge on repeated frames — and ticks run on
+        without it until frames return."""
+        self._resume_allowed = self.modes.id == ModeId.AUTO and self.config.failsafe.sensor_resume
+        self._resume_pending = False
+        self.estimator.reset()
+        self.failsafes.pop(FailsafeKind.ESTIMATOR, None)  # its cause is the stream
+        self.raise_failsafe(f"sensor stream lost ({silent_s:.1f} s silent)", FailsafeKind.SENSOR)
+
+    def on_sensor_back(self) -> None:
+        if FailsafeKind.SENSOR not in self.failsafes:
+            return
+        self.clear_failsafe(FailsafeKind.SENSOR)
+        if self._resume_allowed:
+            self._resume_pending = True  # once the estimate is valid again (tick)
+        elif self.modes.id == ModeId.FAILSAFE:
+            self.say(Severity.WARNING, "sensor stream back: mission not resumed")
+        self._resume_allowed = False
+
+    def on_sensor_reset(self) -> None:
+        """The sensor clock jumped back: the plant restarted and the world with it. The
+        estimate is thrown away; the vehicle stops (FAILSAFE) and never resumes by itself."""
+        self.clock_resets += 1
+        self._last_time_usec = None
+        self._resume_pending = self._resume_allowed = False
+        self.estimator.reset()
+        self.failsafes.pop(FailsafeKind.ESTIMATOR, None)
+        self.say(Severity.WARNING, "sensor clock went backwards: plant reset")
+        self.raise_failsafe("plant restarted (sensor clock reset)", FailsafeKind.RESET)
+
+    def on_gcs_lost(self, silent_s: float) -> None:
+        text = f"GCS lost ({silent_s:.1f} s without heartbeat)"
+        action = self.config.failsafe.gcs_action
+        if action is GcsAction.CONTINUE:
+            self.say(Severity.WARNING, f"{text}: continuing (FS_GCS_ACT 0)")
+        else:
+            self.raise_failsafe(text, FailsafeKind.GCS, hold=action is GcsAction.HOLD)
+
+    def on_gcs_back(self) -> None:
+        if FailsafeKind.GCS in self.failsafes:
+            self.clear_failsafe(FailsafeKind.GCS)
+        else:
+            self.say(Severity.INFO, "GCS back")
 
     def say(self, severity: Severity, text: str) -> None:
         self.statustext.append((severity, text))
 
     def on_mode_enter(self, mode: ModeId) -> None:
+        self._circling = 0.0
         if mode == ModeId.AUTO and self._guidance.finished:
             self._guidance = GuidanceState()
+        if mode == ModeId.STANDBY:
+            self._resume_pending = self._resume_allowed = False
+            self.failsafes.pop(FailsafeKind.FENCE, None)  # checked only while armed
+            if FailsafeKind.ESTIMATOR in self.failsafes:
+                # Disarming is the recovery from a diverged filter: start it again.
+                self.estimator.reset()
+                self.clear_failsafe(FailsafeKind.ESTIMATOR)
         self.say(Severity.INFO, f"mode {mode.name}")
 
     # -- the tick -------------------------------------------------------------------------
@@ -188,9 +286,8 @@ class Controller:
         if last is None:
             return 0.0
         if time_usec < last:
-            self.clock_resets += 1
-            self.estimator.reset()
-            self.say(Severity.WARNING, "sensor clock went backwards: plant reset")
+            self.on_sensor_reset()
+            self._last_time_usec = time_usec
             return 0.0
         return min((time_usec - last) * 1e-6, MAX_TICK_DT_S)
 
@@ -200,17 +297,19 @@ class Controller:
         twice (latest-sample semantics) still advances the gait by the loop period."""
         cfg = self.config
         dt = self._dt(frame.time_usec if now_usec is None else now_usec)
-        nav = self.estimator.update(frame, dt)
+        if FailsafeKind.SENSOR in self.failsafes:
+            nav = NavState.invalid(frame.time_usec)  # a stale frame: nothing to estimate on
+        else:
+            nav = self.estimator.update(frame, dt)
         self._nav = nav
-        if isinstance(self.estimator, EkfEstimator):
-            health = self.estimator.health
-            if not health.healthy:
-                self.raise_failsafe(f"estimator: {health.reason}")
+        self._failsafe_checks(nav, cfg)
         behaviour = self.modes.mode.update(self.status())
         report_guidance: GuidanceOutput | None = None
         heading_error = math.nan
         if behaviour is Behaviour.FOLLOW and not (nav.valid and self.mission is not None):
             behaviour = Behaviour.GLIDE  # nothing to steer on this tick
+        if behaviour is Behaviour.GLIDE and nav.valid and self._circling:
+            behaviour = Behaviour.CIRCLE  # a glide would reach the fence: circle away from it
         if behaviour is Behaviour.FOLLOW:
             assert self.mission is not None
             if self.mission_started_usec is None:
@@ -225,6 +324,9 @@ class Controller:
                 self.mission_completed_usec = frame.time_usec
                 self.say(Severity.INFO, "mission complete")
                 self._request(ModeId.HOLD)
+        elif behaviour is Behaviour.CIRCLE:
+            heading_error = self._circling * 0.5 * math.pi  # as for a course at right angles
+            amp_target, offset_target = cpg_targets(heading_error, cfg.mapping)
         else:
             amp_target = offset_target = np.zeros(N_BODY_JOINTS)
 
@@ -238,6 +340,8 @@ class Controller:
             self._cpg = cpg.step(self._cpg, command, dt, cfg.cpg)
             angles[:N_BODY_JOINTS] = self._cpg.angles_rad()
             self._servo, pwm = servo_step(self._servo, angles, dt, cfg.servo)
+        course = report_guidance.course_rad if report_guidance is not None else math.nan
+        self._fence_check(nav, cfg, course)
         self.last = TickReport(
             time_usec=frame.time_usec,
             mode=self.modes.id,
@@ -248,6 +352,39 @@ class Controller:
             pwm_us=pwm,
         )
         return ServoFrame(time_usec=frame.time_usec, pwm_us=pwm)
+
+    def _failsafe_checks(self, nav: NavState, cfg: ControllerConfig) -> None:
+        """The failsafes the tick decides before it steers: estimator health, the end of a
+        plant reset, and the resumption of a mission the sensor failsafe stopped."""
+        if isinstance(self.estimator, EkfEstimator):
+            health = self.estimator.health
+            if not health.healthy:
+                self.raise_failsafe(f"estimator: {health.reason}", FailsafeKind.ESTIMATOR)
+        if not nav.valid:
+            return
+        if FailsafeKind.RESET in self.failsafes:
+            self.clear_failsafe(FailsafeKind.RESET)
+        if self._resume_pending:
+            self._resume_pending = False
+            if self._request(ModeId.HOLD) == "" and self._request(ModeId.AUTO) == "":
+                self.say(Severity.NOTICE, "sensor stream back: mission resumed")
+
+    def _fence_check(self, nav: NavState, cfg: ControllerConfig, course_rad: float) -> None:
+        """The fence, after guidance has said where it steers (``course_rad``, NaN when not
+        following): a breach stops the mission (HOLD) and makes HOLD circle away from the
+        edge from the next tick on; the failsafe clears once no edge is ahead."""
+        if not (self.modes.armed and nav.valid):
+            return
+        fence = cfg.fence
+        breach = fence_breach(
+            nav.x_m, nav.y_m, nav.psi_rad, nav.vn_mps, nav.ve_mps, fence, course_rad
+        )
+        if breach is not None and not self._circling:
+            self.raise_failsafe(f"fence: {breach.describe()}", FailsafeKind.FENCE, hold=True)
+            if self.modes.id == ModeId.HOLD:  # (FAILSAFE stays neutral)
+                self._circling = turn_away_sign(nav.psi_rad, breach.edge)
+        elif breach is None and FailsafeKind.FENCE in self.failsafes:
+            self.clear_failsafe(FailsafeKind.FENCE)  # AUTO may be requested again
 
     @property
     def guidance_state(self) -> GuidanceState:

@@ -3,10 +3,11 @@
 Built on ``filterpy.kalman.ExtendedKalmanFilter``. filterpy's ``predict`` is linear
 (x ← F x), so the nonlinear process model is supplied by overriding ``predict_x`` and F is
 set to its Jacobian before every prediction; the update is filterpy's, which already uses
-the Joseph form P = (I − KH) P (I − KH)ᵀ + K R Kᵀ. Around it this module adds what the
-vehicle needs: chi-square innovation gating per measurement type, heading residuals wrapped
-to (−π, π], dead reckoning through GPS dropouts, and a divergence monitor whose verdict the
-controller turns into the estimator failsafe.
+the Joseph form P = (I − KH) P (I − KH)ᵀ + K R Kᵀ (run by ``PlanarEKF.update_with``: the same
+algebra without filterpy's per-call overhead, docs/performance.md). Around it this module
+adds what the vehicle needs: chi-square innovation gating per measurement type, heading
+residuals wrapped to (−π, π], dead reckoning through GPS dropouts, and a divergence monitor
+whose verdict the controller turns into the estimator failsafe.
 
 State (``Ix``), NED world frame and body axes as in docs/interface.md::
 
@@ -49,6 +50,7 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 from filterpy.kalman import ExtendedKalmanFilter
+from scipy.linalg import inv as _scipy_inv  # what filterpy's update inverts S with
 
 from firmware_py.angles import wrap_pi
 from firmware_py.messages import NavState, PositionFix, SensorFrame
@@ -290,6 +292,30 @@ class PlanarEKF(ExtendedKalmanFilter):  # type: ignore[misc]  # filterpy ships n
 
     def predict_x(self, u: object = 0) -> None:
         self.x = process_model(self.x, self.dt_s)
+
+    def update_with(
+        self, z: FloatArray, h: FloatArray, hx: FloatArray, r: FloatArray, residual: Residual
+    ) -> None:
+        """``ExtendedKalmanFilter.update(z, lambda x: h, lambda x: hx, R=r, residual=...)``
+        line for line — the same numpy operations in the same order, so the same bits —
+        without what costs more than the algebra at this size: scipy's general inverse
+        of a 1×1 innovation covariance (a reciprocal, which is what LAPACK's getri
+        computes for it; tests/firmware/test_ekf.py compares with filterpy's update) and
+        the deepcopy of z. A 2×2 S (the GPS fix) still goes through scipy's inverse."""
+        p_ht = np.dot(self.P, h.T)
+        self.S = np.dot(h, p_ht) + r
+        self.SI = 1.0 / self.S if self.S.shape == (1, 1) else _scipy_inv(self.S)
+        self.K = p_ht.dot(self.SI)
+        self.y = residual(z, hx)
+        self.x = self.x + np.dot(self.K, self.y)
+        i_kh = self._I - np.dot(self.K, h)
+        self.P = np.dot(i_kh, self.P).dot(i_kh.T) + np.dot(self.K, r).dot(self.K.T)
+        self._log_likelihood = None
+        self._likelihood = None
+        self._mahalanobis = None
+        self.z = z.copy()
+        self.x_post = self.x.copy()
+        self.P_post = self.P.copy()
 
 
 # -- health ---------------------------------------------------------------------------------
@@ -568,7 +594,7 @@ class EkfEstimator:
                     f"{(self._time_usec - channel.rejecting_since_usec) * 1e-6:.1f} s"
                 )
             return False
-        kf.update(z, lambda _x: h, lambda _x: hx, R=r, residual=residual)
+        kf.update_with(z, h, hx, r, residual)
         kf.x[Ix.PSI, 0] = wrap_pi(float(kf.x[Ix.PSI, 0]))
         kf.P = 0.5 * (kf.P + kf.P.T)
         channel.accepted += 1

@@ -15,8 +15,9 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
-from firmware_py.comms.codec import pack
+from firmware_py.comms.codec import discard_partial
 from firmware_py.messages import PositionFix, SensorFrame, ServoFrame
+from mavzenoh import hilwire
 
 GPS_FIX_3D = 3
 UINT32_WRAP = 1 << 32
@@ -44,11 +45,15 @@ class HilDecoder:
 
     def decode(self, payload: bytes) -> list[SensorFrame]:
         frames: list[SensorFrame] = []
+        # clean packets by struct (mavzenoh.hilwire, pymavlink's bytes); the rest by pymavlink
+        fast = hilwire.parse(payload) if not self._mav.buf_len() else None
         try:
-            messages = self._mav.parse_buffer(payload) or []
+            messages = fast if fast is not None else self._mav.parse_buffer(payload) or []
         except mavlink.MAVError:
             self.bad_packets += 1
-            return frames
+            messages = []
+        if discard_partial(self._mav):  # a packet never spans two payloads
+            self.bad_packets += 1
         for msg in messages:
             kind = msg.get_type()
             if kind == "HIL_GPS":
@@ -86,5 +91,10 @@ class ServoEncoder:
         """SERVO_OUTPUT_RAW for channels 1–9 (9 is a MAVLink 2 extension field).
         Its time_usec is uint32: the frame time modulo 2³² µs (71.6 min)."""
         pwm = frame.pwm_us
-        msg = self._mav.servo_output_raw_encode(frame.time_usec % UINT32_WRAP, 0, *pwm[:8], pwm[8])
-        return pack(self._mav, msg)
+        mav = self._mav  # wire order: time, servo1–8, port, servo9–16
+        data = hilwire.pack(
+            hilwire.SERVO_OUTPUT_RAW, mav.seq, mav.srcSystem, mav.srcComponent,
+            frame.time_usec % UINT32_WRAP, *pwm[:8], 0, pwm[8], 0, 0, 0, 0, 0, 0, 0,
+        )  # fmt: skip
+        mav.seq = (mav.seq + 1) % 256  # as MAVLink.send does
+        return data

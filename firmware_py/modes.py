@@ -8,6 +8,9 @@ HEARTBEAT is the ``ModeId`` value.
     STANDBY (disarmed) ──arm──▶ HOLD ──▶ AUTO ──mission done──▶ HOLD
          ▲                        ▲ ◀──────┘
          └──── disarm (always) ───┴──── FAILSAFE ◀── any failsafe while armed
+
+A failsafe whose action is "hold" (fence, ground station lost with FS_GCS_ACT = 1) takes
+AUTO to HOLD instead; while any failsafe is active, AUTO and HOLD refuse to be entered.
 """
 
 from __future__ import annotations
@@ -26,12 +29,15 @@ class ModeId(IntEnum):
     AUTO = 3  # armed, following the mission with LOS / ALOS guidance
     FAILSAFE = 9  # armed, something failed: servos at trim until the operator acts
     HOLD = 16  # armed, not swimming: the gait winds down and the robot glides to rest
+    # (unless the fence stopped it: then it circles there, turning away from the edge)
 
 
 class Behaviour(Enum):
     NEUTRAL = "neutral"  # CPG reset, every channel at its trim pulse
     GLIDE = "glide"  # CPG targets zero: amplitudes and offsets decay smoothly
     FOLLOW = "follow"  # guidance → mapping → CPG
+    CIRCLE = "circle"  # mapping → CPG at full yaw offset: HOLD circles where a fence breach
+    # stopped it (this body glides for metres: circling is how it stays put)
 
 
 @dataclass(frozen=True)
@@ -156,6 +162,15 @@ class ModeMachine:
         if not self.mode.armed or self.mode.id == ModeId.FAILSAFE:
             return False
         self._switch(ModeId.FAILSAFE)
+        return True
+
+    def hold(self) -> bool:
+        """Stop swimming because of the vehicle's own checks (fence, ground station lost):
+        AUTO → HOLD without HOLD's entry checks; True if the mode changed. Any other mode
+        stays (FAILSAFE is already stopped, STANDBY is disarmed)."""
+        if self.mode.id != ModeId.AUTO:
+            return False
+        self._switch(ModeId.HOLD)
         return True
 
     def _switch(self, target: ModeId) -> None:

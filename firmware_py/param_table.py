@@ -152,7 +152,58 @@ HOME = (
     P("HOME_ALT", F, 488.0, "m", -500.0, 9000.0, "Home altitude AMSL (the water surface)"),
 )
 
-PARAMS: tuple[ParamDef, ...] = VEHICLE_AND_LOOP + GUIDANCE + MAPPING + CPG + SERVOS + EKF + HOME
+# Failsafes (docs/mavlink.md, "Failsafes"): each announced by STATUSTEXT. Timeouts are wall
+# clock — the stream or the ground station is silent, whatever the simulated time does.
+FAILSAFE = (
+    P(
+        "FS_SENSOR_TMO",
+        F,
+        2.0,
+        "s",
+        0.1,
+        60.0,
+        "Sensor stream lost: no sensor frame this long = failsafe, servos neutral",
+    ),
+    P(
+        "FS_SENSOR_RESUME",
+        INT,
+        0,
+        "",
+        0,
+        1,
+        "Sensor frames back: 0 = stay in FAILSAFE, 1 = resume the mission it stopped",
+    ),
+    P("FS_GCS_TMO", F, 5.0, "s", 0.5, 300.0, "GCS lost: no GCS heartbeat this long (once seen)"),
+    P(
+        "FS_GCS_ACT",
+        INT,
+        0,
+        "",
+        0,
+        2,
+        "GCS lost: 0 = continue (STATUSTEXT only), 1 = HOLD, 2 = FAILSAFE (servos neutral)",
+    ),
+)
+
+# The pool as a fence (local NED about home, docs/interface.md: x ∈ [0, 15] m, y ∈ [0, 2] m).
+# The body cannot brake, it turns away: HOLD when the nose (L/2 ahead of the estimate,
+# predicted FENCE_PREDICT s ahead) has less than FENCE_MARGIN + FENCE_TURN_R·(1 − cos θ) to
+# an edge it heads for at θ (firmware_py/failsafe.py). FENCE_TURN_R: half the steady turning
+# diameter at full yaw offsets (0.89 m, `dolphin-plant maneuver turning-circle`, README).
+FENCE = (
+    P("FENCE_ENABLE", INT, 1, "", 0, 1, "Pool fence: 0 = off, 1 = HOLD before the nose reaches it"),
+    P("FENCE_X_MIN", F, 0.0, "m", -2000.0, 2000.0, "Fence south edge (north coordinate)"),
+    P("FENCE_X_MAX", F, 15.0, "m", -2000.0, 2000.0, "Fence north edge (north coordinate)"),
+    P("FENCE_Y_MIN", F, 0.0, "m", -2000.0, 2000.0, "Fence west edge (east coordinate)"),
+    P("FENCE_Y_MAX", F, 2.0, "m", -2000.0, 2000.0, "Fence east edge (east coordinate)"),
+    P("FENCE_MARGIN", F, 0.05, "m", 0.0, 5.0, "Fence: room kept beyond the turn away"),
+    P("FENCE_PREDICT", F, 1.0, "s", 0.0, 10.0, "Fence: look this far ahead at the speed"),
+    P("FENCE_TURN_R", F, 0.45, "m", 0.0, 10.0, "Fence: radius the vehicle turns away on"),
+)
+
+PARAMS: tuple[ParamDef, ...] = (
+    VEHICLE_AND_LOOP + GUIDANCE + MAPPING + CPG + SERVOS + EKF + HOME + FAILSAFE + FENCE
+)
 
 
 if __name__ == "__main__":

@@ -13,10 +13,27 @@ import os
 from pathlib import Path
 
 
+def temporary_of(path: Path) -> Path:
+    """The temporary file ``write_atomic`` writes before the rename (one per process)."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def remove_stale_temporaries(path: Path) -> list[str]:
+    """Delete what a write cut short (``kill -9``, power loss) left beside ``path``: its
+    temporary files, which the rename never made visible. Returns their names."""
+    path = Path(path)
+    removed = []
+    for stale in path.parent.glob(f".{path.name}.tmp-*"):
+        with contextlib.suppress(FileNotFoundError):
+            stale.unlink()
+            removed.append(stale.name)
+    return removed
+
+
 def write_atomic(path: Path, data: bytes) -> None:
     """Replace ``path`` with ``data`` atomically (see module docstring)."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp = temporary_of(path)
     try:
         with open(tmp, "wb") as handle:
             handle.write(data)

@@ -80,9 +80,13 @@ class LoopReport:
     period_us_p50: float
     period_us_p99: float
     period_us_max: float
+    period_dev_us_p50: float  # |period − nominal| [µs of the schedule clock]
+    period_dev_us_p99: float
+    period_dev_us_max: float
     work_us_p50: float
     work_us_p99: float
     work_us_max: float
+    work_us_mean: float
 
 
 class Scheduler:
@@ -105,6 +109,7 @@ class Scheduler:
         self._loop = 0
         self._last_now_us: int | None = None
         self.period = Histogram(bin_us=50, n_bins=20_000)
+        self.period_dev = Histogram(bin_us=10, n_bins=10_000)  # how steady the loop is
         self.work = Histogram(bin_us=5, n_bins=20_000)
         self.long_loops = 0
         self.loop_overruns = 0
@@ -115,6 +120,7 @@ class Scheduler:
         if self._last_now_us is not None:
             period = now_us - self._last_now_us
             self.period.add(period)
+            self.period_dev.add(abs(period - self.period_us))
             if period > LONG_LOOP_FACTOR * self.period_us:
                 self.long_loops += 1
         self._last_now_us = now_us
@@ -147,9 +153,13 @@ class Scheduler:
             period_us_p50=self.period.percentile(50),
             period_us_p99=self.period.percentile(99),
             period_us_max=float(self.period.max_us),
+            period_dev_us_p50=self.period_dev.percentile(50),
+            period_dev_us_p99=self.period_dev.percentile(99),
+            period_dev_us_max=float(self.period_dev.max_us),
             work_us_p50=self.work.percentile(50),
             work_us_p99=self.work.percentile(99),
             work_us_max=float(self.work.max_us),
+            work_us_mean=self.work.mean_us,
         )
 
     def table(self) -> str:

@@ -5,11 +5,12 @@
     dolphin-gcs param get NAME… | param set NAME VALUE | param list [--filter TEXT]
     dolphin-gcs monitor [--once] | record FILE.tlog [--duration S] [--until-complete]
     dolphin-gcs report LOG [--json] | plot LOG -o FIG.png
+    dolphin-gcs keygen FILE [--passphrase TEXT]
 
 Every command that talks to a vehicle takes the connection options (``--connect``,
-``--sysid``, ``--compid``, ``--timeout``, ``--tlog``, ``-v``). Exit codes: 0 done, 1 the
-vehicle refused or the command failed, 2 usage (bad option, unreadable file), 3 no vehicle
-or it stopped answering. Errors are one line on stderr.
+``--sysid``, ``--compid``, ``--timeout``, ``--tlog``, ``--signing-key``, ``-v``). Exit
+codes: 0 done, 1 the vehicle refused or the command failed, 2 usage (bad option, unreadable
+file), 3 no vehicle or it stopped answering. Errors are one line on stderr.
 
 New subcommands register through ``build_parser``: add a subparser whose ``func`` takes the
 parsed arguments and returns an exit code.
@@ -38,7 +39,14 @@ from groundstation.client import (
     VehicleTimeout,
 )
 from groundstation.geo import Home
-from groundstation.link import DEFAULT_URL, UdpTransport, mavlink
+from groundstation.link import (
+    DEFAULT_URL,
+    SIGNING_KEY_LEN,
+    UdpTransport,
+    mavlink,
+    read_signing_key,
+    write_signing_key,
+)
 from groundstation.mission import (
     DEFAULT_POINTS,
     PAPER_AMPLITUDE_M,
@@ -81,8 +89,16 @@ def connect(args: argparse.Namespace, tlog: TlogWriter | None = None) -> Iterato
     with contextlib.ExitStack() as stack:
         if tlog is None and args.tlog is not None:
             tlog = stack.enter_context(TlogWriter(args.tlog, append=True))
+        key = None
+        if args.signing_key is not None:
+            try:
+                key = read_signing_key(args.signing_key)
+            except (ValueError, OSError) as exc:
+                raise UsageError(f"--signing-key: {exc}") from None
         try:
-            transport = UdpTransport(args.connect, hooks=[tlog.hook] if tlog else [])
+            transport = UdpTransport(
+                args.connect, hooks=[tlog.hook] if tlog else [], signing_key=key
+            )
         except (ValueError, OSError) as exc:
             raise UsageError(f"--connect {args.connect}: {exc}") from None
         stack.callback(transport.close)
@@ -399,6 +415,28 @@ def cmd_report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_keygen(args: argparse.Namespace) -> int:
+    """A new 32-byte signing key: random, or SHA-256 of a passphrase (what MAVProxy's
+    ``signing key PASSPHRASE`` and ``signing setup PASSPHRASE`` derive, so that the same
+    passphrase gives the same key there)."""
+    import hashlib
+    import os
+
+    if args.passphrase is not None:
+        key = hashlib.sha256(args.passphrase.encode("ascii")).digest()
+    else:
+        key = os.urandom(SIGNING_KEY_LEN)
+    try:
+        write_signing_key(args.file, key)
+    except FileExistsError:
+        raise UsageError(f"{args.file} exists; a key is never overwritten") from None
+    except (OSError, UnicodeError) as exc:
+        raise UsageError(str(exc)) from None
+    print(f"signing key written to {args.file} (mode 0600)")
+    print(f"vehicle: dolphin-fw --signing-key {args.file}; ground station: --signing-key")
+    return EXIT_OK
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     from groundstation.plot import plot_report
 
@@ -433,6 +471,13 @@ def connection_options() -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--tlog", type=Path, metavar="FILE", help="append every packet of this command to FILE"
+    )
+    g.add_argument(
+        "--signing-key",
+        type=Path,
+        metavar="FILE",
+        help="sign every message with this 32-byte MAVLink 2 key (`dolphin-gcs keygen`) "
+        "and accept only messages signed with it",
     )
     g.add_argument("-v", "--verbose", action="store_true", help="print the vehicle's messages")
     return p
@@ -675,6 +720,20 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[_log_options()],
     )
     p.add_argument("-o", "--output", type=Path, required=True, metavar="FIG.png")
+
+    p = add(
+        "keygen",
+        cmd_keygen,
+        "Create a MAVLink 2 signing key file (32 bytes, mode 0600) for dolphin-fw "
+        "--signing-key and the --signing-key of every vehicle command.",
+    )
+    p.add_argument("file", type=Path, metavar="FILE", help="the key file to create")
+    p.add_argument(
+        "--passphrase",
+        metavar="TEXT",
+        help="derive the key as SHA-256(TEXT), as MAVProxy's `signing key TEXT` does "
+        "(default: 32 random bytes)",
+    )
 
     p = add(
         "experiment",

@@ -623,6 +623,16 @@ class VehicleClient:
     def _mission_reply(self, msg: MavMessage) -> bool:
         return bool(int(getattr(msg, "mission_type", MISSION) or 0) == MISSION)
 
+    def _download_reply(self, msg: MavMessage) -> bool:
+        """A reply to a download request: an ACCEPTED MISSION_ACK never is one (the vehicle
+        answers with MISSION_COUNT / MISSION_ITEM_INT, or an error ACK) — it is a late or
+        repeated answer to an earlier upload, which a lossy link delivers."""
+        if not self._mission_reply(msg):
+            return False
+        return not (
+            msg.get_type() == "MISSION_ACK" and int(msg.type) == mavlink.MAV_MISSION_ACCEPTED
+        )
+
     def _mission_ack(self, result: int) -> None:
         ts, tc = self._require_target()
         self.send(mavlink.MAVLink_mission_ack_message(ts, tc, result, MISSION))
@@ -750,7 +760,7 @@ class VehicleClient:
             "mission download",
             timeout_s,
             retries,
-            self._mission_reply,
+            self._download_reply,
         )
         if reply.get_type() == "MISSION_ACK":
             raise self._mission_refused("mission download", reply)
@@ -758,7 +768,7 @@ class VehicleClient:
         for seq in range(int(reply.count)):
 
             def wanted(m: MavMessage, seq: int = seq) -> bool:
-                if not self._mission_reply(m):
+                if not self._download_reply(m):
                     return False
                 return m.get_type() == "MISSION_ACK" or int(m.seq) == seq
 

@@ -26,6 +26,7 @@ from sitl_plant.plant import Plant, step
 from sitl_plant.scenario import Scenario
 
 LINK_PERIOD_S = 0.02  # the vehicle's link scheduler period, on the in-memory clock
+HOLD_RESEND_S = 0.2  # a held frame is offered again this often (as dolphin-plant does)
 
 
 class InProcessSim:
@@ -57,6 +58,8 @@ class InProcessSim:
         self.truth: list[tuple[int, float, float, float]] = []  # (t_us, x, y, psi) per frame
         self.estimate: list[tuple[int, float, float]] = []  # (t_us, x̂, ŷ) per tick
         self._pwm: np.ndarray | None = None
+        self._payload = b""  # the current frame's bytes, offered again while the plant waits
+        self._offered_s = 0.0  # link clock when it was last offered
         self.step_ns: list[int] = []  # wall time of each plant step (benchmarks read it)
 
     def _drain_inbox(self) -> list[bytes]:
@@ -65,8 +68,15 @@ class InProcessSim:
         return out
 
     def service_link(self) -> None:
-        """One link-scheduler loop: the vehicle reads the ground station and sends telemetry."""
+        """One link-scheduler loop: the vehicle reads the ground station and sends telemetry.
+        While the plant waits (the ground station is busy, nobody advances), its current
+        frame is offered again every ``HOLD_RESEND_S``, as a paused dolphin-plant does: the
+        firmware answers the duplicate without a tick, and knows the stream is alive."""
         self.link_clock_s += LINK_PERIOD_S
+        if self._payload and self.link_clock_s - self._offered_s >= HOLD_RESEND_S - 1e-9:
+            self._offered_s = self.link_clock_s
+            self.vehicle.on_sensor_payload(self._payload)
+            self._servo_out.clear()  # the same answer again; the plant holds the first
         self.vehicle.service_link(self.link_clock_s)
 
     def exchange(self) -> None:
@@ -76,7 +86,9 @@ class InProcessSim:
             (state.time_usec, float(state.eta[0]), float(state.eta[1]), float(state.eta[2]))
         )
         sample = self.plant.sample()
-        self.vehicle.on_sensor_payload(self.encoder.sensors(sample))
+        self._payload = self.encoder.sensors(sample)
+        self._offered_s = self.link_clock_s
+        self.vehicle.on_sensor_payload(self._payload)
         answers = [a for payload in self._servo_out for a in self.decoder.decode(payload)]
         self._servo_out.clear()
         matching = [a for a in answers if answers_frame(a.time_usec, sample.time_usec)]

@@ -54,6 +54,9 @@ class SitlConfig:
     # A Zenoh router both processes connect to (several vehicles on one network); None:
     # the plant listens on zenoh_port and the firmware connects to it.
     zenoh_router: str | None = None
+    signing_key: Path | None = None  # the firmware's MAVLink 2 signing key file
+    zenoh_acl: bool = False  # both processes: only this vehicle's key space on their links
+    zenoh_tls: tuple[Path, Path, Path] | None = None  # both: TLS with (CA, cert, key) PEMs
 
     @property
     def firmware_state_dir(self) -> Path:
@@ -76,7 +79,16 @@ class SitlConfig:
         return self.run_dir / "flight.csv"
 
     def zenoh_endpoint(self) -> str:
-        return f"tcp/127.0.0.1:{self.zenoh_port}"
+        scheme = "tls" if self.zenoh_tls is not None else "tcp"
+        return f"{scheme}/127.0.0.1:{self.zenoh_port}"
+
+    def zenoh_security_args(self) -> list[str]:
+        args = ["--zenoh-acl"] if self.zenoh_acl else []
+        if self.zenoh_tls is not None:
+            ca, cert, key = self.zenoh_tls
+            args += ["--zenoh-tls-ca", str(ca), "--zenoh-tls-cert", str(cert)]
+            args += ["--zenoh-tls-key", str(key)]
+        return args
 
     def plant_command(self) -> list[str]:
         cmd = [
@@ -92,6 +104,7 @@ class SitlConfig:
             "--duration", repr(self.duration_s),
             "--peer-timeout", repr(self.peer_timeout_s),
             *self.scenario.to_args(),
+            *self.zenoh_security_args(),
         ]  # fmt: skip
         if self.realtime:
             cmd += ["--realtime", "--speedup", repr(self.speedup)]
@@ -109,11 +122,14 @@ class SitlConfig:
             "--state-dir", str(self.firmware_state_dir),
             "--stats-json", str(self.fw_stats),
             "--flight-log", str(self.flight_log),
+            *self.zenoh_security_args(),
         ]  # fmt: skip
         if self.realtime:
             cmd += ["--realtime", "--speedup", repr(self.speedup)]
         for name, value in self.fw_params.items():
             cmd += ["--param", f"{name}={value!r}"]
+        if self.signing_key is not None:
+            cmd += ["--signing-key", str(self.signing_key)]
         return cmd
 
 

@@ -36,6 +36,8 @@ __all__ = [
     "UdpTransport",
     "mavlink",
     "parse_url",
+    "read_signing_key",
+    "write_signing_key",
 ]
 
 MavMessage = Any  # a pymavlink MAVLink_message (pymavlink is untyped)
@@ -46,6 +48,7 @@ DEFAULT_URL = "udpin:127.0.0.1:14550"
 GCS_SYSTEM = 255  # the usual ground-station system id
 GCS_COMPONENT = 190  # MAV_COMP_ID_MISSIONPLANNER
 SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
+SIGNING_KEY_LEN = 32
 
 
 class MavTransport(Protocol):
@@ -59,6 +62,25 @@ class MavTransport(Protocol):
         """The next parsed message, waiting at most ``timeout_s``; None when there is none.
         Corrupt packets are dropped (and may be counted), never returned."""
         ...
+
+
+def read_signing_key(path: str | os.PathLike[str]) -> bytes:
+    """A MAVLink 2 signing key file: exactly 32 bytes (``dolphin-gcs keygen``); ValueError
+    naming the problem otherwise (OSError if it cannot be read)."""
+    with open(path, "rb") as handle:
+        data = handle.read(SIGNING_KEY_LEN + 1)
+    if len(data) != SIGNING_KEY_LEN:
+        raise ValueError(f"{path}: a signing key file holds exactly {SIGNING_KEY_LEN} bytes")
+    return data
+
+
+def write_signing_key(path: str | os.PathLike[str], key: bytes) -> None:
+    """Write ``key`` to a new file readable by its owner only (refuses to overwrite)."""
+    if len(key) != SIGNING_KEY_LEN:
+        raise ValueError(f"a signing key has {SIGNING_KEY_LEN} bytes, not {len(key)}")
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(fd, "wb") as handle:
+        handle.write(key)
 
 
 def parse_url(url: str) -> tuple[str, str, int]:
@@ -89,6 +111,9 @@ class UdpTransport:
     source_system, source_component : our MAVLink ids.
     hooks : called with (raw packet bytes, "rx" | "tx") for every valid packet.
     clock : monotonic seconds, for the receive timeout.
+    signing_key : a 32-byte MAVLink 2 signing key: everything sent is signed with it, and
+        only packets signed with it are received (the others count as ``bad_packets``).
+        The timestamp starts at the wall clock (10 µs since 2015, pymavlink's rule).
     """
 
     def __init__(
@@ -99,6 +124,7 @@ class UdpTransport:
         source_component: int = GCS_COMPONENT,
         hooks: Iterable[PacketHook] = (),
         clock: Callable[[], float] = time.monotonic,
+        signing_key: bytes | None = None,
     ) -> None:
         scheme, host, _port = parse_url(url)
         self.url = url
@@ -120,6 +146,12 @@ class UdpTransport:
             # address. Bind loopback explicitly (network rule: loopback unless told otherwise).
             self.conn.port.bind(("127.0.0.1", 0))
         self.conn.mav.robust_parsing = True
+        if signing_key is not None:
+            if len(signing_key) != SIGNING_KEY_LEN:
+                raise ValueError(
+                    f"a signing key has {SIGNING_KEY_LEN} bytes, not {len(signing_key)}"
+                )
+            self.conn.setup_signing(bytes(signing_key), sign_outgoing=True, link_id=0)
 
     @property
     def mav(self) -> Any:

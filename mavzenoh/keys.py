@@ -25,6 +25,11 @@ class VehicleKeys:
             raise ValueError(f"MAVLink system id must be 1–255, got {self.sysid}")
 
     @property
+    def space(self) -> str:
+        """Every key of this vehicle (for access control: ``--zenoh-acl``)."""
+        return f"{ROOT}/{self.sysid}/**"
+
+    @property
     def sensors(self) -> str:
         return f"{ROOT}/{self.sysid}/plant/sensors"
 

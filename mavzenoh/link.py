@@ -4,10 +4,16 @@ Zenoh's default subscriber queue is bounded and, when nobody drains it, blocks t
 receive thread — stalling every other subscription. Here every subscriber is a callback that
 only appends the payload to a bounded ring (``RingQueue``) and returns; the owner drains the
 ring from its own thread. When the ring is full the oldest payload is dropped and counted.
+
+A consumer that waits on more than Zenoh (the firmware also waits for its ground station's
+UDP datagrams) asks for ``wakeup_fd()``: a socket that becomes readable when a payload
+arrives, to ``select`` on beside its other sockets; ``clear_wakeup()`` before draining.
 """
 
 from __future__ import annotations
 
+import contextlib
+import socket
 import threading
 from collections import deque
 from collections.abc import Sequence
@@ -24,6 +30,9 @@ class RingQueue:
         self._cond = threading.Condition()
         self.received = 0
         self.overflowed = 0  # payloads dropped because the consumer fell behind
+        self._wake_r: socket.socket | None = None
+        self._wake_w: socket.socket | None = None
+        self._wake_pending = False  # a byte is in the wake-up socket, not yet cleared
 
     def put(self, key: str, payload: bytes) -> None:
         with self._cond:
@@ -32,6 +41,39 @@ class RingQueue:
             self._items.append((key, payload))
             self.received += 1
             self._cond.notify()
+            if self._wake_w is not None and not self._wake_pending:
+                self._wake_pending = True  # one byte per wake-up, not one per payload
+                # full or closed: the consumer is awake or gone anyway
+                with contextlib.suppress(OSError):
+                    self._wake_w.send(b"\0")
+
+    def wakeup_fd(self) -> int:
+        """A file descriptor that is readable while payloads may be waiting (created on
+        first use). Call ``clear_wakeup()`` before draining the queue."""
+        with self._cond:
+            if self._wake_r is None:
+                self._wake_r, self._wake_w = socket.socketpair()
+                self._wake_r.setblocking(False)
+                self._wake_w.setblocking(False)
+                self._wake_pending = bool(self._items)
+                if self._wake_pending:
+                    self._wake_w.send(b"\0")
+            return self._wake_r.fileno()
+
+    def clear_wakeup(self) -> None:
+        """Consume the wake-up: the next payload makes ``wakeup_fd()`` readable again."""
+        with self._cond:
+            if self._wake_r is None or not self._wake_pending:
+                return
+            self._wake_pending = False
+            with contextlib.suppress(OSError):  # BlockingIOError: nothing left
+                while self._wake_r.recv(64):
+                    pass
+
+    def close(self) -> None:
+        for sock in (self._wake_r, self._wake_w):
+            if sock is not None:
+                sock.close()
 
     def get(self, timeout_s: float) -> tuple[str, bytes] | None:
         """The oldest payload, waiting at most ``timeout_s`` (wall clock) for one."""
@@ -86,6 +128,13 @@ class FrameLink:
     def recv_nowait(self) -> tuple[str, bytes] | None:
         return self.queue.get_nowait()
 
+    def wakeup_fd(self) -> int:
+        """Readable when a payload has arrived (``RingQueue.wakeup_fd``)."""
+        return self.queue.wakeup_fd()
+
+    def clear_wakeup(self) -> None:
+        self.queue.clear_wakeup()
+
     def peers(self) -> int:
         """How many Zenoh peers or routers this session is connected to."""
         info = self._session.info
@@ -97,6 +146,7 @@ class FrameLink:
         for pub in self._publishers.values():
             pub.undeclare()
         self._session.close()
+        self.queue.close()
 
     def __enter__(self) -> FrameLink:
         return self

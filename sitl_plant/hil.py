@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
+from mavzenoh import hilwire
 from sitl_plant.sensors import SensorSample
 from sitl_plant.state import TruthState
 
@@ -56,18 +57,20 @@ def ned_to_latlon_e7(x_m: float, y_m: float, home: Home) -> tuple[int, int]:
 
 
 class HilEncoder:
-    """Builds the plant's outgoing packets with its own MAVLink instance."""
+    """Builds the plant's outgoing packets with its own MAVLink instance (its system id and
+    packet sequence); the bytes are pymavlink's, packed by ``mavzenoh.hilwire``."""
 
     def __init__(self, sysid: int, home: Home | None = None) -> None:
         # The plant speaks for the vehicle it simulates (its system id), as HIL hardware does.
         self.mav: Any = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=1)
         self.home = home if home is not None else Home()
 
-    def _pack(self, msg: Any) -> bytes:
+    def _pack(self, codec: Any, *values: Any) -> bytes:
         """Wire bytes, advancing the sequence number as MAVLink.send does (pack alone
         does not, and a receiver could not count lost packets)."""
-        data = bytes(msg.pack(self.mav))
-        self.mav.seq = (self.mav.seq + 1) % 256
+        mav = self.mav
+        data = hilwire.pack(codec, mav.seq, mav.srcSystem, mav.srcComponent, *values)
+        mav.seq = (mav.seq + 1) % 256
         return data
 
     def sensors(self, sample: SensorSample) -> bytes:
@@ -83,18 +86,17 @@ class HilEncoder:
                 lat = lon = 0
                 eph = _UNKNOWN_U16
                 fix_type = _GPS_NO_FIX
-            msg = self.mav.hil_gps_encode(
-                fix.time_usec, fix_type, lat, lon, round(self.home.alt_m * 1000),
-                eph, _UNKNOWN_U16, _UNKNOWN_U16, 0, 0, 0, _UNKNOWN_U16, 10,
+            # wire order: time, lat, lon, alt, eph, epv, vel, vn, ve, vd, cog, fix, sats, id, yaw
+            out += self._pack(
+                hilwire.HIL_GPS, fix.time_usec, lat, lon, round(self.home.alt_m * 1000),
+                eph, _UNKNOWN_U16, _UNKNOWN_U16, 0, 0, 0, _UNKNOWN_U16, fix_type, 10, 0, 0,
             )  # fmt: skip
-            out += self._pack(msg)
         gx, gy, gz = sample.gyro_radps
         mx, my, mz = sample.mag_gauss
-        msg = self.mav.hil_sensor_encode(
-            sample.time_usec, 0.0, 0.0, -9.80665, gx, gy, gz, mx, my, mz,
-            1013.25, 0.0, 0.0, 20.0, _FIELDS_GYRO_MAG,
+        return out + self._pack(
+            hilwire.HIL_SENSOR, sample.time_usec, 0.0, 0.0, -9.80665, gx, gy, gz, mx, my, mz,
+            1013.25, 0.0, 0.0, 20.0, _FIELDS_GYRO_MAG, 0,
         )  # fmt: skip
-        return out + self._pack(msg)
 
     def truth(self, truth: TruthState) -> bytes:
         """HIL_STATE_QUATERNION of the ground truth (yaw only: roll = pitch = 0)."""
@@ -104,12 +106,11 @@ class HilEncoder:
         c, s = math.cos(truth.psi_rad), math.sin(truth.psi_rad)
         vn = truth.u_mps * c - truth.v_mps * s
         ve = truth.u_mps * s + truth.v_mps * c
-        msg = self.mav.hil_state_quaternion_encode(
-            truth.time_usec, quaternion, 0.0, 0.0, truth.r_radps, lat, lon,
-            round(self.home.alt_m * 1000), round(vn * 100), round(ve * 100), 0,
-            0, round(math.hypot(truth.u_mps, truth.v_mps) * 100), 0, 0, 1000,
+        return self._pack(
+            hilwire.HIL_STATE_QUATERNION, truth.time_usec, *quaternion, 0.0, 0.0,
+            truth.r_radps, lat, lon, round(self.home.alt_m * 1000), round(vn * 100),
+            round(ve * 100), 0, 0, round(math.hypot(truth.u_mps, truth.v_mps) * 100), 0, 0, 1000,
         )  # fmt: skip
-        return self._pack(msg)
 
 
 @dataclass(frozen=True)
@@ -129,11 +130,14 @@ class ServoDecoder:
 
     def decode(self, payload: bytes) -> list[ServoAnswer]:
         answers = []
-        try:
-            messages = self.mav.parse_buffer(payload) or []
-        except mavlink.MAVError:
-            self.bad_packets += 1
-            return []
+        # clean packets by struct; anything else (or a packet pymavlink holds half of) by it
+        messages: list[Any] | None = hilwire.parse(payload) if not self.mav.buf_len() else None
+        if messages is None:
+            try:
+                messages = self.mav.parse_buffer(payload) or []
+            except mavlink.MAVError:
+                self.bad_packets += 1
+                return []
         for msg in messages:
             if msg.get_type() == "BAD_DATA":
                 self.bad_packets += 1

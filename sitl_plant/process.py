@@ -81,6 +81,11 @@ class RunReport:
     counters: FrameCounters
     step_us_p50: float
     step_us_p99: float
+    step_us_mean: float = math.nan  # the physics step alone
+    # lockstep, from the release at t = 0 to the end: the wall time of the stepping and
+    # the part of it spent waiting for the firmware's answers (time split of a step)
+    stepping_wall_s: float = math.nan
+    waiting_s: float = math.nan
     period_us_p99: float = math.nan  # real time: wall period between steps
     overruns: int = 0  # real time: steps that started more than a period late
     error: str = ""
@@ -175,6 +180,8 @@ class PlantRunner:
         self.paused = paused  # lockstep: while set, hold at the first frame (t = 0)
         self.counters = FrameCounters()
         self._step_us = RecentSamples()
+        self._step_s_total = 0.0
+        self._waiting_s = 0.0  # lockstep: in recv for an answer, after the release
         self._started = False  # the firmware has answered at least once
 
     # -- shared pieces --------------------------------------------------------------------
@@ -200,7 +207,9 @@ class PlantRunner:
         t0 = time.perf_counter()
         config = self.plant.config
         self.plant.state = plant_step(self.plant.state, pwm, config.control_period_s, config)
-        self._step_us.add((time.perf_counter() - t0) * 1e6)
+        took = time.perf_counter() - t0
+        self._step_us.add(took * 1e6)
+        self._step_s_total += took
 
     def _report(
         self, mode: str, wall_s: float, steps: int, error: str = "", **extra: Any
@@ -217,6 +226,7 @@ class PlantRunner:
             counters=self.counters,
             step_us_p50=self._step_us.percentile(50),
             step_us_p99=self._step_us.percentile(99),
+            step_us_mean=self._step_s_total / steps * 1e6 if steps else math.nan,
             error=error,
             final_truth={"x_m": truth.x_m, "y_m": truth.y_m, "psi_rad": truth.psi_rad},
             **extra,
@@ -225,6 +235,7 @@ class PlantRunner:
     # -- lockstep -------------------------------------------------------------------------
     def run_lockstep(self) -> RunReport:
         start = self.clock()
+        released = math.nan
         steps = 0
         error = ""
         try:
@@ -234,13 +245,18 @@ class PlantRunner:
                 pwm = self._exchange(payload, sample.time_usec, steps)
                 if pwm is not None and steps == 0:
                     pwm = self._hold(payload, sample.time_usec, pwm)
+                    released = self.clock()
                 if pwm is None:
                     break  # stopped while waiting
                 self._step(pwm)
                 steps += 1
         except PeerTimeout as exc:
             error = str(exc)
-        return self._report("lockstep", self.clock() - start, steps, error)
+        end = self.clock()
+        return self._report(
+            "lockstep", end - start, steps, error,
+            stepping_wall_s=end - released, waiting_s=self._waiting_s,
+        )  # fmt: skip
 
     def _hold(self, payload: bytes, frame_usec: int, pwm: np.ndarray) -> np.ndarray | None:
         """Start paused: keep offering the first frame (so the firmware knows the stream is
@@ -268,8 +284,11 @@ class PlantRunner:
         self._publish(payload, step)
         last_sent = silent_since = self.clock()
         while True:
+            waited_from = self.clock()
             item = self.link.recv(self.options.resend_s)
             now = self.clock()
+            if step > 0:  # the first frame waits through start-up and the hold
+                self._waiting_s += now - waited_from
             if item is not None:
                 for answer in self._answers(item[1]):
                     if answers_frame(answer.time_usec, frame_usec):

@@ -85,6 +85,7 @@ def pwm_to_command(pwm_us: np.ndarray, cfg: ServoConfig) -> ServoCommand:
 def servo_rate(theta_rad: np.ndarray, cmd: ServoCommand, cfg: ServoConfig) -> np.ndarray:
     """Joint rates θ̇ [rad/s] (9,): rate-limited first-order lag; 0 on held channels."""
     w_max = cfg.rate_limit_deg_s * (math.pi / 180.0)
-    rate = np.clip((cmd.theta_c_rad - theta_rad) * (1.0 / cfg.tau_s), -w_max, w_max)
+    # np.clip's own definition, minimum(maximum(x, lo), hi), without its dispatch overhead
+    rate = np.minimum(np.maximum((cmd.theta_c_rad - theta_rad) * (1.0 / cfg.tau_s), -w_max), w_max)
     out: np.ndarray = rate * cmd.drive
     return out

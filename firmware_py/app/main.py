@@ -2,13 +2,16 @@
 
     dolphin-fw [--sysid 1] [--gcs udpout:127.0.0.1:14550] [--zenoh-connect tcp/127.0.0.1:7450]
                [--state-dir DIR] [--lockstep | --realtime [--speedup X]] [--param NAME=VALUE]
+               [--signing-key FILE]
 
 Talks MAVLink 2 to a ground station over UDP and to the plant over Zenoh (docs/interface.md,
 mavzenoh/keys.py). In lockstep (default) the control loop runs once per sensor frame on the
 frame's clock; in real time it runs on its own fixed-rate timer with the latest frame. The
 link loop (ground station, telemetry) runs at 50 Hz of wall clock in both. Parameters and
 the mission persist in the state directory. SIGINT/SIGTERM stop it cleanly; --stats-json
-writes the loop and frame counters on the way out.
+writes the loop and frame counters on the way out. With --signing-key (a file of 32 bytes,
+``dolphin-gcs keygen FILE``) the ground-station link is MAVLink 2 signed: only messages
+signed with that key are obeyed, and everything sent is signed (comms/signing.py).
 """
 
 from __future__ import annotations
@@ -16,15 +19,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import selectors
 import signal
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from firmware_py.app.udp import UdpLink, UdpUrl
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
+from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
 from firmware_py.params import ParamStore
 from mavzenoh import FrameLink, VehicleKeys
@@ -32,6 +37,11 @@ from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from mavzenoh.config import is_loopback
 
 DEFAULT_GCS = "udpout:127.0.0.1:14550"
+# Input handled per pass of the main loop, so that a flood on either link cannot starve the
+# control tick (tests/integration/test_byte_flood.py): what does not fit waits for the next
+# pass — and under a flood the bounded queues drop it (the kernel's UDP buffer, the Zenoh ring).
+SENSOR_INPUT_BUDGET_S = 0.003
+GCS_DATAGRAMS_PER_PASS = 32
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -77,6 +87,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="set a parameter at start (after the saved ones are loaded); repeatable",
     )
+    parser.add_argument(
+        "--signing-key",
+        type=Path,
+        metavar="FILE",
+        help="MAVLink 2 signing key (32 bytes; `dolphin-gcs keygen FILE`): refuse every "
+        "ground-station message not signed with it, sign everything sent",
+    )
     parser.add_argument("--stats-json", type=Path, help="write loop and frame counters on exit")
     parser.add_argument("--flight-log", type=Path, help="write one CSV row per control tick")
     parser.add_argument(
@@ -117,6 +134,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         endpoints = endpoints_from_args(args, "connect", args.allow_remote)
     except ValueError as exc:
         parser.error(str(exc))
+    signing_key = None
+    if args.signing_key is not None:
+        try:
+            signing_key = load_key(args.signing_key)
+        except (OSError, ValueError) as exc:
+            parser.error(f"--signing-key: {exc}")
     for endpoint in endpoints.listen + endpoints.connect:
         if not is_loopback(endpoint):
             print(f"dolphin-fw: warning: Zenoh endpoint {endpoint} is off loopback", flush=True)
@@ -131,10 +154,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     gcs = UdpLink(gcs_url)
     zlink = FrameLink(endpoints, [keys.servo], [keys.sensors])
     vehicle = Vehicle(
-        VehicleOptions(sysid=args.sysid, state_dir=args.state_dir, flight_log=args.flight_log),
+        VehicleOptions(
+            sysid=args.sysid,
+            state_dir=args.state_dir,
+            flight_log=args.flight_log,
+            signing_key=signing_key,
+            signing_timestamp=timestamp_from_unix(time.time()),
+        ),
         send_gcs=gcs.send,
         send_servo=lambda payload: zlink.send(keys.servo, payload),
-        recv_gcs=gcs.recv_all,
+        recv_gcs=lambda: gcs.recv_all(GCS_DATAGRAMS_PER_PASS),
         params=params,
     )
     # Overrides after the saved parameters, so that a launcher's settings win.
@@ -147,17 +176,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         gcs.close()
         return 2
     mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
+    signed = ", signed" if signing_key is not None else ""
     print(
-        f"dolphin-fw: sysid {args.sysid}, {mode}; ground station {args.gcs}; "
+        f"dolphin-fw: sysid {args.sysid}, {mode}; ground station {args.gcs}{signed}; "
         f"Zenoh {', '.join(endpoints.connect + endpoints.listen)}; state {args.state_dir}",
         flush=True,
     )
+    inputs = InputWait(zlink, gcs)
     try:
         if args.realtime:
-            run_realtime(vehicle, zlink, stop, args.speedup)
+            run_realtime(vehicle, zlink, stop, args.speedup, inputs)
         else:
-            run_lockstep(vehicle, zlink, stop)
+            run_lockstep(vehicle, zlink, stop, inputs)
     finally:
+        inputs.close()
         stats = vehicle.stats()
         if args.stats_json is not None:
             args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
@@ -168,6 +200,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+def drain_sensors(
+    zlink: FrameLink, handle: Callable[[bytes], None], budget_s: float = SENSOR_INPUT_BUDGET_S
+) -> None:
+    """Hand the waiting sensor payloads to ``handle``, for at most ``budget_s`` of wall time
+    (at least one payload)."""
+    deadline = time.monotonic() + budget_s
+    while (item := zlink.recv_nowait()) is not None:
+        handle(item[1])
+        if time.monotonic() >= deadline:
+            return
+
+
 def next_deadline(deadline: float, period: float, now: float) -> float:
     """The next period boundary after ``now``: a late loop does not try to catch up a
     backlog (it would only run several loops back to back)."""
@@ -175,31 +219,67 @@ def next_deadline(deadline: float, period: float, now: float) -> float:
     return deadline if deadline > now else now + period
 
 
-def run_lockstep(vehicle: Vehicle, zlink: FrameLink, stop: threading.Event) -> None:
+class InputWait:
+    """Sleep until a deadline or until input arrives, whichever is first: a sensor frame
+    over Zenoh or a datagram from the ground station (one ``select`` on both, as an MCU's
+    main loop sleeps until its next timer or receive interrupt)."""
+
+    def __init__(self, zlink: FrameLink, gcs: UdpLink) -> None:
+        self._zlink = zlink
+        self._gcs_fd = gcs.fileno()
+        # select(2), not epoll: epoll's timeout is in whole milliseconds (Python rounds it
+        # up), which would make every timed wake-up of a 20 ms loop up to 1 ms late.
+        self._selector = selectors.SelectSelector()
+        self._selector.register(zlink.wakeup_fd(), selectors.EVENT_READ)
+        self._selector.register(self._gcs_fd, selectors.EVENT_READ)
+
+    def wait(self, timeout_s: float) -> bool:
+        """Return after at most ``timeout_s`` [s], at once if frames are waiting; True when
+        the ground station has sent something. Drain the frames afterwards."""
+        self._zlink.clear_wakeup()
+        if len(self._zlink.queue):
+            return False
+        events = self._selector.select(max(0.0, timeout_s))
+        return any(key.fd == self._gcs_fd for key, _ in events)
+
+    def close(self) -> None:
+        self._selector.close()
+
+
+def run_lockstep(
+    vehicle: Vehicle, zlink: FrameLink, stop: threading.Event, inputs: InputWait
+) -> None:
     period = 1.0 / LINK_HZ
     next_link = time.monotonic()
     while not stop.is_set():
-        item = zlink.recv(max(0.0, next_link - time.monotonic()))
-        if item is not None:
-            vehicle.on_sensor_payload(item[1])
+        gcs_waiting = inputs.wait(next_link - time.monotonic())
+        drain_sensors(zlink, vehicle.on_sensor_payload)
         now = time.monotonic()
+        if gcs_waiting:
+            vehicle.service_gcs_input(now)
         if now >= next_link:
             vehicle.service_link(now)
             next_link = next_deadline(next_link, period, now)
 
 
-def run_realtime(vehicle: Vehicle, zlink: FrameLink, stop: threading.Event, speedup: float) -> None:
+def run_realtime(
+    vehicle: Vehicle, zlink: FrameLink, stop: threading.Event, speedup: float, inputs: InputWait
+) -> None:
     period = 1.0 / vehicle.controller.config.loop_hz / speedup
     link_period = 1.0 / LINK_HZ
-    start = next_tick = next_link = time.monotonic()
+    start = next_tick = time.monotonic()
+    # The link loop (telemetry, up to a few ms on a busy machine) runs half a period out of
+    # phase with the control loop, so that it never delays a tick that is due right after it.
+    next_link = start + 0.5 * min(period, link_period)
     while not stop.is_set():
-        item = zlink.recv(max(0.0, min(next_tick, next_link) - time.monotonic()))
-        if item is not None:
-            vehicle.on_sensor_payload_realtime(item[1])
+        gcs_waiting = inputs.wait(min(next_tick, next_link) - time.monotonic())
+        drain_sensors(zlink, vehicle.on_sensor_payload_realtime)
         now = time.monotonic()
         if now >= next_tick:
             vehicle.tick_realtime(round((now - start) * speedup * 1e6))
             next_tick = next_deadline(next_tick, period, now)
+        if gcs_waiting:
+            vehicle.service_gcs_input(now)
         if now >= next_link:
             vehicle.service_link(now)
             next_link = next_deadline(next_link, link_period, now)

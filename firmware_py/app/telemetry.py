@@ -36,7 +36,7 @@ from firmware_py.comms.commands import heartbeat_message
 from firmware_py.comms.gcs import GcsEndpoint
 from firmware_py.comms.geo import Home, ned_to_global, to_e7
 from firmware_py.comms.mission_server import mission_current_message, mission_item_reached_message
-from firmware_py.controller import Controller
+from firmware_py.controller import Controller, FailsafeKind
 from firmware_py.ekf import EkfEstimator
 from firmware_py.modes import ModeId
 
@@ -47,10 +47,11 @@ _SENSORS = (
     | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
     | mavlink.MAV_SYS_STATUS_SENSOR_GPS
 )
-# Health bits of subsystems we do not have, reported healthy (a health bit of 0 means "has
-# an error"). The geofence one matters: MAVProxy's fence module announces "fence breach"
-# when it is clear, and ArduPilot sets it whenever no fence is breached, fence or not.
-_ABSENT_HEALTHY = mavlink.MAV_SYS_STATUS_GEOFENCE
+# The pool fence (FENCE_*): present and enabled when FENCE_ENABLE is 1; its health bit is
+# clear only while the fence failsafe is active. A health bit of 0 means "has an error", and
+# MAVProxy's fence module announces "fence breach" when this one is clear, so it is set
+# whenever no fence is breached, fence or not (ArduPilot does the same).
+_FENCE = mavlink.MAV_SYS_STATUS_GEOFENCE
 
 
 @dataclass(frozen=True)
@@ -124,12 +125,15 @@ class Telemetry:
 
     def _sys_status(self, boot_ms: int) -> list[MavMessage]:
         f = self.figures()
-        health = (_SENSORS if f.sensors_healthy else 0) | _ABSENT_HEALTHY
+        ctrl = self.controller
+        fence = _FENCE if ctrl.config.fence.enabled else 0
+        breached = FailsafeKind.FENCE in ctrl.failsafes
+        health = (_SENSORS if f.sensors_healthy else 0) | (0 if breached else _FENCE)
         drop = min(f.frames_dropped, UINT16_MAX)
         return [
             mavlink.MAVLink_sys_status_message(
-                _SENSORS,
-                _SENSORS,
+                _SENSORS | fence,
+                _SENSORS | fence,
                 health,
                 min(f.load_permille, 1000),
                 UINT16_MAX,

@@ -60,6 +60,10 @@ class UdpLink:
     def local_port(self) -> int:
         return int(self.sock.getsockname()[1])
 
+    def fileno(self) -> int:
+        """The socket, for a loop that waits on it (readable: a datagram has arrived)."""
+        return self.sock.fileno()
+
     def send(self, data: bytes) -> None:
         if self._peer is None:
             return  # udpin: nobody has spoken yet

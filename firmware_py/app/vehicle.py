@@ -4,15 +4,18 @@
   each sensor frame, in real time the firmware's own timer. Its first task is the control
   tick, which answers the frame with SERVO_OUTPUT_RAW before anything else happens.
 * The **link scheduler** runs on the wall clock at 50 Hz: ground-station input, protocol
-  timeouts and telemetry. Telemetry rates are therefore per wall-clock second even when a
-  lockstep run goes 50× faster than real time — a ground station sees a steady stream,
-  and the run is not slowed down by thousands of messages per second.
+  timeouts, telemetry, and the watchdogs of the sensor stream and the ground station (the
+  failsafes that need a wall clock: FS_SENSOR_TMO, FS_GCS_TMO). Telemetry rates are
+  therefore per wall-clock second even when a lockstep run goes 50× faster than real
+  time — a ground station sees a steady stream, and the run is not slowed down by
+  thousands of messages per second.
 
 Nothing here opens a socket: the process passes ``send_gcs`` and ``send_servo``.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,9 +25,10 @@ from typing import Any
 from firmware_py.app.flightlog import FlightLog
 from firmware_py.app.frames import FrameKind, FrameTracker
 from firmware_py.app.telemetry import LoopFigures, Telemetry
-from firmware_py.comms.codec import MavMessage, new_mavlink, pack
+from firmware_py.comms.codec import MavMessage, discard_partial, new_mavlink, pack
 from firmware_py.comms.gcs import GcsEndpoint
 from firmware_py.comms.geo import Home, from_e7, global_to_ned
+from firmware_py.comms.signing import SigningParser, enable_signing, is_signature_rejection
 from firmware_py.config import new_param_store
 from firmware_py.controller import Controller, Severity
 from firmware_py.estimation import Estimator
@@ -34,6 +38,7 @@ from firmware_py.params import ParamStore
 from firmware_py.scheduler import Scheduler, Task
 
 LINK_HZ = 50
+SIGNING_NOTICE_S = 10.0  # at most one STATUSTEXT about rejected unsigned messages per this
 CONTROL_BUDGET_US = 5_000  # the tick measures ~0.3 ms; 5 ms leaves room on a loaded CPU
 SendBytes = Callable[[bytes], None]
 RecvBytes = Callable[[], list[bytes]]
@@ -49,6 +54,8 @@ class VehicleOptions:
     compid: int = 1
     state_dir: Path | None = None
     flight_log: Path | None = None  # one CSV row per control tick (flightlog.py)
+    signing_key: bytes | None = None  # MAVLink 2 signing on the GCS link (comms/signing.py)
+    signing_timestamp: int = 0  # our first signing timestamp [10 µs since 2015]
 
 
 class Vehicle:
@@ -95,12 +102,19 @@ class Vehicle:
                 Task("gcs_in", LINK_HZ, 4_000, self._gcs_in_task),
                 Task("gcs_poll", LINK_HZ, 2_000, self._gcs_poll_task),
                 Task("telemetry", LINK_HZ, 4_000, self._telemetry_task),
+                Task("failsafe", 10, 500, self._failsafe_task),
             ],
             LINK_HZ,
             timer_us,
         )
-        self._gcs_parser: Any = new_mavlink(options.sysid, options.compid)
+        self._gcs_parser: Any = SigningParser(
+            None, srcSystem=options.sysid, srcComponent=options.compid
+        )
         self._gcs_parser.robust_parsing = True
+        if options.signing_key is not None:
+            key, stamp = options.signing_key, options.signing_timestamp
+            enable_signing(self.mav, key, stamp, sign_outgoing=True)
+            enable_signing(self._gcs_parser, key, stamp, sign_outgoing=False)
         self.flight_log = FlightLog(options.flight_log) if options.flight_log else None
         self._frame: SensorFrame | None = None  # the frame the next control tick uses
         self._frame_fresh = False
@@ -108,6 +122,13 @@ class Vehicle:
         self._last_answer = b""
         self._wall_s = 0.0
         self.gcs_bad_packets = 0
+        self.gcs_signature_rejected = 0  # unsigned, wrongly signed or replayed: refused
+        self._signing_noticed_s = -math.inf
+        # watchdogs (wall clock of the link loop)
+        self._frames_arrived = False
+        self._last_frame_s: float | None = None
+        self._sensor_lost = False
+        self._gcs_lost = False
 
     # -- wiring ---------------------------------------------------------------------------
     def send(self, msg: MavMessage) -> None:
@@ -145,11 +166,10 @@ class Vehicle:
     def on_sensor_payload(self, payload: bytes) -> None:
         """Lockstep: every new frame runs one control loop at its own time and is answered;
         a repeated frame is answered again without a tick."""
-        before = self.hil.bad_packets
-        frames = self.hil.decode(payload)
-        self.frames.counters.bad_packets += self.hil.bad_packets - before
-        for frame in frames:
+        for frame in self._decode_sensors(payload):
             kind = self.frames.classify(frame.time_usec)
+            if kind is FrameKind.RESET:
+                self.controller.on_sensor_reset()
             if kind is FrameKind.DUPLICATE:
                 if self._last_answer:
                     self._send_servo(self._last_answer)
@@ -161,15 +181,25 @@ class Vehicle:
 
     def on_sensor_payload_realtime(self, payload: bytes) -> None:
         """Real time: keep only the newest frame for the next timer tick."""
-        before = self.hil.bad_packets
-        frames = self.hil.decode(payload)
-        self.frames.counters.bad_packets += self.hil.bad_packets - before
-        for frame in frames:
+        for frame in self._decode_sensors(payload):
             kind = self.frames.classify(frame.time_usec)
+            if kind is FrameKind.RESET:
+                self.controller.on_sensor_reset()
             if kind in (FrameKind.NEW, FrameKind.RESET):
                 if self._frame_fresh:
                     self.frames.counters.skipped += 1
                 self._frame, self._frame_fresh = frame, True
+
+    def _decode_sensors(self, payload: bytes) -> list[SensorFrame]:
+        before = self.hil.bad_packets
+        frames = self.hil.decode(payload)
+        self.frames.counters.bad_packets += self.hil.bad_packets - before
+        if frames:
+            self._frames_arrived = True
+            if self._sensor_lost:
+                self._sensor_lost = False
+                self.controller.on_sensor_back()
+        return frames
 
     def tick_realtime(self, now_usec: int) -> None:
         """Real time: one control loop on the firmware's own timer, with the latest frame."""
@@ -198,21 +228,43 @@ class Vehicle:
 
     # -- ground-station side --------------------------------------------------------------
     def on_gcs_datagram(self, data: bytes, now_s: float) -> None:
+        """One UDP datagram: every whole packet in it is handled; what is left of a packet
+        cut short is dropped with the datagram. With a signing key, packets that are not
+        signed with it (or replay an earlier one) are refused and counted."""
         try:
             messages = self._gcs_parser.parse_buffer(data) or []
         except Exception:  # pymavlink raises on some malformed input; count, never crash
+            messages = [None]
+        if discard_partial(self._gcs_parser):
             self.gcs_bad_packets += 1
-            return
         for msg in messages:
-            if msg.get_type() == "BAD_DATA":
-                self.gcs_bad_packets += 1
+            if msg is None or msg.get_type() == "BAD_DATA":
+                if msg is not None and is_signature_rejection(msg):
+                    self._signature_rejected(now_s)
+                else:
+                    self.gcs_bad_packets += 1
                 continue
             self.endpoint.handle(msg, now_s)
+
+    def _signature_rejected(self, now_s: float) -> None:
+        self.gcs_signature_rejected += 1
+        if now_s - self._signing_noticed_s >= SIGNING_NOTICE_S:
+            self._signing_noticed_s = now_s
+            count = self.gcs_signature_rejected
+            self.controller.say(Severity.WARNING, f"signing: {count} unsigned/bad msgs refused")
 
     def service_link(self, now_s: float) -> None:
         """One link-scheduler loop on the wall clock [s]."""
         self._wall_s = now_s
         self.link.run_loop(round(now_s * 1e6))
+
+    def service_gcs_input(self, now_s: float) -> None:
+        """Ground-station input handled as soon as it arrives, between link loops [s, the
+        link's wall clock]: a mission or parameter transfer, where every message waits for
+        the answer to the one before, then runs at the link's round-trip time instead of
+        one message per 20 ms link loop. Telemetry and timeouts stay on the link loop."""
+        for datagram in self._recv_gcs():
+            self.on_gcs_datagram(datagram, now_s)
 
     def _gcs_in_task(self, now_usec: int) -> None:
         for datagram in self._recv_gcs():
@@ -223,6 +275,28 @@ class Vehicle:
 
     def _telemetry_task(self, now_usec: int) -> None:
         self.telemetry.run(self._wall_s, self.boot_ms)
+
+    def _failsafe_task(self, now_usec: int) -> None:
+        """Watchdogs on the link's wall clock: the sensor stream (after its first frame)
+        and the ground station (after its first heartbeat)."""
+        now = self._wall_s
+        cfg = self.controller.config.failsafe
+        if self._frames_arrived:
+            self._frames_arrived = False
+            self._last_frame_s = now
+        elif self._last_frame_s is not None and not self._sensor_lost:
+            silent = now - self._last_frame_s
+            if silent > cfg.sensor_timeout_s:
+                self._sensor_lost = True  # frames coming back clear it (_decode_sensors)
+                self.controller.on_sensor_lost(silent)
+        age = self.endpoint.gcs_heartbeat_age_s(now)
+        if math.isfinite(age):
+            lost = age > cfg.gcs_timeout_s
+            if lost and not self._gcs_lost:
+                self.controller.on_gcs_lost(age)
+            elif self._gcs_lost and not lost:
+                self.controller.on_gcs_back()
+            self._gcs_lost = lost
 
     def stats(self) -> dict[str, Any]:
         control = self.control.report()
@@ -238,6 +312,10 @@ class Vehicle:
                 for name, s in sched.stats.items()
             },
             "gcs_bad_packets": self.gcs_bad_packets,
+            "gcs_signature_rejected": self.gcs_signature_rejected,
+            "signing": self.options.signing_key is not None,
+            "failsafes": {k.name: reason for k, reason in self.controller.failsafes.items()},
+            "failsafe_count": self.controller.failsafe_count,
             "gcs_handler_errors": self.endpoint.errors,
             "servo_clamps": list(self.controller.servo_clamps),
             "clock_resets": self.controller.clock_resets,

@@ -25,6 +25,7 @@ __all__ = [
     "addressed_to",
     "ascii_bytes",
     "bounded_put",
+    "discard_partial",
     "float32",
     "float_bits_as_int32",
     "int32_as_float_bits",
@@ -70,6 +71,18 @@ def bounded_put(table: dict[K, V], key: K, value: V, limit: int = MAX_PEERS) -> 
 def new_mavlink(sysid: int, compid: int) -> Any:
     """A MAVLink 2 codec for the ``common`` dialect (no file: pack/parse only)."""
     return mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+
+
+def discard_partial(mav: Any) -> int:
+    """Forget the bytes of an unfinished packet left in ``mav``'s parse buffer; returns how
+    many. Called after each datagram (UDP) or payload (Zenoh): a packet never spans two, so
+    a truncated or garbled one must not swallow the start of the next, valid one."""
+    left = len(mav.buf) - mav.buf_index
+    if left:
+        mav.buf = bytearray()
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+    return int(left)
 
 
 def addressed_to(msg: MavMessage, sysid: int, compid: int) -> bool:

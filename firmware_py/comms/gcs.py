@@ -35,6 +35,7 @@ from firmware_py.comms.param_server import ParamServer
 from firmware_py.comms.streams import StreamRates
 from firmware_py.controller import Controller
 from firmware_py.params import ParamFileError
+from firmware_py.persist import remove_stale_temporaries
 
 log = logging.getLogger(__name__)
 
@@ -144,6 +145,10 @@ class GcsEndpoint:
         """Parameters, then the mission (its conversion needs the saved home), from the state
         files; returns warnings. Missing files are not an error (first start)."""
         warnings: list[str] = []
+        for state_file in (self.params.path, self.mission.path):
+            if state_file is not None:
+                for name in remove_stale_temporaries(state_file):
+                    warnings.append(f"removed {name}, left by a write that was cut short")
         path = self.params.path
         if path is not None and path.exists():
             try:

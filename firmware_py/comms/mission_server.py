@@ -159,6 +159,11 @@ class MissionServer:
     def receiving(self) -> bool:
         return self._upload is not None
 
+    @property
+    def path(self) -> Path | None:
+        """The state file (None: nothing persists)."""
+        return self._path
+
     def load(self) -> str:
         """Load the state file (if any) and hand its mission to ``on_mission``. Returns "" or
         the reason nothing was loaded; a damaged file is left in place for inspection."""

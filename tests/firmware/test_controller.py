@@ -54,8 +54,15 @@ def fly(ctrl: Controller, plant: Unicycle, seconds: float) -> list[tuple[float, 
     return track
 
 
+def open_water(ctrl: Controller) -> Controller:
+    """The stand-in swims on an unbounded plane (its paths run along y = 0, the pool's west
+    wall): no pool fence."""
+    assert ctrl.params.set("FENCE_ENABLE", 0).ok
+    return ctrl
+
+
 def truth_feedback() -> Controller:
-    ctrl = Controller()
+    ctrl = open_water(Controller())
     assert ctrl.params.set("EST_TYPE", 0).ok  # the stand-in's measurements are exact
     return ctrl
 
@@ -63,7 +70,7 @@ def truth_feedback() -> Controller:
 @pytest.mark.parametrize("estimator", [0, 1])
 def test_tick_steers_onto_and_along_a_straight_path(estimator: int) -> None:
     # Given a vehicle 1 m to starboard of a northbound path, heading 30° further away
-    ctrl = Controller()
+    ctrl = open_water(Controller())
     assert ctrl.params.set("EST_TYPE", estimator).ok
     ctrl.params.set("LOS_ADAPTIVE", 0)
     ctrl.set_mission(WaypointPath(np.array([[0.0, 0.0], [30.0, 0.0]])))

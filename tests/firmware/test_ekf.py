@@ -680,3 +680,28 @@ def test_on_the_plants_own_sensor_stream() -> None:
     )
     assert ekf.health.healthy and ekf.health.gps.rejected > 0
     assert err[t > 30.0].max() < 0.6 and rms(err[t > 32.0]) < GPS_SIGMA_M
+
+
+@pytest.mark.parametrize("dim", [1, 2])
+def test_update_with_gives_filterpys_update_bit_for_bit(dim: int) -> None:
+    """PlanarEKF.update_with is filterpy's update without its overhead: same state, same
+    covariance, to the last bit, for random states, covariances and measurements."""
+    from firmware_py.ekf import PlanarEKF
+
+    rng = np.random.default_rng(dim)
+    for _ in range(300):
+        a = rng.normal(size=(7, 7))
+        p = a @ a.T + 0.1 * np.eye(7)
+        x = rng.normal(size=(7, 1))
+        h = rng.normal(size=(dim, 7))
+        r = np.diag(rng.uniform(1e-4, 1e-1, size=dim))
+        z = rng.normal(size=(dim, 1))
+        hx = h @ x
+        ours, theirs = PlanarEKF(), PlanarEKF()
+        for kf in (ours, theirs):
+            kf.x, kf.P = x.copy(), p.copy()
+        ours.update_with(z, h, hx, r, np.subtract)
+        theirs.update(z, lambda _x, h=h: h, lambda _x, hx=hx: hx, R=r, residual=np.subtract)
+        assert np.array_equal(ours.x, theirs.x)
+        assert np.array_equal(ours.P, theirs.P)
+        assert np.array_equal(ours.K, theirs.K) and np.array_equal(ours.y, theirs.y)

@@ -83,6 +83,21 @@ def test_long_loops_and_loop_overruns() -> None:
     assert "control" in sched.table() and "slips" in sched.table()
 
 
+def test_period_deviation_is_measured_both_ways_from_the_nominal_period() -> None:
+    timer, log = FakeTimer(), []
+    sched = Scheduler(
+        make({"control": 100, "telemetry": 50, "heartbeat": 10}, timer, log), 50, timer
+    )
+    # periods 20.0, 19.7 (early), 20.4 (late), 20.0 ms: deviations 0, 300, 400, 0 µs
+    for t in (0, 20_000, 39_700, 60_100, 80_100):
+        sched.run_loop(t)
+    report = sched.report()
+    assert report.period_dev_us_max == 400
+    assert report.period_dev_us_p50 <= 10  # half the loops were on time (10 µs bins)
+    assert 300 <= report.period_dev_us_p99 <= 400
+    assert report.long_loops == 0
+
+
 def test_bad_tables_are_refused() -> None:
     timer = FakeTimer()
     with pytest.raises(ValueError, match="at least"):

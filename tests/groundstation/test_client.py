@@ -133,6 +133,17 @@ def test_upload_survives_lost_requests_items_and_the_final_ack() -> None:
     assert clock.t - t0 < 3 * 1.5 + 1.0  # three timeouts at most
 
 
+def test_a_repeated_upload_ack_arriving_during_a_download_is_not_taken_for_a_refusal() -> None:
+    # a lossy link duplicates packets: the upload's ACCEPTED comes again just after the
+    # download's MISSION_REQUEST_LIST (seen through a real lossy UDP relay)
+    link, client, _ = session()
+    client.upload_mission(OTHER)
+    link.inbox.append(link.gcs.parse(link.vehicle.pack(
+        mavlink.MAVLink_mission_ack_message(255, 190, mavlink.MAV_MISSION_ACCEPTED, 0)
+    )))  # fmt: skip
+    assert client.download_mission() == OTHER
+
+
 def test_refused_item_raises_with_the_vehicles_reason_and_keeps_the_old_mission() -> None:
     _link, client, _ = session()
     client.upload_mission(OTHER)

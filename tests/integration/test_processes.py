@@ -9,8 +9,10 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
-from tests.support import wait_for
+from tests.support import make_certificates, wait_for
 
 
 def test_two_vehicles_on_one_zenoh_router_do_not_hear_each_other(tmp_path) -> None:
@@ -127,3 +129,27 @@ def test_dolphin_sitl_exits_non_zero_when_a_process_dies(tmp_path) -> None:
             launcher.kill()
     assert launcher.returncode == 1
     assert "dolphin-fw exited with code -9" in out
+
+
+def test_plant_and_firmware_over_tls_limited_to_their_key_space(tmp_path) -> None:
+    certs = make_certificates(tmp_path)
+    if certs is None:
+        pytest.skip("openssl is not installed")
+    config = SitlConfig(
+        run_dir=tmp_path / "tls",
+        zenoh_port=free_tcp_port(),
+        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        duration_s=3.0,
+        zenoh_acl=True,
+        zenoh_tls=(certs["ca"], certs["cert"], certs["key"]),
+    )
+    procs = SitlProcesses(config)
+    procs.start()
+    try:
+        wait_for(procs.plant_finished, 60.0, "the plant to finish its 3 s")
+    finally:
+        codes = procs.stop()
+    assert codes == {"dolphin-plant": 0, "dolphin-fw": 0}, procs.log_tail("dolphin-plant")
+    assert "tls/127.0.0.1" in (config.run_dir / "fw.log").read_text()
+    plant = json.loads(config.plant_stats.read_text())
+    assert plant["steps"] == plant["counters"]["answers"] == 150

@@ -215,6 +215,22 @@ class TestBadUploadsKeepTheOldMission:
         assert reply.type == R.MAV_MISSION_INVALID_SEQUENCE
         self.assert_old_kept()
 
+    def test_a_count_over_the_capacity_is_no_space(self) -> None:
+        reply = only(self.bench.gcs(count(1001)), "MISSION_ACK")
+        assert reply.type == R.MAV_MISSION_NO_SPACE
+        self.assert_old_kept()
+
+    def test_duplicated_and_reordered_items_then_a_nan_one_keep_the_old_mission(self) -> None:
+        new = paper_mission(4)
+        self.bench.gcs(count(4))
+        self.bench.gcs(new[0])
+        self.bench.gcs(new[0])  # duplicated
+        self.bench.gcs(new[2])  # ahead of the one expected
+        self.bench.gcs(new[1])
+        reply = only(self.bench.gcs(item_float(2, math.nan, math.nan)), "MISSION_ACK")
+        assert reply.type == R.MAV_MISSION_INVALID_PARAM5_X
+        self.assert_old_kept()
+
     def test_a_mission_of_one_waypoint_is_invalid(self) -> None:
         reply = self.bench.upload(paper_mission(2)[:1])
         assert reply.type == R.MAV_MISSION_INVALID

@@ -9,7 +9,7 @@ from firmware_py.app.telemetry import LoopFigures, Telemetry
 from firmware_py.comms.codec import mavlink
 from firmware_py.comms.gcs import GcsEndpoint
 from firmware_py.comms.geo import global_to_ned
-from firmware_py.controller import Controller
+from firmware_py.controller import Controller, FailsafeKind
 from firmware_py.messages import PositionFix, SensorFrame
 from firmware_py.modes import ModeId
 from tests.firmware.comms.wire import HOME, Wire, count, paper_mission
@@ -69,13 +69,20 @@ def test_mission_current_stays_on_the_last_item_after_the_mission() -> None:
     assert v.stream(mavlink.MAVLINK_MSG_ID_MISSION_CURRENT).seq == 0
 
 
-def test_sys_status_reports_the_absent_geofence_healthy() -> None:
+def test_sys_status_reports_the_pool_fence_healthy_until_it_is_breached() -> None:
     # MAVProxy's fence module says "fence breach" when this health bit is clear
-    status = Vehicle().stream(mavlink.MAVLINK_MSG_ID_SYS_STATUS)
+    v = Vehicle()
     fence = mavlink.MAV_SYS_STATUS_GEOFENCE
+    status = v.stream(mavlink.MAVLINK_MSG_ID_SYS_STATUS)
     assert status.onboard_control_sensors_health & fence
+    assert status.onboard_control_sensors_present & status.onboard_control_sensors_enabled & fence
+    v.ctrl.raise_failsafe("fence: north edge 0.10 m ahead", FailsafeKind.FENCE, hold=True)
+    assert not v.stream(mavlink.MAVLINK_MSG_ID_SYS_STATUS).onboard_control_sensors_health & fence
+    assert v.ctrl.params.set("FENCE_ENABLE", 0).ok
+    v.ctrl.clear_failsafe()
+    status = v.stream(mavlink.MAVLINK_MSG_ID_SYS_STATUS)
+    assert status.onboard_control_sensors_health & fence  # absent, and healthy
     assert not status.onboard_control_sensors_present & fence
-    assert not status.onboard_control_sensors_enabled & fence
 
 
 def test_estimator_status_reports_the_ekfs_health() -> None:

@@ -1,0 +1,109 @@
+"""The Markdown table of ``bench/results.json`` for the README's Benchmarks section."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+from bench.common import machine_label
+
+
+def _fmt(value: Any, digits: int = 0) -> str:
+    if not isinstance(value, int | float) or not math.isfinite(value):
+        return "–"
+    return f"{value:,.{digits}f}"
+
+
+def markdown(r: dict[str, Any]) -> str:
+    """One row per figure: the median of the repeats, and its range where it was repeated."""
+
+    def v(key: str, digits: int = 0) -> str:
+        return _fmt(r.get(key), digits)
+
+    def rng(key: str, digits: int = 0) -> str:
+        spread = r.get(f"{key}_spread")
+        if not spread or spread.get("n", 1) < 2:
+            return v(key, digits)
+        return f"{v(key, digits)} ({_fmt(spread['min'], digits)}–{_fmt(spread['max'], digits)})"
+
+    rows: list[tuple[str, Callable[[], str]]] = [
+        ("real-time factor, in-process (the paper's mission)", lambda: rng("rtf_inprocess", 1)),
+        (
+            "real-time factor, two processes over Zenoh lockstep (start-up included; loop alone)",
+            lambda: f"{rng('rtf_lockstep_zenoh', 1)}; {v('rtf_lockstep_zenoh_loop', 1)}",
+        ),
+        (
+            "real time: largest steady speed-up (measured real-time factor there)",
+            lambda: f"×{v('rtf_realtime_steady', 1)} ({v('rtf_realtime', 2)})",
+        ),
+        (
+            "one lockstep step: plant + firmware + transport",
+            lambda: (
+                f"{v('step_split_total_us')} µs = {v('step_split_plant_us')} + "
+                f"{v('step_split_firmware_us')} + {v('step_split_transport_us')} µs"
+            ),
+        ),
+        (
+            "control tick (EKF, guidance, mapping, CPG, servos), p50 / p99 / max",
+            lambda: (
+                f"{v('tick_us_p50')} / {v('tick_us_p99')} / {v('tick_us_max')} µs of "
+                "the 20 ms period"
+            ),
+        ),
+        ("the EKF's part of it, p50 / p99", lambda: f"{v('ekf_us_p50')} / {v('ekf_us_p99')} µs"),
+        (
+            "plant step (20 ms), p50 / p99",
+            lambda: f"{v('plant_step_us_p50')} / {v('plant_step_us_p99')} µs",
+        ),
+        (
+            "50 Hz real-time loop, idle: period deviation p50 / p99 / max; long loops; overruns",
+            lambda: (
+                f"{v('rt_idle_dev_us_p50')} / {v('rt_idle_dev_us_p99')} / "
+                f"{v('rt_idle_dev_us_max')} µs; {v('rt_idle_long_loops')}; {v('rt_idle_overruns')} "
+                f"(of {v('rt_idle_loops')} loops)"
+            ),
+        ),
+        (
+            "the same with the other core loaded",
+            lambda: (
+                f"{v('rt_loaded_dev_us_p50')} / {v('rt_loaded_dev_us_p99')} / "
+                f"{v('rt_loaded_dev_us_max')} µs; {v('rt_loaded_long_loops')}; "
+                f"{v('rt_loaded_overruns')}"
+            ),
+        ),
+        (
+            "the paper's 12-run grid: serial / both cores",
+            lambda: f"{rng('sweep12_serial_wall_s', 1)} s / {rng('sweep12_wall_s', 1)} s",
+        ),
+        (
+            f"sweep throughput, runs per minute for 12 / 48 / 192 runs "
+            f"({v('sweep_scaling_timeout_s')} s missions)",
+            lambda: (
+                f"{v('sweep_runs_per_min_12')} / {v('sweep_runs_per_min_48')} / "
+                f"{v('sweep_runs_per_min_192')}"
+            ),
+        ),
+        (
+            "mission upload over UDP, 10 / 100 / 1000 waypoints",
+            lambda: f"{v('upload10_s', 3)} / {v('upload100_s', 3)} / {v('upload1000_s', 3)} s",
+        ),
+        (
+            f"peak resident memory over {v('memory_run_sim_s')} simulated s: firmware / plant",
+            lambda: f"{v('rss_fw_peak_mb', 1)} / {v('rss_plant_peak_mb', 1)} MB",
+        ),
+        (
+            "resident memory growth over that run (after 10 % warm-up): firmware / plant",
+            lambda: f"{v('rss_fw_growth_mb', 2)} / {v('rss_plant_growth_mb', 2)} MB",
+        ),
+    ]
+    m = r.get("machine", {})
+    lines = [
+        f"Measured by `make bench` on {machine_label(m) if m else 'an unnamed machine'}; "
+        f"medians of {r.get('repeat', '?')} (range in brackets).",
+        "",
+        "| figure | value |",
+        "|---|---|",
+    ]
+    lines += [f"| {name} | {cell()} |" for name, cell in rows]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,121 @@
+"""Speed of the paper's mission: real-time factors, the time split of one control step, and
+the per-call costs of the firmware's tick and the plant's step.
+
+    rtf_inprocess         firmware and plant objects stepped by one loop (``run_inprocess``),
+                          the whole run: set-up, upload, mission to its last waypoint
+    rtf_lockstep_zenoh    dolphin-fw and dolphin-plant over Zenoh lockstep
+                          (``run_processes``), process start-up included
+    rtf_lockstep_zenoh_loop   the same run from the release at t = 0 to the end: the loop alone
+    step_split_*_us       one lockstep control step of that loop, split into the plant (the
+                          plant process's own work: physics, sensors, encoding, truth log,
+                          publishing), the firmware (its control loop's work: the tick,
+                          encoding and publishing the answer) and transport (the rest: Zenoh
+                          both ways, the firmware's decoding and waking up)
+    tick_us_p50/p99/max   one full control tick (estimator, guidance, mapping, CPG, servos,
+                          and encoding the answer), as the firmware's scheduler times it,
+                          against the 20 ms period (``tick_period_fraction_p99``)
+    plant_step_us_p50/p99 one 20 ms plant step (two RK4 substeps)
+    ekf_us_p50/p99        the EKF's share of a tick: one predict and that frame's updates
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench.common import CONTROL_PERIOD_US, SPEC, Figures
+from firmware_py.messages import NavState, SensorFrame
+from groundstation.sitl_run import run_inprocess, run_processes
+
+
+def rtf_inprocess(repeat: int) -> Figures:
+    figures = Figures()
+    rtf = []
+    for _ in range(repeat):
+        r = run_inprocess(SPEC)
+        if not r.completed:
+            raise AssertionError("the benchmark mission must complete")
+        rtf.append(r.rtf)
+    figures.add("rtf_inprocess", rtf)
+    return figures
+
+
+def lockstep(repeat: int) -> Figures:
+    figures = Figures()
+    rows = []
+    for _ in range(repeat):
+        with tempfile.TemporaryDirectory() as tmp:
+            r = run_processes(SPEC, Path(tmp))
+            plant = json.loads((Path(tmp) / "plant-stats.json").read_text())
+            fw = json.loads((Path(tmp) / "fw-stats.json").read_text())
+        if not r.completed:
+            raise AssertionError(f"the lockstep mission must complete: {plant}")
+        steps = int(plant["steps"])
+        step_us = float(plant["stepping_wall_s"]) / steps * 1e6
+        plant_us = (float(plant["stepping_wall_s"]) - float(plant["waiting_s"])) / steps * 1e6
+        fw_us = float(fw["control_loop"]["work_us_mean"])
+        rows.append(
+            {
+                "rtf_lockstep_zenoh": r.rtf,
+                "rtf_lockstep_zenoh_loop": float(plant["sim_s"]) / float(plant["stepping_wall_s"]),
+                "step_split_total_us": step_us,
+                "step_split_plant_us": plant_us,
+                "step_split_plant_physics_us": float(plant["step_us_mean"]),
+                "step_split_firmware_us": fw_us,
+                "step_split_transport_us": step_us - plant_us - fw_us,
+                # a frame resent after 0.2 s without an answer (a stalled process on a busy
+                # machine): lockstep stays deterministic, but the run's time includes the wait
+                "lockstep_frames_dropped": float(r.frames_dropped),
+            }
+        )
+    figures.add_repeats(rows)
+    return figures
+
+
+def tick_and_step_costs() -> dict[str, float]:
+    """Per-call costs over one in-process mission: the control task's own timing (the
+    scheduler measures every run of it) and the wall time of each plant step."""
+    from groundstation.client import VehicleClient
+    from groundstation.inprocess import InMemoryTransport, InProcessSim
+    from groundstation.sitl_run import fly_mission
+
+    sim = InProcessSim(SPEC.scenario(), SPEC.firmware_params())
+    sim.exchange()
+    fly_mission(SPEC, VehicleClient(InMemoryTransport(sim)))
+    controller = sim.vehicle.controller
+    ekf_ns: list[int] = []
+    update = controller.estimator.update
+
+    def timed_update(frame: SensorFrame, dt_s: float) -> NavState:
+        t0 = time.perf_counter_ns()  # one predict + the updates of this frame
+        out = update(frame, dt_s)
+        ekf_ns.append(time.perf_counter_ns() - t0)
+        return out
+
+    controller.estimator.update = timed_update  # type: ignore[method-assign]
+    while controller.mission_completed_usec is None and sim.sim_s < SPEC.timeout_s:
+        sim.advance()
+    tick = sim.vehicle.control.stats["control"].time
+    steps = np.array(sim.step_ns) / 1000.0
+    ekf = np.array(ekf_ns) / 1000.0
+    return {
+        "tick_us_p50": tick.percentile(50),
+        "tick_us_p99": tick.percentile(99),
+        "tick_us_max": float(tick.max_us),
+        "tick_period_fraction_p99": tick.percentile(99) / CONTROL_PERIOD_US,
+        "plant_step_us_p50": float(np.percentile(steps, 50)),
+        "plant_step_us_p99": float(np.percentile(steps, 99)),
+        "ekf_us_p50": float(np.percentile(ekf, 50)),
+        "ekf_us_p99": float(np.percentile(ekf, 99)),
+        "ticks": float(tick.count),
+    }
+
+
+def costs(repeat: int) -> Figures:
+    figures = Figures()
+    figures.add_repeats([tick_and_step_costs() for _ in range(repeat)])
+    return figures

@@ -1,0 +1,56 @@
+"""Sweep throughput: the paper's 12-run grid, serial and on every core, and how throughput
+scales as the grid grows (``groundstation.batch.run_many``, in-process runs).
+
+    sweep12_serial_wall_s   the 12-configuration grid (full missions, one seed), one process
+    sweep12_wall_s          the same grid on all cores (worker processes, start-up included)
+    sweep_runs_per_min_N    N = 12, 48, 192 runs on all cores: the grid repeated with N / 12
+                            seeds, each mission SHORTENED to ``SCALING_TIMEOUT_S`` simulated
+                            seconds (``RunSpec.timeout_s``) so that 192 runs stay affordable
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+from bench.common import Figures
+from groundstation.batch import run_many
+from groundstation.experiment import grid_specs
+from groundstation.sitl_run import RunSpec
+
+SCALING_RUNS = (12, 48, 192)
+SCALING_TIMEOUT_S = 10.0  # simulated seconds per run in the scaling part (not a full mission)
+
+
+def _wall(specs: Sequence[RunSpec], jobs: int) -> float:
+    t0 = time.perf_counter()
+    results = run_many(specs, jobs=jobs, what="bench sweep")
+    wall = time.perf_counter() - t0
+    if len(results) != len(specs):
+        raise AssertionError("a sweep lost runs")
+    return wall
+
+
+def grid(repeat: int) -> Figures:
+    figures = Figures()
+    specs = grid_specs("ekf", seeds=1)
+    serial = [_wall(specs, jobs=1) for _ in range(repeat)]
+    parallel = [_wall(specs, jobs=0) for _ in range(repeat)]
+    figures.add("sweep12_serial_wall_s", serial)
+    figures.add("sweep12_wall_s", parallel, note="all cores, worker start-up included")
+    figures.add("sweep12_speedup", [s / p for s, p in zip(serial, parallel, strict=True)])
+    return figures
+
+
+def scaling(repeat: int) -> Figures:
+    figures = Figures()
+    note = f"missions shortened to {SCALING_TIMEOUT_S:g} s simulated (RunSpec.timeout_s)"
+    for n in SCALING_RUNS:
+        specs = grid_specs("ekf", seeds=n // 12, timeout_s=SCALING_TIMEOUT_S)
+        walls = [_wall(specs, jobs=0) for _ in range(repeat)]
+        figures.add(f"sweep_runs_per_min_{n}", [60.0 * n / w for w in walls], note=note)
+        figures.add(f"sweep_wall_s_{n}", walls, note=note)
+    figures.values["sweep_scaling_timeout_s"] = SCALING_TIMEOUT_S
+    figures.spreads["sweep_scaling_timeout_s"] = {"min": SCALING_TIMEOUT_S,
+                                                 "max": SCALING_TIMEOUT_S, "n": 1}  # fmt: skip
+    return figures

@@ -1,0 +1,177 @@
+"""Failsafe configuration and the pool-fence check, as plain data and functions.
+
+The controller owns the failsafe state and acts on it (``controller.py``); the vehicle
+watches the sensor stream and the ground station on its wall clock (``app/vehicle.py``).
+Nothing here reads a clock or does I/O.
+
+The fence is the pool's walls as a box in the local NED frame. This body cannot brake: with
+the gait stopped it glides on for metres (from 0.16 m/s it still covers 3 m in 28 s), so
+the only way to stop short of a wall is to turn away from it in time. The check therefore
+asks, for each edge the vehicle heads or moves toward, whether there is room to turn
+parallel to it:
+
+    θ   angle between the heading and the edge (0 parallel, 90° head-on); in AUTO the
+        smaller of that and the commanded course's angle (guidance already turning away
+        from an edge is leaving it by itself — the paper's path passes 0.2 m from a wall)
+    d   distance of the position estimate to the edge, less the nose ahead of it
+        (nose_m · sin θ) and the way covered in predict_s (speed · sin θ, or the velocity
+        component toward the edge if larger)
+    breach  ⇔  d < margin_m + turn_radius_m · (1 − cos θ)
+
+The position estimate is the body's mid-length point (docs/interface.md), so the nose is
+``nose_m`` = L/2 ahead of it; a turn of radius R from θ to parallel moves the body
+R (1 − cos θ) further toward the edge. Edges the vehicle neither heads nor moves toward are
+ignored, so that a vehicle stopped near a wall, or swimming away from it, is not held there.
+After a breach HOLD circles at full yaw offset, turning away from the edge: gliding would
+not stop it, circling keeps it where it is.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+MOVING_MPS = 0.01  # below this speed toward an edge the vehicle is not approaching it [m/s]
+
+
+class GcsAction(IntEnum):
+    """FS_GCS_ACT: what losing the ground station does (ArduSub's FS_GCS_ENABLE is the
+    model: warn only, hold position, surface/disarm)."""
+
+    CONTINUE = 0  # STATUSTEXT only; the mission goes on (an AUV without a link is normal)
+    HOLD = 1  # stop swimming, stay armed; the operator resumes once the GCS is back
+    FAILSAFE = 2  # servos neutral until the operator recovers
+
+
+@dataclass(frozen=True)
+class FailsafeConfig:
+    sensor_timeout_s: float = 2.0  # wall time without a sensor frame = stream lost
+    sensor_resume: bool = False  # resume the interrupted mission when frames come back
+    gcs_timeout_s: float = 5.0  # wall time without a GCS heartbeat (after the first)
+    gcs_action: GcsAction = GcsAction.CONTINUE
+
+    def __post_init__(self) -> None:
+        if not (self.sensor_timeout_s > 0.0 and self.gcs_timeout_s > 0.0):
+            raise ValueError("failsafe timeouts must be positive")
+
+
+@dataclass(frozen=True)
+class FenceConfig:
+    enabled: bool = True
+    x_min_m: float = 0.0  # south edge, north coordinate [m]
+    x_max_m: float = 15.0  # north edge [m]
+    y_min_m: float = 0.0  # west edge, east coordinate [m]
+    y_max_m: float = 2.0  # east edge [m]
+    margin_m: float = 0.05  # room kept beyond the turn [m]
+    predict_s: float = 1.0  # look-ahead time at the estimated speed [s]
+    turn_radius_m: float = 0.45  # radius the vehicle turns away on [m]
+    nose_m: float = 0.379  # nose ahead of the position estimate [m] = L/2
+
+    def __post_init__(self) -> None:
+        if not self.enabled:
+            return
+        room_x = self.x_max_m - self.x_min_m - 2.0 * self.margin_m
+        room_y = self.y_max_m - self.y_min_m - 2.0 * self.margin_m
+        if not (room_x > 0.0 and room_y > 0.0):
+            raise ValueError(
+                "fence: the margins leave no room inside (need FENCE_X_MIN + 2·FENCE_MARGIN "
+                "< FENCE_X_MAX and FENCE_Y_MIN + 2·FENCE_MARGIN < FENCE_Y_MAX)"
+            )
+
+
+def fence_centre(cfg: FenceConfig) -> tuple[float, float]:
+    """The middle of the fence box, NED [m]."""
+    return 0.5 * (cfg.x_min_m + cfg.x_max_m), 0.5 * (cfg.y_min_m + cfg.y_max_m)
+
+
+class Edge(IntEnum):
+    """A fence edge, by the NED angle of its outward normal."""
+
+    NORTH = 0
+    EAST = 90
+    SOUTH = 180
+    WEST = -90
+
+    @property
+    def normal_rad(self) -> float:
+        return math.radians(self.value)
+
+
+@dataclass(frozen=True)
+class FenceRoom:
+    edge: Edge  # the edge with the least room
+    distance_m: float  # d of the module docstring: nose and look-ahead to the edge [m]
+    room_m: float  # d − margin − turn: negative is a breach [m]
+
+    def describe(self) -> str:
+        return f"{self.edge.name.lower()} edge {max(self.distance_m, 0.0):.2f} m ahead"
+
+
+def fence_room(
+    x_m: float,
+    y_m: float,
+    psi_rad: float,
+    vn_mps: float,
+    ve_mps: float,
+    cfg: FenceConfig,
+    course_rad: float = math.nan,
+) -> FenceRoom | None:
+    """The edge with the least room to turn away from, and that room (see the module
+    docstring); None when the vehicle heads and moves toward no edge.
+
+    x_m, y_m : position estimate, NED [m]; psi_rad : heading [rad];
+    vn_mps, ve_mps : velocity estimate, NED [m/s], NaN when the estimator has none;
+    course_rad : the course guidance is turning to (AUTO), NaN otherwise. An edge the
+        commanded course turns away from is one the vehicle is leaving by itself."""
+    if not (cfg.enabled and math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(psi_rad)):
+        return None
+    if not (math.isfinite(vn_mps) and math.isfinite(ve_mps)):
+        vn_mps = ve_mps = 0.0  # no velocity: the nose alone, heading as the direction
+    speed = math.hypot(vn_mps, ve_mps)
+    heading = (math.cos(psi_rad), math.sin(psi_rad))
+    course = (math.cos(course_rad), math.sin(course_rad)) if math.isfinite(course_rad) else None
+    # (edge, distance of the position inside it, outward normal as (north, east))
+    edges = (
+        (Edge.NORTH, cfg.x_max_m - x_m, (1.0, 0.0)),
+        (Edge.SOUTH, x_m - cfg.x_min_m, (-1.0, 0.0)),
+        (Edge.EAST, cfg.y_max_m - y_m, (0.0, 1.0)),
+        (Edge.WEST, y_m - cfg.y_min_m, (0.0, -1.0)),
+    )
+    least: FenceRoom | None = None
+    for edge, inside, (nn, ne) in edges:
+        toward = heading[0] * nn + heading[1] * ne  # sin θ, θ from parallel to the edge
+        if course is not None:
+            toward = min(toward, course[0] * nn + course[1] * ne)
+        moving = vn_mps * nn + ve_mps * ne
+        if toward <= 0.0 and moving <= MOVING_MPS:
+            continue
+        sin_theta = min(max(toward, 0.0), 1.0)
+        # the nose ahead, and how far the vehicle gets toward the edge in predict_s
+        distance = inside - cfg.nose_m * sin_theta - cfg.predict_s * max(speed * sin_theta, moving)
+        turn = cfg.turn_radius_m * (1.0 - math.sqrt(1.0 - sin_theta * sin_theta))
+        room = distance - cfg.margin_m - turn
+        if least is None or room < least.room_m:
+            least = FenceRoom(edge, distance, room)
+    return least
+
+
+def fence_breach(
+    x_m: float,
+    y_m: float,
+    psi_rad: float,
+    vn_mps: float,
+    ve_mps: float,
+    cfg: FenceConfig,
+    course_rad: float = math.nan,
+) -> FenceRoom | None:
+    """The edge the vehicle has no room left to turn away from; None while every edge has
+    room (``fence_room`` for the arguments)."""
+    least = fence_room(x_m, y_m, psi_rad, vn_mps, ve_mps, cfg, course_rad)
+    return least if least is not None and least.room_m < 0.0 else None
+
+
+def turn_away_sign(psi_rad: float, edge: Edge) -> float:
+    """+1 to turn to starboard (ψ increasing), −1 to port: the way that takes the heading
+    away from ``edge``'s normal soonest (either for a head-on approach)."""
+    return 1.0 if math.remainder(psi_rad - edge.normal_rad, 2.0 * math.pi) >= 0.0 else -1.0

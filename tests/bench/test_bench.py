@@ -1,0 +1,61 @@
+"""The benchmark's own logic (no timing here: benchmarks are measured by make bench, never
+asserted): figures and their spread, the steadiness verdict, the README table."""
+
+from __future__ import annotations
+
+import math
+
+from bench.common import Figures, percentile
+from bench.realtime import RealtimeRun
+from bench.report import markdown
+
+
+def test_a_figure_is_the_median_with_its_spread_beside_it() -> None:
+    f = Figures()
+    assert f.add("rtf_inprocess", [30.0, 10.0, 20.0]) == 20.0
+    out = f.as_json()
+    assert out["rtf_inprocess"] == 20.0
+    assert out["rtf_inprocess_spread"] == {"min": 10.0, "max": 30.0, "n": 3}
+    f.add_repeats([{"a": 1.0, "b": 4.0}, {"a": 3.0, "b": math.nan}])
+    assert f.values["a"] == 2.0 and f.values["b"] == 4.0  # NaN repeats are left out
+    assert f.spreads["b"]["n"] == 2
+
+
+def test_percentile_is_nearest_rank() -> None:
+    assert percentile([5.0, 1.0, 3.0, 2.0, 4.0], 50) == 3.0
+    assert percentile([5.0, 1.0, 3.0, 2.0, 4.0], 99) == 5.0
+    assert math.isnan(percentile([], 50))
+
+
+def run(speedup: float, dev_p99: float, long_loops: int = 0, rtf: float | None = None,
+        missed: int = 0, overruns: int = 0) -> RealtimeRun:  # fmt: skip
+    return RealtimeRun(
+        speedup=speedup, wall_s=10.0, dev_us_p50=10.0, dev_us_p99=dev_p99, dev_us_max=dev_p99,
+        loops=500, long_loops=long_loops, overruns=0,
+        plant_rtf=speedup if rtf is None else rtf, plant_steps=500, plant_missed=missed,
+        plant_overruns=overruns,
+    )  # fmt: skip
+
+
+def test_steady_means_every_criterion_holds_at_that_speedup() -> None:
+    assert run(1.0, 1_900.0).steady  # 1.9 ms of a 20 ms period
+    assert not run(1.0, 2_100.0).steady  # over 10 % of the period
+    assert not run(4.0, 600.0).steady  # the period is 5 ms there: 12 %
+    assert not run(1.0, 100.0, long_loops=6).steady  # 1.2 % long loops
+    assert not run(2.0, 100.0, rtf=1.8).steady  # the plant fell behind
+    assert not run(1.0, 100.0, overruns=6).steady  # the plant's steps started late
+    assert run(1.0, 100.0, missed=60).steady  # a phase effect of two clocks: reported only
+
+
+def test_the_table_names_the_machine_and_shows_missing_figures_as_dashes() -> None:
+    results = {
+        "machine": {"cpus": 2, "cpu_model": "Test CPU", "python": "3.11", "platform": "Linux"},
+        "repeat": 3,
+        "rtf_inprocess": 25.0,
+        "rtf_inprocess_spread": {"min": 24.0, "max": 26.0, "n": 3},
+        "upload1000_s": 0.2,
+    }
+    table = markdown(results)
+    assert "2-core Test CPU" in table
+    assert "| real-time factor, in-process (the paper's mission) | 25.0 (24.0–26.0) |" in table
+    assert "0.200 s" in table and "–" in table

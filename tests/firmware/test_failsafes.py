@@ -1,0 +1,266 @@
+"""Failsafes (issue 7), each by injecting its fault into a vehicle on in-memory links:
+sensor stream lost and back, ground station lost (each FS_GCS_ACT), the sensor clock going
+back (plant restarted), the estimator's recovery, and the pool fence's geometry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from firmware_py.config import new_param_store
+from firmware_py.controller import Controller, FailsafeKind
+from firmware_py.failsafe import Edge, FenceConfig, fence_breach, fence_room, turn_away_sign
+from firmware_py.guidance.path import WaypointPath
+from firmware_py.messages import PositionFix, SensorFrame
+from firmware_py.modes import ModeId
+from tests.firmware.vehicle_bench import VehicleBench
+
+NEUTRAL = (1500,) * 9
+
+
+def swimming(**params: float) -> VehicleBench:
+    """A vehicle at (5, 1) m heading north, in AUTO on a mission that stays in the pool."""
+    bench = VehicleBench(**params)
+    bench.frames(0.5)
+    ctrl = bench.controller
+    ctrl.set_mission(WaypointPath(np.array([[5.0, 1.0], [12.0, 1.0]])))
+    assert ctrl.arm() == "" and ctrl.start_mission() == ""
+    bench.frames(2.0)
+    assert ctrl.modes.id == ModeId.AUTO and bench.last_pwm() != NEUTRAL
+    return bench
+
+
+def test_defaults_are_documented_and_do_not_stop_a_mission() -> None:
+    store = new_param_store()
+    assert (store["FS_SENSOR_TMO"], store["FS_SENSOR_RESUME"]) == (2.0, 0)
+    assert (store["FS_GCS_TMO"], store["FS_GCS_ACT"]) == (5.0, 0)
+    assert (store["FENCE_ENABLE"], store["FENCE_X_MAX"], store["FENCE_Y_MAX"]) == (1, 15.0, 2.0)
+    bench = swimming()
+    bench.frames(10.0)
+    assert bench.controller.failsafes == {} and bench.controller.modes.id == ModeId.AUTO
+
+
+# -- sensor stream -----------------------------------------------------------------------------
+def test_a_silent_sensor_stream_is_a_failsafe_and_the_mission_is_not_resumed() -> None:
+    bench = swimming()
+    ctrl = bench.controller
+    # the plant dies: frames stop, the wall clock goes on
+    bench.link(1.9)
+    assert ctrl.modes.id == ModeId.AUTO  # within FS_SENSOR_TMO = 2 s
+    bench.link(0.3)
+    assert ctrl.modes.id == ModeId.FAILSAFE
+    assert any(t.startswith("failsafe: sensor stream lost") for t in bench.texts())
+    bench.link(1.0)  # (HEARTBEAT is 1 Hz)
+    assert bench.last("HEARTBEAT").system_status == 5  # MAV_STATE_CRITICAL
+    # frames come back: the failsafe clears, the vehicle stays stopped, servos neutral
+    bench.frames(1.0)
+    assert ctrl.modes.id == ModeId.FAILSAFE and FailsafeKind.SENSOR not in ctrl.failsafes
+    assert bench.last_pwm() == NEUTRAL
+    texts = bench.texts()
+    assert any(t.startswith("failsafe cleared: sensor stream lost") for t in texts)
+    assert any("mission not resumed" in t for t in texts)
+    # the operator recovers: FAILSAFE → HOLD → AUTO
+    assert ctrl.set_mode(ModeId.HOLD) == "" and ctrl.set_mode(ModeId.AUTO) == ""
+
+
+def test_fs_sensor_resume_continues_the_interrupted_mission() -> None:
+    bench = swimming(FS_SENSOR_RESUME=1)
+    segment = bench.controller.guidance_state.segment
+    bench.link(2.5)
+    assert bench.controller.modes.id == ModeId.FAILSAFE
+    bench.frames(0.5)
+    assert bench.controller.modes.id == ModeId.AUTO
+    assert bench.controller.guidance_state.segment == segment  # resumed, not restarted
+    assert any("mission resumed" in t for t in bench.texts())
+
+
+def test_in_real_time_stale_frames_give_neutral_servos_and_no_estimator_failsafe() -> None:
+    # The real-time loop ticks on its own timer with the last frame; with the stream gone
+    # the EKF would diverge on repeated frames, so it is reset and not fed until frames return.
+    bench = VehicleBench(EST_TYPE=1)
+    vehicle = bench.vehicle
+    for _ in range(100):
+        vehicle.on_sensor_payload_realtime(bench.payload(bench.t_us, 5.0, 1.0, 0.0))
+        vehicle.tick_realtime(bench.t_us)
+        bench.t_us += 20_000
+        bench.link(0.02)
+    ctrl = bench.controller
+    ctrl.set_mission(WaypointPath(np.array([[5.0, 1.0], [12.0, 1.0]])))
+    assert ctrl.arm() == "" and ctrl.start_mission() == ""
+    for _ in range(150):  # 3 s of timer ticks, no new frame
+        vehicle.tick_realtime(bench.t_us)
+        bench.t_us += 20_000
+        bench.link(0.02)
+    assert ctrl.modes.id == ModeId.FAILSAFE
+    assert set(ctrl.failsafes) == {FailsafeKind.SENSOR}
+    assert bench.last_pwm() == NEUTRAL
+    assert vehicle.frames.counters.stale_ticks >= 150
+
+
+def test_no_sensor_failsafe_before_the_first_frame() -> None:
+    bench = VehicleBench()
+    bench.link(10.0)
+    assert bench.controller.failsafes == {}
+
+
+# -- ground station ----------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("action", "mode", "stays_active"),
+    [(0, ModeId.AUTO, False), (1, ModeId.HOLD, True), (2, ModeId.FAILSAFE, True)],
+)
+def test_a_lost_ground_station_does_what_fs_gcs_act_says(
+    action: int, mode: ModeId, stays_active: bool
+) -> None:
+    bench = swimming(FS_GCS_ACT=action, FS_GCS_TMO=1.0)
+    bench.heartbeat()
+    bench.frames(0.9)
+    assert bench.controller.modes.id == ModeId.AUTO
+    bench.frames(0.3)  # 1.2 s since the heartbeat
+    ctrl = bench.controller
+    assert ctrl.modes.id == mode
+    assert any("GCS lost" in t for t in bench.texts())
+    assert (FailsafeKind.GCS in ctrl.failsafes) is stays_active
+    if stays_active:  # recovery is refused while it lasts
+        assert "failsafe active" in ctrl.set_mode(ModeId.HOLD if action == 2 else ModeId.AUTO)
+    bench.heartbeat()
+    bench.frames(0.2)
+    assert FailsafeKind.GCS not in ctrl.failsafes
+    if action == 1:
+        assert ctrl.set_mode(ModeId.AUTO) == ""
+
+
+def test_no_gcs_failsafe_before_a_ground_station_was_seen() -> None:
+    bench = swimming(FS_GCS_ACT=2, FS_GCS_TMO=1.0)
+    bench.frames(5.0)
+    assert bench.controller.modes.id == ModeId.AUTO and bench.controller.failsafes == {}
+
+
+# -- plant restarted -----------------------------------------------------------------------------
+def test_a_clock_going_back_is_a_plant_reset_failsafe_that_never_resumes() -> None:
+    bench = swimming(FS_SENSOR_RESUME=1)
+    ctrl = bench.controller
+    bench.t_us = 0  # the plant restarts: its clock begins again at 0
+    bench.frames(1.0, x_m=1.0, y_m=1.0)
+    assert ctrl.modes.id == ModeId.FAILSAFE
+    assert ctrl.clock_resets == 1 and bench.vehicle.frames.counters.resets == 1
+    texts = bench.texts()
+    assert "sensor clock went backwards: plant reset" in texts
+    assert any(t.startswith("failsafe: plant restarted") for t in texts)
+    # the reset failsafe clears once the estimate is valid again; the vehicle stays stopped
+    assert any(t.startswith("failsafe cleared: plant restarted") for t in texts)
+    assert ctrl.failsafes == {} and bench.last_pwm() == NEUTRAL
+    assert bench.vehicle.stats()["clock_resets"] == 1
+
+
+# -- estimator -----------------------------------------------------------------------------------
+def test_a_diverged_estimator_is_a_failsafe_cleared_by_disarming() -> None:
+    bench = swimming(EST_TYPE=1, EKF_REJ_TIME=0.5)
+    ctrl = bench.controller
+    bench.frames(1.0, x_m=9.0)  # every fix 4 m off the estimate: rejected, then diverged
+    assert ctrl.modes.id == ModeId.FAILSAFE and FailsafeKind.ESTIMATOR in ctrl.failsafes
+    assert any(t.startswith("failsafe: estimator") for t in bench.texts())
+    assert "failsafe active" in ctrl.set_mode(ModeId.HOLD)
+    assert ctrl.disarm() == ""  # the recovery: disarm resets the filter
+    assert FailsafeKind.ESTIMATOR not in ctrl.failsafes
+    bench.frames(1.0, x_m=9.0)
+    assert ctrl.arm() == ""
+
+
+# -- the fence -----------------------------------------------------------------------------------
+POOL = FenceConfig()
+
+
+@pytest.mark.parametrize(
+    ("pose", "edge"),
+    [
+        ((14.0, 1.0, 0.0), Edge.NORTH),
+        ((1.0, 1.0, math.pi), Edge.SOUTH),
+        ((5.0, 1.2, math.pi / 2), Edge.EAST),
+        ((5.0, 0.8, -math.pi / 2), Edge.WEST),
+    ],
+)
+def test_heading_at_an_edge_within_a_turn_of_it_is_a_breach(
+    pose: tuple[float, float, float], edge: Edge
+) -> None:
+    x, y, psi = pose
+    v = 0.15
+    breach = fence_breach(x, y, psi, v * math.cos(psi), v * math.sin(psi), POOL)
+    assert breach is not None and breach.edge is edge
+    assert "edge" in breach.describe()
+
+
+def test_room_to_turn_is_not_a_breach() -> None:
+    # a third of the pool away, heading at the east wall: room to turn
+    assert fence_breach(5.0, 0.3, math.pi / 2, 0.0, 0.15, POOL) is None
+    # swimming along a wall 0.2 m off it, or away from it, or stopped: none is a breach
+    assert fence_breach(5.0, 1.8, 0.0, 0.15, 0.0, POOL) is None
+    assert fence_breach(5.0, 1.8, -math.pi / 2, 0.0, -0.15, POOL) is None
+    assert fence_breach(14.3, 1.0, math.pi, 0.0, 0.0, POOL) is None
+    # off, or nothing to go on
+    assert fence_breach(14.5, 1.0, 0.0, 0.15, 0.0, FenceConfig(enabled=False)) is None
+    assert fence_breach(math.nan, 1.0, 0.0, 0.15, 0.0, POOL) is None
+
+
+def test_the_room_needed_grows_with_the_angle_speed_and_look_ahead() -> None:
+    def room(psi: float, speed: float, **cfg: float) -> float:
+        r = fence_room(
+            5.0, 1.0, psi, speed * math.cos(psi), speed * math.sin(psi), FenceConfig(**cfg)
+        )
+        assert r is not None and r.edge is Edge.EAST
+        return r.room_m
+
+    assert room(math.radians(80), 0.15) < room(math.radians(30), 0.15)
+    assert room(math.radians(60), 0.3) < room(math.radians(60), 0.1)
+    assert room(math.radians(60), 0.2, predict_s=2.0) < room(math.radians(60), 0.2)
+    # head-on: 1 m away, less the nose (L/2), 1 s at 0.15 m/s, the margin and a full turn
+    assert room(math.pi / 2, 0.15) == pytest.approx(1.0 - 0.379 - 0.15 - 0.05 - 0.45)
+
+
+def test_guidance_already_turning_away_is_not_a_breach() -> None:
+    # 0.4 m off the east wall, heading toward it at 40°: a breach, unless the commanded
+    # course turns away (as the paper's path does at its crests)
+    args = (5.0, 1.6, math.radians(40), 0.12, 0.1, POOL)
+    assert fence_breach(*args) is not None
+    assert fence_breach(*args, course_rad=math.radians(-10)) is None
+
+
+def test_without_a_velocity_the_heading_is_the_direction() -> None:
+    assert fence_breach(14.3, 1.0, 0.0, math.nan, math.nan, POOL) is not None
+    assert fence_breach(14.3, 1.0, math.pi, math.nan, math.nan, POOL) is None
+
+
+def test_the_turn_is_away_from_the_edge() -> None:
+    assert turn_away_sign(math.radians(80), Edge.EAST) == -1.0  # turn to port, toward north
+    assert turn_away_sign(math.radians(100), Edge.EAST) == 1.0  # starboard, toward south
+    assert turn_away_sign(math.radians(10), Edge.NORTH) == 1.0
+
+
+def test_a_fence_that_leaves_no_room_is_refused() -> None:
+    store = new_param_store()
+    result = store.set("FENCE_MARGIN", 1.5)
+    assert not result.ok and "no room" in result.reason
+    assert not store.set("FENCE_Y_MAX", -1.0).ok
+
+
+def test_a_breach_stops_the_mission_circles_and_refuses_auto_until_it_clears() -> None:
+    ctrl = Controller()
+    assert ctrl.params.set("EST_TYPE", 0).ok
+    ctrl.set_mission(WaypointPath(np.array([[10.0, 1.0], [20.0, 1.0]])))
+    ctrl.tick(SensorFrame(0, 0.0, 0.0, PositionFix(0, 13.5, 1.0)))
+    assert ctrl.arm() == "" and ctrl.start_mission() == ""
+    ctrl.tick(SensorFrame(20_000, 0.0, 0.0, PositionFix(20_000, 14.3, 1.0)))
+    assert ctrl.modes.id == ModeId.HOLD
+    assert any(t.startswith("failsafe: fence: north edge") for _, t in ctrl.statustext)
+    assert "failsafe active: fence" in ctrl.set_mode(ModeId.AUTO)
+    ctrl.tick(SensorFrame(40_000, 0.0, 0.0, PositionFix(40_000, 14.3, 1.0)))
+    assert ctrl.last is not None and ctrl.last.mode == ModeId.HOLD
+    # circling: the yaw joints bend to one side (HOLD without a breach would glide straight)
+    for n in range(2, 40):
+        ctrl.tick(SensorFrame(n * 20_000, 0.0, 0.0, PositionFix(n * 20_000, 14.3, 1.0)))
+    assert ctrl.last is not None and abs(ctrl.last.joint_angles_rad[0]) > math.radians(5)
+    # turned around (heading south): no edge ahead, AUTO may be asked for again
+    ctrl.tick(SensorFrame(900_000, 0.0, math.pi, PositionFix(900_000, 14.3, 1.0)))
+    assert FailsafeKind.FENCE not in ctrl.failsafes
+    assert ctrl.set_mode(ModeId.AUTO) == ""
