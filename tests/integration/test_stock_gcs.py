@@ -164,6 +164,11 @@ class Vehicle:
                 run_dir=tmp_path / "sitl",
                 zenoh_port=free_tcp_port(),
                 gcs_url=f"udpout:127.0.0.1:{self.tap.port}",
+                # These tests are about the protocols. The sine mission ends 0.2 m from the
+                # east wall: gliding on in HOLD, the robot may trip the pool fence there,
+                # which then refuses the MISSION_START the tests send after the end
+                # (tests/integration/test_fence.py is the fence's own test).
+                fw_params={"FENCE_ENABLE": 0},
             )
         )
         self.procs.start()
