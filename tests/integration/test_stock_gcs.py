@@ -300,12 +300,13 @@ class Child:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(pgid, signal.SIGKILL)
         self.proc.wait(timeout=10)
-        for _ in range(50):  # bounded: members of the group exit just after the leader
-            if not processes_in_group(pgid):
-                break
+
+        def kill_group() -> None:  # members of the group exit just after the leader
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(pgid, signal.SIGKILL)
-            time.sleep(0.02)
+
+        wait_for(lambda: not processes_in_group(pgid), 5.0, "the GCS's processes to exit",
+                 poll=kill_group)  # fmt: skip
         self.close_stdin()
         self._out.close()
 
