@@ -24,7 +24,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 
 typecheck: $(STAMP)
-	$(VENV)/bin/mypy firmware_py sitl_plant groundstation mavzenoh bench
+	$(VENV)/bin/mypy firmware_py sitl_plant groundstation sitl_runner mavzenoh bench
 
 unit: $(STAMP)
 	$(VENV)/bin/pytest

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from groundstation.launcher import SitlConfig, free_tcp_port, free_udp_port
-from groundstation.sitl_run import RunSpec
+from sitl_runner.launcher import SitlConfig, free_tcp_port, free_udp_port
+from sitl_runner.run import RunSpec
 
 # The paper's mission, as every speed figure flies it.
 SPEC = RunSpec(guidance="alos", lookahead_L=1.75, amp_control=True, feedback="ekf", seed=0)

@@ -22,9 +22,9 @@ import numpy as np
 
 from bench.common import SPEC, Figures, loopback_config, rss_kib
 from groundstation.client import VehicleClient
-from groundstation.launcher import SitlProcesses
 from groundstation.link import UdpTransport
-from groundstation.sitl_run import fly_mission
+from sitl_runner.launcher import SitlProcesses
+from sitl_runner.run import fly_mission
 
 PROGRESS_S = 30.0  # wall time between progress lines
 SAMPLE_S = 1.0  # wall clock between two readings of the resident sets

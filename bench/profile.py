@@ -28,7 +28,7 @@ def _profiler() -> type:
 
 
 def inprocess(out: Path) -> None:
-    from groundstation.sitl_run import run_inprocess
+    from sitl_runner.run import run_inprocess
 
     profiler = _profiler()(interval=INTERVAL_S)
     profiler.start()
@@ -39,8 +39,8 @@ def inprocess(out: Path) -> None:
 
 
 def processes(out_dir: Path) -> None:
-    import groundstation.launcher as launcher
-    from groundstation.sitl_run import run_processes
+    import sitl_runner.launcher as launcher
+    from sitl_runner.run import run_processes
 
     _profiler()  # fail early when pyinstrument is missing
 

@@ -35,9 +35,9 @@ from typing import Any
 
 from bench.common import CONTROL_PERIOD_US, SPEC, Figures, cpu_burner, loopback_config
 from groundstation.client import VehicleClient
-from groundstation.launcher import SitlProcesses
 from groundstation.link import UdpTransport
-from groundstation.sitl_run import fly_mission
+from sitl_runner.launcher import SitlProcesses
+from sitl_runner.run import fly_mission
 
 STEADY_DEV_FRACTION = 0.10
 STEADY_LONG_FRACTION = 0.01

@@ -29,7 +29,7 @@ import numpy as np
 
 from bench.common import CONTROL_PERIOD_US, SPEC, Figures
 from firmware_py.messages import NavState, SensorFrame
-from groundstation.sitl_run import run_inprocess, run_processes
+from sitl_runner.run import run_inprocess, run_processes
 
 
 def rtf_inprocess(repeat: int) -> Figures:
@@ -80,8 +80,8 @@ def tick_and_step_costs() -> dict[str, float]:
     """Per-call costs over one in-process mission: the control task's own timing (the
     scheduler measures every run of it) and the wall time of each plant step."""
     from groundstation.client import VehicleClient
-    from groundstation.inprocess import InMemoryTransport, InProcessSim
-    from groundstation.sitl_run import fly_mission
+    from sitl_runner.inprocess import InMemoryTransport, InProcessSim
+    from sitl_runner.run import fly_mission
 
     sim = InProcessSim(SPEC.scenario(), SPEC.firmware_params())
     sim.exchange()

@@ -1,5 +1,5 @@
 """Sweep throughput: the paper's 12-run grid, serial and on every core, and how throughput
-scales as the grid grows (``groundstation.batch.run_many``, in-process runs).
+scales as the grid grows (``sitl_runner.batch.run_many``, in-process runs).
 
     sweep12_serial_wall_s   the 12-configuration grid (full missions, one seed), one process
     sweep12_wall_s          the same grid on all cores (worker processes, start-up included)
@@ -14,9 +14,9 @@ import time
 from collections.abc import Sequence
 
 from bench.common import Figures
-from groundstation.batch import run_many
-from groundstation.experiment import grid_specs
-from groundstation.sitl_run import RunSpec
+from sitl_runner.batch import run_many
+from sitl_runner.experiment import grid_specs
+from sitl_runner.run import RunSpec
 
 SCALING_RUNS = (12, 48, 192)
 SCALING_TIMEOUT_S = 10.0  # simulated seconds per run in the scaling part (not a full mission)

@@ -15,9 +15,9 @@ from pathlib import Path
 
 from bench.common import Figures, loopback_config
 from groundstation.client import VehicleClient
-from groundstation.launcher import SitlProcesses
 from groundstation.link import UdpTransport
 from groundstation.mission import Waypoint, sine_mission
+from sitl_runner.launcher import SitlProcesses
 
 SIZES = (10, 100, 1000)
 ITEM_SPACING_M = 0.05  # along the path; the firmware merges points closer than its minimum

@@ -1,1 +1,7 @@
-"""dolphin-gcs: the ground station and the experiment."""
+"""dolphin-gcs: the ground station — operate any MAVLink vehicle (missions, commands,
+parameters, live monitor, telemetry logs, tracking reports and plots).
+
+Experiments on the simulator (dolphin-sitl: runs, sweeps, the paper's study) are the other
+room, ``sitl_runner``; it drives the vehicle through this package's client. Nothing here
+imports it, except ``dolphin-gcs experiment``, which hands the command over to it.
+"""

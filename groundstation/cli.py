@@ -761,7 +761,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
-    from groundstation.experiment import run_experiment
+    from sitl_runner.experiment import run_experiment
 
     if args.seeds < 1:
         raise UsageError("--seeds must be at least 1")

@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 from groundstation.client import VehicleClient
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from groundstation.link import UdpTransport
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 
 CONNECT_TIMEOUT_S = 30.0  # process start-up on a shared machine
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from tests.mavclient import GroundStation
 
 

@@ -13,8 +13,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from mavzenoh import FrameLink, VehicleKeys, ZenohEndpoints
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from tests.mavclient import GroundStation, Timeout, mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from groundstation.client import VehicleClient
-from groundstation.inprocess import InMemoryTransport, InProcessSim
 from groundstation.metrics import TrackingFigures, tracking_figures
-from groundstation.sitl_run import RunSpec, fly_mission, run_inprocess
 from sitl_plant.scenario import Scenario
+from sitl_runner.inprocess import InMemoryTransport, InProcessSim
+from sitl_runner.run import RunSpec, fly_mission, run_inprocess
 
 SPEC = RunSpec(seed=0, feedback="ekf", guidance="alos", amp_control=True)
 GPS_SIGMA_M = 0.1  # per axis: a fix is 0.14 m from the truth, RMS

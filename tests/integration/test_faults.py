@@ -10,8 +10,8 @@ import os
 import subprocess
 from typing import Any
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from sitl_plant.scenario import Scenario
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from tests.mavclient import GroundStation, mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
 

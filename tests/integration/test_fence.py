@@ -12,10 +12,10 @@ import pytest
 from firmware_py.modes import ModeId
 from groundstation.client import VehicleClient
 from groundstation.geo import ned_to_e7
-from groundstation.inprocess import InMemoryTransport, InProcessSim
 from groundstation.mission import Waypoint
-from groundstation.sitl_run import RunSpec, fly_mission
 from sitl_plant.scenario import Scenario
+from sitl_runner.inprocess import InMemoryTransport, InProcessSim
+from sitl_runner.run import RunSpec, fly_mission
 
 AFTER_BREACH_S = 30.0  # circling, watched for contacts
 

@@ -18,7 +18,7 @@ from typing import Any
 
 from firmware_py.comms.mission import load_mission
 from firmware_py.config import new_param_store
-from groundstation.launcher import free_tcp_port, free_udp_port
+from sitl_runner.launcher import free_tcp_port, free_udp_port
 from tests.mavclient import GroundStation, Timeout, mavlink, ned_to_latlon_e7
 
 SEED = 20240707

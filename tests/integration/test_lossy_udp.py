@@ -17,9 +17,9 @@ import threading
 import time
 
 from groundstation.client import GcsError, VehicleClient
-from groundstation.launcher import free_tcp_port, free_udp_port
 from groundstation.link import UdpTransport
 from groundstation.mission import sine_mission
+from sitl_runner.launcher import free_tcp_port, free_udp_port
 
 SEED = 3
 HOLD_S = 0.05  # a datagram held back for reordering goes out after the next, or this

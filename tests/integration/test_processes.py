@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from tests.support import make_certificates, wait_for
 
 
@@ -85,7 +85,7 @@ def test_the_plant_stops_with_a_clear_error_when_the_firmware_goes_silent(tmp_pa
 
 def _launcher(tmp_path, *extra: str) -> subprocess.Popen[str]:
     return subprocess.Popen(
-        [sys.executable, "-m", "groundstation.sitl_cli", "--run-dir", str(tmp_path / "sitl"),
+        [sys.executable, "-m", "sitl_runner.cli", "--run-dir", str(tmp_path / "sitl"),
          "--zenoh-port", str(free_tcp_port()), "--gcs",
          f"udpout:127.0.0.1:{free_udp_port()}", *extra],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

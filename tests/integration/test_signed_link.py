@@ -16,9 +16,9 @@ from pathlib import Path
 
 from groundstation import cli
 from groundstation.client import VehicleClient
-from groundstation.launcher import free_tcp_port, free_udp_port
 from groundstation.link import UdpTransport, mavlink, read_signing_key
 from groundstation.mission import sine_mission
+from sitl_runner.launcher import free_tcp_port, free_udp_port
 
 DOLPHIN_GCS = [sys.executable, "-m", "groundstation.cli"]
 

@@ -1,6 +1,6 @@
 """Stock ground stations fly the real processes, as their users would, with no special setup.
 
-dolphin-plant and dolphin-fw run in lockstep on free loopback ports (groundstation.launcher).
+dolphin-plant and dolphin-fw run in lockstep on free loopback ports (sitl_runner.launcher).
 Between the firmware's ground-station link and the GCS sits a wire tap: a UDP relay that
 forwards every datagram both ways unchanged and decodes a copy, so that each test can check
 the vehicle's side (modes, MISSION_ITEM_REACHED) and record exactly what the GCS sent
@@ -42,8 +42,8 @@ from typing import IO, Any
 import numpy as np
 import pytest
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from sitl_plant.process import read_truth_log
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from tests.mavclient import mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
 

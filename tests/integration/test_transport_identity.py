@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from groundstation.sitl_run import RunSpec, run_inprocess, run_processes
+from sitl_runner.run import RunSpec, run_inprocess, run_processes
 
 
 def test_inprocess_and_zenoh_lockstep_trajectories_are_identical(tmp_path) -> None:

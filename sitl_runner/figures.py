@@ -11,7 +11,7 @@ import numpy as np
 
 from groundstation.metrics import distance_to_polyline
 from groundstation.plot import plot_error, plot_trajectories  # also selects the Agg backend
-from groundstation.sitl_run import RunResult
+from sitl_runner.run import RunResult
 
 CONTROL_PERIOD_S = 0.02  # one truth sample per control tick
 

@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from groundstation.batch import run_many
-from groundstation.figures import plot_errors, plot_fig8
 from groundstation.metrics import distance_to_polyline
-from groundstation.sitl_run import RunResult, RunSpec
+from sitl_runner.batch import run_many
+from sitl_runner.figures import plot_errors, plot_fig8
+from sitl_runner.run import RunResult, RunSpec
 
 LOOKAHEADS_L = (1.5, 1.75, 2.0)
 GUIDANCE = ("los", "alos")

@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from groundstation.progress import Progress
-from groundstation.sitl_run import RunResult, RunSpec, run_inprocess
+from sitl_runner.progress import Progress
+from sitl_runner.run import RunResult, RunSpec, run_inprocess
 
 
 def run_many(

@@ -24,10 +24,10 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from groundstation.batch import run_many
-from groundstation.launcher import ProcessDied, SitlConfig, SitlProcesses
-from groundstation.sitl_run import RunResult, RunSpec, run_inprocess, run_processes
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
+from sitl_runner.batch import run_many
+from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
+from sitl_runner.run import RunResult, RunSpec, run_inprocess, run_processes
 
 SUBCOMMANDS = ("launch", "run", "sweep")
 
@@ -207,7 +207,7 @@ def cmd_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         args.json.write_text(result.to_json() + "\n")
         print(f"wrote {args.json}")
     if args.plot is not None:
-        from groundstation.figures import plot_run
+        from sitl_runner.figures import plot_run
 
         plot_run(result, args.plot)
         print(f"wrote {args.plot}")

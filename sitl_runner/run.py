@@ -29,12 +29,12 @@ import numpy.typing as npt
 
 from groundstation.client import VehicleClient
 from groundstation.geo import Home
-from groundstation.inprocess import InMemoryTransport, InProcessSim
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 from groundstation.link import UdpTransport
 from groundstation.metrics import tracking_figures
 from groundstation.mission import Waypoint, mission_xy, read_wpl, sine_mission
 from sitl_plant.scenario import Scenario, Window
+from sitl_runner.inprocess import InMemoryTransport, InProcessSim
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 
 FloatArray = npt.NDArray[np.float64]
 BODY_LENGTH_M = 0.758  # L, paper Table I

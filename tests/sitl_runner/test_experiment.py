@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from groundstation import experiment
-from groundstation.sitl_cli import main as sitl_main
-from groundstation.sitl_run import RunResult, RunSpec, run_inprocess
+from sitl_runner import experiment
+from sitl_runner.cli import main as sitl_main
+from sitl_runner.run import RunResult, RunSpec, run_inprocess
 
 PATH = np.array([[0.0, 0.0], [1.0, 0.0]])
 
@@ -110,7 +110,7 @@ def test_same_spec_same_result() -> None:
 def test_the_grid_runs_on_a_dask_cluster_as_it_does_locally() -> None:
     from dask.distributed import LocalCluster
 
-    from groundstation.batch import run_many
+    from sitl_runner.batch import run_many
 
     specs = [RunSpec(seed=s, timeout_s=4.0, feedback="truth") for s in (0, 1, 2)]
     local = run_many(specs, jobs=1)
