@@ -1,0 +1,41 @@
+"""``VehicleClient``: one vehicle seen from the ground station, every protocol together."""
+
+from __future__ import annotations
+
+from groundstation.client.commands import CommandProtocol
+from groundstation.client.missions import MissionProtocol
+from groundstation.client.params import ParamProtocol
+from groundstation.client.telemetry import TelemetryView
+from groundstation.geo import Home
+from groundstation.mission import Waypoint, sine_mission
+
+
+class VehicleClient(MissionProtocol, ParamProtocol, CommandProtocol, TelemetryView):
+    """One vehicle, seen from the ground station: the receive loop (``ClientCore``, whose
+    parameters it takes), telemetry, commands, parameters and missions.
+    """
+
+    def sine_mission_here(
+        self,
+        home: Home,
+        *,
+        amplitude_m: float = 0.5,
+        periods: float = 3,
+        length_m: float = 10.0,
+        n_points: int = 31,
+        radius_m: float = 0.0,
+        timeout_s: float = 5.0,
+    ) -> list[Waypoint]:
+        """The paper's mission from the vehicle's reported position and heading."""
+        x0, y0, heading = self.wait_pose(home, timeout_s)
+        return sine_mission(
+            x0,
+            y0,
+            heading,
+            home,
+            amplitude_m=amplitude_m,
+            periods=periods,
+            length_m=length_m,
+            n_points=n_points,
+            radius_m=radius_m,
+        )
