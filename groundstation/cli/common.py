@@ -1,0 +1,193 @@
+"""What the command groups of dolphin-gcs share: exit codes, the connection to the
+vehicle, progress output, option types and the connection options."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol, TextIO
+
+from groundstation.client import CommandError, GcsError, StatusText, VehicleClient, VehicleTimeout
+from groundstation.geo import Home
+from groundstation.link import DEFAULT_URL, UdpTransport, read_signing_key
+from groundstation.tlog import TlogWriter
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_TIMEOUT = 0, 1, 2, 3
+PROG = "dolphin-gcs"
+
+
+class UsageError(Exception):
+    """Bad input from the user (exit 2)."""
+
+
+# -- connection ------------------------------------------------------------------------------
+@dataclass
+class Session:
+    client: VehicleClient
+    transport: UdpTransport
+    tlog: TlogWriter | None
+
+
+@contextlib.contextmanager
+def connect(args: argparse.Namespace, tlog: TlogWriter | None = None) -> Iterator[Session]:
+    """Open the link, wait for the vehicle's heartbeat, close everything afterwards.
+
+    ``tlog``: a log to record into (``record``); otherwise ``--tlog`` appends to one."""
+    with contextlib.ExitStack() as stack:
+        if tlog is None and args.tlog is not None:
+            tlog = stack.enter_context(TlogWriter(args.tlog, append=True))
+        key = None
+        if args.signing_key is not None:
+            try:
+                key = read_signing_key(args.signing_key)
+            except (ValueError, OSError) as exc:
+                raise UsageError(f"--signing-key: {exc}") from None
+        try:
+            transport = UdpTransport(
+                args.connect, hooks=[tlog.hook] if tlog else [], signing_key=key
+            )
+        except (ValueError, OSError) as exc:
+            raise UsageError(f"--connect {args.connect}: {exc}") from None
+        stack.callback(transport.close)
+        client = VehicleClient(transport, args.sysid, args.compid)
+        if args.verbose:
+            client.on_statustext = _print_statustext
+        try:
+            client.wait_heartbeat(args.timeout)
+        except VehicleTimeout as exc:
+            raise VehicleTimeout(f"{exc} on {args.connect}") from None
+        yield Session(client, transport, tlog)
+
+
+def _print_statustext(status: StatusText) -> None:
+    print(f"vehicle: {status.text}", file=sys.stderr)
+
+
+def _progress(stream: TextIO, what: str) -> Callable[[int, int], None]:
+    tty = stream.isatty()
+
+    def show(done: int, total: int) -> None:
+        if tty:
+            end = "\n" if done >= total else ""
+            print(f"\r{what} {done}/{total}", end=end, file=stream, flush=True)
+        elif done >= total:
+            print(f"{what} {done}/{total}", file=stream)
+
+    return show
+
+
+def _home_arg(text: str) -> Home:
+    try:
+        return Home.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _pair(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        if len(parts) == 2:
+            x, y = (float(p) for p in parts)
+            if math.isfinite(x) and math.isfinite(y):
+                return x, y
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"{text!r}: expected NORTH,EAST in metres")
+
+
+def _positive(kind: Callable[[str], float]) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"{text} must be positive")
+        return value
+
+    return parse
+
+
+def _vehicle_home(client: VehicleClient, given: Home | None) -> Home:
+    if given is not None:
+        return given
+    try:
+        return client.home_position()
+    except CommandError as exc:
+        raise GcsError(
+            f"the vehicle refused to send its home position ({exc}); pass --home"
+        ) from None
+
+
+Command = Callable[[argparse.Namespace], int]  # parsed arguments → exit code
+
+
+class Adder(Protocol):
+    """Adds one subcommand: ``add(name, func, help_, parents)`` → its parser."""
+
+    def __call__(
+        self,
+        name: str,
+        func: Command,
+        help_: str,
+        parents: Sequence[argparse.ArgumentParser] = (),
+    ) -> argparse.ArgumentParser: ...
+
+
+def command_adder(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Adder:
+    """The ``add`` that every group's ``register`` uses: a subparser of ``sub`` whose
+    ``func`` default is the command, with its help as its description."""
+
+    def add(
+        name: str,
+        func: Callable[[argparse.Namespace], int],
+        help_: str,
+        parents: Sequence[argparse.ArgumentParser] = (),
+    ) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_, description=help_, parents=list(parents))
+        p.set_defaults(func=func)
+        return p
+
+    return add
+
+
+# -- the parser ------------------------------------------------------------------------------
+def connection_options() -> argparse.ArgumentParser:
+    """The options every vehicle command shares (a parent parser)."""
+    p = argparse.ArgumentParser(add_help=False)
+    g = p.add_argument_group("connection")
+    g.add_argument(
+        "--connect",
+        default=DEFAULT_URL,
+        metavar="URL",
+        help="MAVLink link: udpin:HOST:PORT (listen), udpout:HOST:PORT, tcp:HOST:PORT "
+        "(default %(default)s)",
+    )
+    g.add_argument(
+        "--sysid", type=int, default=None, help="the vehicle's system id (default: the first heard)"
+    )
+    g.add_argument("--compid", type=int, default=1, help="the autopilot's component id (default 1)")
+    g.add_argument(
+        "--timeout",
+        type=_positive(float),
+        default=10.0,
+        metavar="S",
+        help="seconds to wait for the vehicle's heartbeat (default %(default)s)",
+    )
+    g.add_argument(
+        "--tlog", type=Path, metavar="FILE", help="append every packet of this command to FILE"
+    )
+    g.add_argument(
+        "--signing-key",
+        type=Path,
+        metavar="FILE",
+        help="sign every message with this 32-byte MAVLink 2 key (`dolphin-gcs keygen`) "
+        "and accept only messages signed with it",
+    )
+    g.add_argument("-v", "--verbose", action="store_true", help="print the vehicle's messages")
+    return p
