@@ -34,7 +34,7 @@ test: lint typecheck unit
 
 # The main job: see README "Quick start".
 run: $(STAMP)
-	$(VENV)/bin/dolphin-gcs experiment --out results
+	$(VENV)/bin/dolphin-sitl experiment --out results
 
 bench: $(STAMP)
 	$(PY) -m bench.run --out bench/results.json

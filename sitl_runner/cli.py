@@ -8,6 +8,9 @@ dolphin-sitl run [--guidance los|alos] [--lookahead 1.75] [--amp-control] ...
 dolphin-sitl sweep --param NAME=V1,V2,... [run options] [--seeds K] [--out FILE.csv]
     the same run over a grid of firmware parameters, ranked by RMSE: the tuning
     procedure the repository keeps (README, "Tuning").
+dolphin-sitl experiment --out DIR [--feedback ekf|truth] [--seeds K] [--scheduler URL]
+    the paper's study (Table II, Fig. 8) over the 12-configuration grid; ``make run``.
+    (``dolphin-gcs experiment``, its first name, hands over to this command.)
 """
 
 from __future__ import annotations
@@ -29,7 +32,12 @@ from sitl_runner.batch import run_many
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
 from sitl_runner.run import RunResult, RunSpec, run_inprocess, run_processes
 
-SUBCOMMANDS = ("launch", "run", "sweep")
+SUBCOMMANDS = ("launch", "run", "sweep", "experiment")
+EXPERIMENT_HELP = (
+    "Reproduce the paper's study: look-ahead 1.5/1.75/2.0 L x LOS/ALOS x maximum "
+    "amplitude/amplitude control, simulated in parallel; writes Table II (Markdown, CSV), "
+    "the Fig. 8 plots and a summary of where the results agree with the paper."
+)
 
 
 def _scenario_args(p: argparse.ArgumentParser) -> None:
@@ -145,6 +153,27 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask cluster instead"
     )
+
+    p = sub.add_parser(
+        "experiment",
+        help="the paper's study: Table II and Fig. 8",
+        description=EXPERIMENT_HELP,
+    )
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "--feedback",
+        choices=("ekf", "truth"),
+        default="ekf",
+        help="steer on the EKF over noisy sensors (default) or on ideal sensors",
+    )
+    p.add_argument(
+        "--seeds", type=int, default=3, help="runs per configuration, seeds 0…K−1 (mean ± sd)"
+    )
+    p.add_argument("--jobs", type=int, default=0, help="local worker processes; 0 = all cores")
+    p.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="run the grid on this Dask cluster"
+    )
+    p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed per run")
     return parser
 
 
@@ -275,6 +304,30 @@ def _row(r: RunResult) -> dict[str, object]:
     }
 
 
+def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from sitl_runner.experiment import run_experiment
+
+    if args.seeds < 1:
+        parser.error("--seeds must be at least 1")
+    if args.timeout <= 0:
+        parser.error("--timeout must be positive")
+    results = run_experiment(
+        args.out,
+        feedback=args.feedback,
+        seeds=args.seeds,
+        jobs=args.jobs,
+        scheduler=args.scheduler,
+        timeout_s=args.timeout,
+    )
+    done = sum(r.completed for r in results)
+    print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
+    for name in ("table2.md", "table2.csv", "summary.md", "fig8_1.5L.png", "fig8_1.75L.png",
+                 "fig8_2.0L.png"):  # fmt: skip
+        print(f"  {args.out / name}")
+    print((args.out / "table2.md").read_text().split("## The whole grid")[0].strip())
+    return 0 if done == len(results) else 1
+
+
 def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         x, y, psi = (float(v) for v in args.start.split(","))
@@ -338,7 +391,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv.insert(0, "launch")
     parser = build_parser()
     args = parser.parse_args(argv)
-    handler = {"launch": cmd_launch, "run": cmd_run, "sweep": cmd_sweep}[args.command]
+    handler = {
+        "launch": cmd_launch,
+        "run": cmd_run,
+        "sweep": cmd_sweep,
+        "experiment": cmd_experiment,
+    }[args.command]
     return handler(args, parser)
 
 

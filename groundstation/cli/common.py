@@ -10,7 +10,7 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol, TextIO
+from typing import Any, Protocol, TextIO
 
 from groundstation.client import CommandError, GcsError, StatusText, VehicleClient, VehicleTimeout
 from groundstation.geo import Home
@@ -136,20 +136,23 @@ class Adder(Protocol):
         func: Command,
         help_: str,
         parents: Sequence[argparse.ArgumentParser] = (),
+        **options: Any,
     ) -> argparse.ArgumentParser: ...
 
 
 def command_adder(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Adder:
     """The ``add`` that every group's ``register`` uses: a subparser of ``sub`` whose
-    ``func`` default is the command, with its help as its description."""
+    ``func`` default is the command, with its help as its description (``options``: more
+    ``ArgumentParser`` arguments)."""
 
     def add(
         name: str,
         func: Callable[[argparse.Namespace], int],
         help_: str,
         parents: Sequence[argparse.ArgumentParser] = (),
+        **options: Any,
     ) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=help_, description=help_, parents=list(parents))
+        p = sub.add_parser(name, help=help_, description=help_, parents=list(parents), **options)
         p.set_defaults(func=func)
         return p
 

@@ -123,3 +123,34 @@ def test_the_grid_runs_on_a_dask_cluster_as_it_does_locally() -> None:
     assert [r.spec.seed for r in remote] == [0, 1, 2]
     for a, b in zip(local, remote, strict=True):
         assert np.array_equal(a.track_xy, b.track_xy)
+
+
+@pytest.mark.parametrize("program", ["dolphin-sitl", "dolphin-gcs"])
+def test_the_experiment_command_is_the_same_under_both_names(
+    program: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    # Given the grid replaced by a record of how it was asked for
+    asked: list[dict[str, object]] = []
+
+    def fake_run(out: Path, **options: object) -> list[RunResult]:
+        asked.append({"out": out, **options})
+        (out / "table2.md").write_text("Table II\n## The whole grid\n")
+        return [fake(RunSpec(), 0.1)]
+
+    monkeypatch.setattr(experiment, "run_experiment", fake_run)
+    from groundstation.cli import main as gcs_main
+
+    main = sitl_main if program == "dolphin-sitl" else gcs_main
+    # when either program's experiment command runs with options
+    argv = ["experiment", "--out", str(tmp_path), "--feedback", "truth", "--seeds", "2"]
+    assert main([*argv, "--jobs", "1", "--timeout", "50"]) == 0
+    # then the grid is run as asked, and the table printed
+    assert asked == [
+        {"out": tmp_path, "feedback": "truth", "seeds": 2, "jobs": 1, "scheduler": None,
+         "timeout_s": 50.0}
+    ]  # fmt: skip
+    assert "Table II" in capsys.readouterr().out
+    # and a bad option is a usage error (exit 2) that runs nothing
+    with pytest.raises(SystemExit) as exit_info:
+        main(["experiment", "--out", str(tmp_path), "--seeds", "0"])
+    assert exit_info.value.code == 2 and len(asked) == 1
