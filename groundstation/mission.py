@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from groundstation.geo import E7, Home, e7_to_ned, ned_to_e7
+from firmware_py.comms.geo import E7, Home, e7_to_ned, ned_to_e7
 
 FloatArray = npt.NDArray[np.float64]
 

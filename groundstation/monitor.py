@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from firmware_py.comms.geo import Home
 from groundstation.client import VehicleClient, enum_name
-from groundstation.geo import Home
 
 STALE_S = 3.0  # a heartbeat older than this: the link is shown as lost
 

@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from firmware_py.comms.geo import Home, e7_to_ned
 from groundstation.client import DOLPHIN_MODES, item_from_message
-from groundstation.geo import Home, e7_to_ned
 from groundstation.link import mavlink
 from groundstation.metrics import distance_to_polyline
 from groundstation.mission import Waypoint, mission_xy

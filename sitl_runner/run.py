@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from firmware_py.comms.geo import Home
 from groundstation.client import VehicleClient
-from groundstation.geo import Home
 from groundstation.link import UdpTransport
 from groundstation.metrics import tracking_figures
 from groundstation.mission import Waypoint, mission_xy, read_wpl, sine_mission

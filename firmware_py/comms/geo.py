@@ -1,5 +1,8 @@
 """Local NED [m] ↔ WGS84 latitude/longitude, flat-earth about the home position.
 
+The one definition of the local frame: the firmware's telemetry and mission server and the
+ground station (``groundstation``, which imports it: pure arithmetic, no I/O) use it alike.
+
 The pool is a few metres across, so a local tangent-plane (equirectangular) projection about
 home is exact to far below the sensor noise::
 
@@ -26,7 +29,9 @@ from dataclasses import dataclass
 WGS84_A_M = 6378137.0  # semi-major axis [m]
 WGS84_F = 1.0 / 298.257223563  # flattening [-]
 WGS84_E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared [-]
-MAX_ABS_LAT_DEG = 86.0  # the flat-earth scale factors degenerate towards the poles
+# The flat-earth scale factors degenerate towards the poles. (The HOME_* parameters keep
+# the vehicle's own home within ±86°; a ground station may serve a vehicle nearer a pole.)
+MAX_ABS_LAT_DEG = 89.0
 MAX_RANGE_M = 2000.0  # farthest waypoint from home the mission server accepts [m]
 E7 = 1e7  # MAVLink *_INT messages carry degrees × 1e7
 
@@ -48,9 +53,26 @@ class Home:
         values = (self.lat_deg, self.lon_deg, self.alt_m)
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"home must be finite, got {values}")
-        if abs(self.lat_deg) > MAX_ABS_LAT_DEG:
-            raise ValueError(f"home latitude {self.lat_deg}° beyond ±{MAX_ABS_LAT_DEG}°")
+        if abs(self.lat_deg) >= MAX_ABS_LAT_DEG:
+            raise ValueError(f"home latitude {self.lat_deg}° too close to a pole")
         object.__setattr__(self, "lon_deg", wrap_lon_deg(self.lon_deg))
+
+    @staticmethod
+    def from_e7(lat_e7: int, lon_e7: int, alt_mm: int = 0) -> Home:
+        """Home from HOME_POSITION / GLOBAL_POSITION_INT fields (deg × 1e7, mm)."""
+        return Home(lat_e7 / E7, lon_e7 / E7, alt_mm / 1000.0)
+
+    @staticmethod
+    def parse(text: str) -> Home:
+        """``"LAT,LON[,ALT]"`` in degrees and metres, e.g. ``"47.397742,8.545594,488"``."""
+        parts = [p.strip() for p in text.split(",")]
+        if len(parts) not in (2, 3):
+            raise ValueError(f"{text!r}: expected LAT,LON[,ALT]")
+        try:
+            numbers = [float(p) for p in parts]
+        except ValueError:
+            raise ValueError(f"{text!r}: expected numbers LAT,LON[,ALT]") from None
+        return Home(*numbers)
 
     @staticmethod
     def from_params(p: Mapping[str, float | int]) -> Home:
@@ -98,3 +120,14 @@ def to_e7(deg: float) -> int:
 
 def from_e7(value: int) -> float:
     return value / E7
+
+
+def ned_to_e7(home: Home, north_m: float, east_m: float) -> tuple[int, int]:
+    """(lat, lon) [deg × 1e7, rounded] of a NED point: what MISSION_ITEM_INT carries."""
+    lat, lon = ned_to_global(home, north_m, east_m)
+    return to_e7(lat), to_e7(lon)
+
+
+def e7_to_ned(home: Home, lat_e7: int, lon_e7: int) -> tuple[float, float]:
+    """(north, east) [m] of a point given in deg × 1e7."""
+    return global_to_ned(home, from_e7(lat_e7), from_e7(lon_e7))

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, TextIO
 
+from firmware_py.comms.geo import Home
 from groundstation.client import CommandError, GcsError, StatusText, VehicleClient, VehicleTimeout
-from groundstation.geo import Home
 from groundstation.link import DEFAULT_URL, UdpTransport, read_signing_key
 from groundstation.tlog import TlogWriter
 

@@ -4,6 +4,7 @@ until COMMAND_ACK; MAV_RESULT_IN_PROGRESS acks extend the wait."""
 
 from __future__ import annotations
 
+from firmware_py.comms.geo import Home
 from groundstation.client.core import ClientCore
 from groundstation.client.errors import (
     CommandError,
@@ -12,7 +13,6 @@ from groundstation.client.errors import (
     command_name,
     enum_name,
 )
-from groundstation.geo import Home
 from groundstation.link import MavMessage, mavlink
 
 MAX_IN_PROGRESS = 100  # MAV_RESULT_IN_PROGRESS acks waited through per try

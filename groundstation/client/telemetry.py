@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
+from firmware_py.comms.geo import Home, e7_to_ned
 from groundstation.client.core import UINT16_MAX, ClientCore
 from groundstation.client.errors import VehicleTimeout
-from groundstation.geo import Home, e7_to_ned
 from groundstation.link import mavlink
 
 

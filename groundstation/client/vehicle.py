@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+from firmware_py.comms.geo import Home
 from groundstation.client.commands import CommandProtocol
 from groundstation.client.missions import MissionProtocol
 from groundstation.client.params import ParamProtocol
 from groundstation.client.telemetry import TelemetryView
-from groundstation.geo import Home
 from groundstation.mission import Waypoint, sine_mission
 
 

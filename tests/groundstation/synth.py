@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from groundstation.geo import Home, ned_to_e7
+from firmware_py.comms.geo import Home, ned_to_e7
 from groundstation.link import mavlink
 from groundstation.mission import Waypoint
 from groundstation.tlog import TlogWriter

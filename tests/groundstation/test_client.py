@@ -8,6 +8,7 @@ from typing import Any
 
 import pytest
 
+from firmware_py.comms.geo import Home
 from groundstation.client import (
     CommandError,
     LinkStats,
@@ -18,7 +19,6 @@ from groundstation.client import (
     decode_param,
     encode_param,
 )
-from groundstation.geo import Home
 from groundstation.link import mavlink
 from groundstation.mission import Waypoint, sine_mission
 from tests.groundstation.fakes import EndpointVehicle, FakeClock

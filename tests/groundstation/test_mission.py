@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from firmware_py.comms.geo import Home
 from firmware_py.guidance.path import sine_path as fw_sine_path
-from groundstation.geo import Home
 from groundstation.mission import (
     FRAME_LOCAL_NED,
     Waypoint,

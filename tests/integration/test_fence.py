@@ -9,9 +9,9 @@ import math
 
 import pytest
 
+from firmware_py.comms.geo import ned_to_e7
 from firmware_py.modes import ModeId
 from groundstation.client import VehicleClient
-from groundstation.geo import ned_to_e7
 from groundstation.mission import Waypoint
 from sitl_plant.scenario import Scenario
 from sitl_runner.inprocess import InMemoryTransport, InProcessSim

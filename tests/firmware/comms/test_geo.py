@@ -8,8 +8,10 @@ from hypothesis import strategies as st
 from firmware_py.comms.geo import (
     MAX_RANGE_M,
     Home,
+    e7_to_ned,
     from_e7,
     global_to_ned,
+    ned_to_e7,
     ned_to_global,
     to_e7,
     wrap_lon_deg,
@@ -82,10 +84,41 @@ def test_longitude_wraps_at_the_antimeridian() -> None:
     assert wrap_lon_deg(180.0) == -180.0
 
 
-@pytest.mark.parametrize("bad", [(math.nan, 0.0), (0.0, math.inf), (89.0, 0.0)])
+@pytest.mark.parametrize("bad", [(math.nan, 0.0), (0.0, math.inf), (89.0, 0.0), (-89.5, 0.0)])
 def test_home_must_be_finite_and_away_from_the_poles(bad: tuple[float, float]) -> None:
     with pytest.raises(ValueError, match="home"):
         Home(*bad)
+
+
+def test_a_ground_station_may_serve_a_vehicle_nearer_a_pole_than_our_parameters_allow() -> None:
+    # (HOME_LAT_DEG keeps our own vehicle within ±86°; another vehicle may report 88°)
+    home = Home.from_e7(880_000_000, 0)
+    assert global_to_ned(home, *ned_to_global(home, 10.0, 1.5)) == pytest.approx((10.0, 1.5))
+
+
+def test_e7_points_keep_centimetres() -> None:
+    home = Home(47.397742, 8.545594, 488.0)
+    lat_e7, lon_e7 = ned_to_e7(home, 10.0, 1.5)
+    lat, lon = ned_to_global(home, 10.0, 1.5)
+    assert (lat_e7, lon_e7) == (to_e7(lat), to_e7(lon))
+    north, east = e7_to_ned(home, lat_e7, lon_e7)
+    assert math.hypot(north - 10.0, east - 1.5) < 0.01
+
+
+def test_home_from_e7_fields() -> None:
+    # HOME_POSITION: degrees × 1e7 and altitude in millimetres
+    assert Home.from_e7(473_977_420, 85_455_940, 488_000) == Home(47.397742, 8.545594, 488.0)
+
+
+@pytest.mark.parametrize("text", ["47.1", "a,b", "1,2,3,4", "nan,1"])
+def test_home_parse_refuses_bad_text(text: str) -> None:
+    with pytest.raises(ValueError):
+        Home.parse(text)
+
+
+def test_home_parse() -> None:
+    assert Home.parse("47.397742, 8.545594, 488") == Home(47.397742, 8.545594, 488.0)
+    assert Home.parse("-16.5,179.99999") == Home(-16.5, 179.99999, 0.0)
 
 
 def f32(x: float) -> float:
