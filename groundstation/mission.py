@@ -27,6 +27,13 @@ import numpy as np
 import numpy.typing as npt
 
 from firmware_py.comms.geo import E7, Home, e7_to_ned, ned_to_e7
+from firmware_py.guidance.path import (
+    DEFAULT_POINTS,
+    PAPER_AMPLITUDE_M,
+    PAPER_LENGTH_M,
+    PAPER_PERIODS,
+    sine_path,
+)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -53,12 +60,6 @@ LOCAL_SCALE = 1e4  # MISSION_ITEM_INT carries local x, y in metres × 1e4
 CMD_NAV_WAYPOINT = 16
 WPL_HEADER = "QGC WPL 110"
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
-
-# the paper's path (Sect. "Sinusoidal Path Generation Equations")
-PAPER_AMPLITUDE_M = 0.5
-PAPER_PERIODS = 3
-PAPER_LENGTH_M = 10.0
-DEFAULT_POINTS = 31  # the paper gives no n; 31 puts ten waypoints in each period
 
 
 def _f32(value: float) -> float:
@@ -140,52 +141,6 @@ class Waypoint:
         return hash(self.key())
 
 
-def sine_path(
-    x0_m: float,
-    y0_m: float,
-    heading_rad: float,
-    amplitude_m: float = PAPER_AMPLITUDE_M,
-    periods: float = PAPER_PERIODS,
-    length_m: float = PAPER_LENGTH_M,
-    n_points: int = DEFAULT_POINTS,
-) -> FloatArray:
-    """The paper's sinusoidal waypoints, eq. (16), with the index it lost restored.
-
-    Waypoint i = 0 … n−1 lies at s_i = i·L/(n−1) along the base heading θ and
-    A·sin(2πN·s_i/L) across it, from the origin (x0, y0)::
-
-        x_i = s_i cos θ − A sin(2πN s_i/L) sin θ + x0
-        y_i = s_i sin θ + A sin(2πN s_i/L) cos θ + y0
-
-    (Written here again on purpose, independent of the firmware's copy.)
-
-    Parameters
-    ----------
-    x0_m, y0_m : origin, NED north/east [m] — usually the vehicle's position.
-    heading_rad : θ, base heading from north, clockwise positive [rad].
-    amplitude_m : A [m] (paper: 0.5). periods : N (paper: 3). length_m : L > 0 [m]
-        (paper: 10). n_points : n ≥ 2 (paper: not given; 31 here).
-
-    Returns
-    -------
-    (n_points, 2) array of NED (north, east) [m]; row 0 is the origin.
-    """
-    if n_points < 2:
-        raise ValueError(f"n_points must be at least 2, got {n_points}")
-    values = (x0_m, y0_m, heading_rad, amplitude_m, periods, length_m)
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError(f"sine_path arguments must be finite, got {values}")
-    if length_m <= 0.0:
-        raise ValueError(f"length_m must be positive, got {length_m}")
-    s = np.arange(n_points, dtype=np.float64) * (length_m / (n_points - 1))
-    across = amplitude_m * np.sin(2.0 * math.pi * periods * s / length_m)
-    cos_t, sin_t = math.cos(heading_rad), math.sin(heading_rad)
-    out = np.empty((n_points, 2))
-    out[:, 0] = s * cos_t - across * sin_t + x0_m
-    out[:, 1] = s * sin_t + across * cos_t + y0_m
-    return out
-
-
 def waypoints_from_ned(
     home: Home, points_ned: Iterable[Sequence[float]], radius_m: float = 0.0, alt_m: float = 0.0
 ) -> list[Waypoint]:
@@ -208,9 +163,10 @@ def sine_mission(
     n_points: int = DEFAULT_POINTS,
     radius_m: float = 0.0,
 ) -> list[Waypoint]:
-    """The eq. (16) path from (x0, y0) [m, NED about ``home``] along ``heading_rad``, as
-    mission items; ``radius_m`` is each item's acceptance radius (0 = vehicle default)."""
-    points = sine_path(x0_m, y0_m, heading_rad, amplitude_m, periods, length_m, n_points)
+    """The eq. (16) path (``firmware_py.guidance.path.sine_path``) from (x0, y0) [m, NED
+    about ``home``] along ``heading_rad``, as mission items; ``radius_m`` is each item's
+    acceptance radius (0 = vehicle default)."""
+    points = sine_path(amplitude_m, periods, length_m, n_points, x0_m, y0_m, heading_rad)
     return waypoints_from_ned(home, points, radius_m=radius_m)
 
 

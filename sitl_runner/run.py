@@ -28,6 +28,12 @@ import numpy as np
 import numpy.typing as npt
 
 from firmware_py.comms.geo import Home
+from firmware_py.guidance.path import (
+    DEFAULT_POINTS,
+    PAPER_AMPLITUDE_M,
+    PAPER_LENGTH_M,
+    PAPER_PERIODS,
+)
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport
 from groundstation.metrics import tracking_figures
@@ -37,7 +43,6 @@ from sitl_runner.inprocess import InMemoryTransport, InProcessSim
 from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
 
 FloatArray = npt.NDArray[np.float64]
-BODY_LENGTH_M = 0.758  # L, paper Table I
 CONNECT_TIMEOUT_S = 30.0
 
 
@@ -56,10 +61,10 @@ class RunSpec:
     mission_file: Path | None = None  # QGC WPL 110 instead of the sine path
     timeout_s: float = 200.0  # simulated seconds before the run counts as not completed
     # the paper's path (eq. 16); n is not given by the paper
-    amplitude_m: float = 0.5
-    periods: float = 3.0
-    length_m: float = 10.0
-    n_points: int = 31
+    amplitude_m: float = PAPER_AMPLITUDE_M
+    periods: float = float(PAPER_PERIODS)
+    length_m: float = PAPER_LENGTH_M
+    n_points: int = DEFAULT_POINTS
     params: tuple[tuple[str, float], ...] = ()  # further firmware parameters, NAME → value
 
     def __post_init__(self) -> None:

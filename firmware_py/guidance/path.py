@@ -1,4 +1,8 @@
-"""Waypoint paths: the paper's sinusoidal generator (eq. 16) and the path type guidance uses."""
+"""Waypoint paths: the paper's sinusoidal generator (eq. 16) and the path type guidance uses.
+
+``sine_path`` and the paper's path constants are the one definition of eq. 16: the ground
+station generates its missions with them (``groundstation.mission.sine_mission``).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,12 @@ import numpy as np
 import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.float64]
+
+# the paper's path (Sect. "Sinusoidal Path Generation Equations")
+PAPER_AMPLITUDE_M = 0.5  # A [m]
+PAPER_PERIODS = 3  # N [-]
+PAPER_LENGTH_M = 10.0  # L [m]
+DEFAULT_POINTS = 31  # the paper gives no n; 31 puts ten waypoints in each period
 
 
 def sine_path(
@@ -107,13 +117,3 @@ class WaypointPath:
     @property
     def n_segments(self) -> int:
         return int(self.points.shape[0]) - 1
-
-    def distance_to(self, x_m: float, y_m: float) -> float:
-        """Distance [m] from (x, y) to the nearest point of the polyline (DESIGN.md's
-        tracking error)."""
-        start = self.points[:-1]
-        delta = self.points[1:] - start
-        rel = np.array([x_m, y_m]) - start
-        t = np.clip(np.einsum("ij,ij->i", rel, delta) / self.length_m**2, 0.0, 1.0)
-        nearest = start + delta * t[:, None]
-        return float(np.min(np.hypot(nearest[:, 0] - x_m, nearest[:, 1] - y_m)))

@@ -26,6 +26,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from firmware_py.guidance.path import DEFAULT_POINTS
 from groundstation.cli import commands, experiment, keys, live, logs, missions, params
 from groundstation.cli.common import (
     EXIT_USAGE,
@@ -35,7 +36,6 @@ from groundstation.cli.common import (
     connection_options,
 )
 from groundstation.client import GcsError
-from groundstation.mission import DEFAULT_POINTS
 
 GROUPS = (missions, commands, params, live, logs, keys, experiment)  # in --help's order
 

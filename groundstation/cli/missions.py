@@ -8,6 +8,12 @@ import sys
 import time
 from pathlib import Path
 
+from firmware_py.guidance.path import (
+    DEFAULT_POINTS,
+    PAPER_AMPLITUDE_M,
+    PAPER_LENGTH_M,
+    PAPER_PERIODS,
+)
 from groundstation.cli.common import (
     EXIT_OK,
     Adder,
@@ -20,10 +26,6 @@ from groundstation.cli.common import (
     connect,
 )
 from groundstation.mission import (
-    DEFAULT_POINTS,
-    PAPER_AMPLITUDE_M,
-    PAPER_LENGTH_M,
-    PAPER_PERIODS,
     Waypoint,
     WplError,
     read_wpl,

@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 from firmware_py.comms.geo import Home
+from firmware_py.guidance.path import (
+    DEFAULT_POINTS,
+    PAPER_AMPLITUDE_M,
+    PAPER_LENGTH_M,
+    PAPER_PERIODS,
+)
 from groundstation.client.commands import CommandProtocol
 from groundstation.client.missions import MissionProtocol
 from groundstation.client.params import ParamProtocol
@@ -19,10 +25,10 @@ class VehicleClient(MissionProtocol, ParamProtocol, CommandProtocol, TelemetryVi
         self,
         home: Home,
         *,
-        amplitude_m: float = 0.5,
-        periods: float = 3,
-        length_m: float = 10.0,
-        n_points: int = 31,
+        amplitude_m: float = PAPER_AMPLITUDE_M,
+        periods: float = PAPER_PERIODS,
+        length_m: float = PAPER_LENGTH_M,
+        n_points: int = DEFAULT_POINTS,
         radius_m: float = 0.0,
         timeout_s: float = 5.0,
     ) -> list[Waypoint]:

@@ -6,6 +6,52 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from firmware_py.guidance import WaypointPath, sine_path
+from firmware_py.guidance.path import (
+    DEFAULT_POINTS,
+    PAPER_AMPLITUDE_M,
+    PAPER_LENGTH_M,
+    PAPER_PERIODS,
+)
+
+
+def paper_path(x0: float, y0: float, theta: float) -> np.ndarray:
+    return sine_path(
+        PAPER_AMPLITUDE_M, PAPER_PERIODS, PAPER_LENGTH_M, DEFAULT_POINTS, x0, y0, theta
+    )
+
+
+def eq16(
+    i: int, n: int, x0: float, y0: float, theta: float, a: float, big_n: float, length: float
+) -> tuple[float, float]:
+    """Eq. (16) of the paper written out for waypoint i, with s_i = i·L/(n−1)."""
+    s = i * length / (n - 1)
+    across = a * math.sin(2 * math.pi * big_n * s / length)
+    return (
+        s * math.cos(theta) - across * math.sin(theta) + x0,
+        s * math.sin(theta) + across * math.cos(theta) + y0,
+    )
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.3, math.pi / 2, -2.5])
+def test_sine_path_is_eq16_point_by_point(theta: float) -> None:
+    # given the paper's A, N, L and 31 points from an arbitrary origin and heading
+    points = paper_path(1.0, 0.8, theta)
+    # then every waypoint is eq. (16) with the index restored
+    assert points.shape == (31, 2)
+    for i, point in enumerate(points):
+        assert tuple(point) == pytest.approx(eq16(i, 31, 1.0, 0.8, theta, 0.5, 3, 10.0), abs=1e-12)
+
+
+def test_sine_path_shape_facts() -> None:
+    points = paper_path(0.0, 0.0, 0.0)
+    assert tuple(points[0]) == (0.0, 0.0)  # starts at the vehicle
+    assert points[-1, 0] == pytest.approx(10.0)  # ends L along the heading
+    # ten waypoints per period sample the crest at 2π/5 from the zero crossing
+    assert np.max(np.abs(points[:, 1])) == pytest.approx(0.5 * math.sin(2 * math.pi / 5))
+    assert np.diff(points[:, 0]) == pytest.approx(np.full(30, 10.0 / 30))  # s_i spacing
+    # three periods: the cross offset changes sign 2·N − 1 = 5 times between the ends
+    signs = np.sign(np.round(points[1:-1, 1], 9))
+    assert np.count_nonzero(np.diff(signs[signs != 0])) == 5
 
 
 def test_paper_path_shape_and_endpoints() -> None:
@@ -48,6 +94,8 @@ def test_bad_arguments_are_refused() -> None:
         sine_path(0.5, 3, 0.0, 10)
     with pytest.raises(ValueError, match="finite"):
         sine_path(math.nan, 3, 10.0, 10)
+    with pytest.raises(ValueError, match="finite"):
+        sine_path(0.5, math.inf, 10.0, 10)
 
 
 def test_waypoint_path_validates_and_is_immutable() -> None:
@@ -63,10 +111,3 @@ def test_waypoint_path_validates_and_is_immutable() -> None:
         WaypointPath(np.array([[0.0, 0.0], [math.nan, 0.0]]))
     with pytest.raises(ValueError, match="n ≥ 2"):
         WaypointPath(np.array([[0.0, 0.0]]))
-
-
-def test_distance_to_polyline() -> None:
-    path = WaypointPath(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 5.0]]))
-    assert path.distance_to(5.0, 2.0) == pytest.approx(2.0)
-    assert path.distance_to(12.0, 3.0) == pytest.approx(2.0)  # nearest is the second leg
-    assert path.distance_to(-3.0, -4.0) == pytest.approx(5.0)  # before the start

@@ -1,15 +1,15 @@
-"""Mission items, the paper's sine path (eq. 16 with its index restored) and QGC WPL files."""
+"""Mission items, the paper's sine mission (eq. 16, tests/firmware/test_path.py) and QGC WPL
+files."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from firmware_py.comms.geo import Home
-from firmware_py.guidance.path import sine_path as fw_sine_path
+from firmware_py.guidance.path import sine_path
 from groundstation.mission import (
     FRAME_LOCAL_NED,
     Waypoint,
@@ -17,67 +17,17 @@ from groundstation.mission import (
     mission_xy,
     read_wpl,
     sine_mission,
-    sine_path,
     write_wpl,
 )
 
 HOME = Home(47.397742, 8.545594, 488.0)
 
 
-def eq16(
-    i: int, n: int, x0: float, y0: float, theta: float, a: float, big_n: float, length: float
-) -> tuple[float, float]:
-    """Eq. (16) of the paper written out for waypoint i, with s_i = i·L/(n−1)."""
-    s = i * length / (n - 1)
-    across = a * math.sin(2 * math.pi * big_n * s / length)
-    return (
-        s * math.cos(theta) - across * math.sin(theta) + x0,
-        s * math.sin(theta) + across * math.cos(theta) + y0,
-    )
-
-
-@pytest.mark.parametrize("theta", [0.0, 0.3, math.pi / 2, -2.5])
-def test_sine_path_is_eq16_point_by_point(theta: float) -> None:
-    # given the paper's A, N, L and 31 points from an arbitrary origin and heading
-    points = sine_path(1.0, 0.8, theta)
-    # then every waypoint is eq. (16) with the index restored
-    assert points.shape == (31, 2)
-    for i, point in enumerate(points):
-        assert tuple(point) == pytest.approx(eq16(i, 31, 1.0, 0.8, theta, 0.5, 3, 10.0), abs=1e-12)
-
-
-def test_sine_path_shape_facts() -> None:
-    points = sine_path(0.0, 0.0, 0.0)
-    assert tuple(points[0]) == (0.0, 0.0)  # starts at the vehicle
-    assert points[-1, 0] == pytest.approx(10.0)  # ends L along the heading
-    # ten waypoints per period sample the crest at 2π/5 from the zero crossing
-    assert np.max(np.abs(points[:, 1])) == pytest.approx(0.5 * math.sin(2 * math.pi / 5))
-    assert np.diff(points[:, 0]) == pytest.approx(np.full(30, 10.0 / 30))  # s_i spacing
-    # three periods: the cross offset changes sign 2·N − 1 = 5 times between the ends
-    signs = np.sign(np.round(points[1:-1, 1], 9))
-    assert np.count_nonzero(np.diff(signs[signs != 0])) == 5
-
-
-def test_sine_path_agrees_with_the_firmware_generator() -> None:
-    ours = sine_path(2.0, 1.0, 0.7, 0.4, 2, 8.0, 17)
-    theirs = fw_sine_path(0.4, 2, 8.0, 17, 2.0, 1.0, 0.7)
-    assert np.allclose(ours, theirs, atol=1e-12)
-
-
-@pytest.mark.parametrize(
-    "kwargs",
-    [{"n_points": 1}, {"length_m": 0.0}, {"amplitude_m": math.nan}, {"periods": math.inf}],
-)
-def test_sine_path_refuses_bad_arguments(kwargs: dict[str, float]) -> None:
-    with pytest.raises(ValueError):
-        sine_path(0.0, 0.0, 0.0, **kwargs)  # type: ignore[arg-type]
-
-
 def test_sine_mission_items_lie_on_the_path() -> None:
     items = sine_mission(1.0, 1.0, 0.0, HOME, radius_m=0.3)
     assert len(items) == 31 and all(it.radius_m == 0.3 and it.is_global for it in items)
     back = mission_xy(items, HOME)
-    assert np.allclose(back, sine_path(1.0, 1.0, 0.0), atol=0.01)  # 1e-7° ≈ 1 cm
+    assert np.allclose(back, sine_path(0.5, 3, 10.0, 31, 1.0, 1.0), atol=0.01)  # 1e-7° ≈ 1 cm
 
 
 def test_waypoint_equality_is_as_on_the_wire() -> None:
