@@ -8,8 +8,9 @@ reused for a different meaning. docs/parameters.md is generated from this table
 
 from __future__ import annotations
 
+from firmware_py.body import BODY_LENGTH_M
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
-from firmware_py.params import ParamDef, ParamType
+from firmware_py.params import ParamDef, ParamStore, ParamType
 
 F, INT = ParamType.FLOAT, ParamType.INT
 P = ParamDef
@@ -17,7 +18,7 @@ P = ParamDef
 _PAPER_AMPLITUDE_DEG = (0.0, 0.0, 0.0, 0.0, 20.0, 40.0, 60.0)  # R1…R7, paper §III-C
 
 VEHICLE_AND_LOOP = (
-    P("VEH_LENGTH", F, 0.758, "m", 0.1, 10.0, "Body length L, nose to fluke tip (Table I)"),
+    P("VEH_LENGTH", F, BODY_LENGTH_M, "m", 0.1, 10.0, "Body length L, nose to fluke tip (Table I)"),
     P(
         "EST_TYPE",
         INT,
@@ -207,8 +208,8 @@ PARAMS: tuple[ParamDef, ...] = (
 
 
 if __name__ == "__main__":
-    from firmware_py.config import new_param_store
-
+    # The table alone makes the document; whether the defaults are coherent is
+    # firmware_py.config's to check (tests/firmware/test_params.py builds its store).
     print("# Parameters\n")
     print("Generated from `firmware_py/param_table.py` by `python -m firmware_py.param_table`.\n")
-    print(new_param_store().markdown(), end="")
+    print(ParamStore(PARAMS).markdown(), end="")

@@ -1,7 +1,7 @@
 """Guidance: waypoint paths and LOS / ALOS path following (paper eq. 7–12, 16)."""
 
+from firmware_py.body import BODY_LENGTH_M
 from firmware_py.guidance.los import (
-    BODY_LENGTH_M,
     GuidanceConfig,
     GuidanceOutput,
     GuidanceState,

@@ -16,7 +16,6 @@ import numpy as np
 from firmware_py.angles import wrap_pi
 from firmware_py.guidance.path import WaypointPath
 
-BODY_LENGTH_M = 0.758  # L, Table I of the paper; look-ahead is given in multiples of it
 ALONG_TRACK_MAX_FRACTION = 0.9  # along-track switching: R is capped at this × segment length
 
 
@@ -193,7 +192,8 @@ def los_step(
 class LosGuidance:
     """LOS / ALOS guidance on one path, holding its ``GuidanceState`` between updates.
 
-    >>> g = LosGuidance(WaypointPath(sine_path(0.5, 3, 10.0, 31)), lookahead_m=1.75 * 0.758)
+    >>> path = WaypointPath(sine_path(0.5, 3, 10.0, 31))
+    >>> g = LosGuidance(path, lookahead_m=1.75 * BODY_LENGTH_M)  # firmware_py.body
     >>> out = g.update(0.0, 0.1, dt=0.02)   # desired course, cross-track error, segment
     """
 
