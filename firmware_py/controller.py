@@ -66,6 +66,20 @@ class FailsafeKind(IntEnum):
     FENCE = 4  # about to leave the pool fence: HOLD; cleared once no longer heading out
 
 
+@dataclass(frozen=True, eq=False)
+class Steering:
+    """What steering decided this tick: the gait's targets and why."""
+
+    guidance: GuidanceOutput | None  # None when not following
+    heading_error_rad: float  # wrap(χ_d − ψ) [rad]; NaN when the body is stilled
+    command: cpg.CpgCommand  # the CPG's amplitude and offset targets, joints 1–7 [rad]
+
+    @property
+    def course_rad(self) -> float:
+        """The desired course χ_d [rad]; NaN when not following (for the fence)."""
+        return self.guidance.course_rad if self.guidance is not None else math.nan
+
+
 @dataclass(frozen=True)
 class TickReport:
     """What one tick saw and decided, for telemetry and tests."""
@@ -294,64 +308,98 @@ class Controller:
     def tick(self, frame: SensorFrame, now_usec: int | None = None) -> ServoFrame:
         """One control step for ``frame``. The step's time comes from the frame (lockstep) or,
         in real time, from the firmware's own timer ``now_usec`` [µs], so that a frame used
-        twice (latest-sample semantics) still advances the gait by the loop period."""
+        twice (latest-sample semantics) still advances the gait by the loop period.
+
+        The stages, in order, each a method below: estimation → the failsafes decided before
+        steering → the mode's behaviour → steering (guidance and mapping, eq. 7–12, 14–15) →
+        gait (CPG eq. 13 and servo mapping) → the fence, which needs the course just steered.
+        """
         cfg = self.config
         dt = self._dt(frame.time_usec if now_usec is None else now_usec)
-        if FailsafeKind.SENSOR in self.failsafes:
-            nav = NavState.invalid(frame.time_usec)  # a stale frame: nothing to estimate on
-        else:
-            nav = self.estimator.update(frame, dt)
-        self._nav = nav
+        nav = self._estimate(frame, dt)
         self._failsafe_checks(nav, cfg)
-        behaviour = self.modes.mode.update(self.status())
-        report_guidance: GuidanceOutput | None = None
-        heading_error = math.nan
-        if behaviour is Behaviour.FOLLOW and not (nav.valid and self.mission is not None):
-            behaviour = Behaviour.GLIDE  # nothing to steer on this tick
-        if behaviour is Behaviour.GLIDE and nav.valid and self._circling:
-            behaviour = Behaviour.CIRCLE  # a glide would reach the fence: circle away from it
-        if behaviour is Behaviour.FOLLOW:
-            assert self.mission is not None
-            if self.mission_started_usec is None:
-                self.mission_started_usec = frame.time_usec
-            self._guidance, report_guidance = los_step(
-                self.mission, self._guidance, nav.x_m, nav.y_m, dt, cfg.guidance
-            )
-            self.reached.extend(report_guidance.reached)
-            heading_error = wrap_pi(report_guidance.course_rad - nav.psi_rad)
-            amp_target, offset_target = cpg_targets(heading_error, cfg.mapping)
-            if report_guidance.finished:
-                self.mission_completed_usec = frame.time_usec
-                self.say(Severity.INFO, "mission complete")
-                self._request(ModeId.HOLD)
-        elif behaviour is Behaviour.CIRCLE:
-            heading_error = self._circling * 0.5 * math.pi  # as for a course at right angles
-            amp_target, offset_target = cpg_targets(heading_error, cfg.mapping)
-        else:
-            amp_target = offset_target = np.zeros(N_BODY_JOINTS)
-
-        angles = np.zeros(N_JOINTS)  # flippers (J8, J9) held at trim
-        if behaviour is Behaviour.NEUTRAL:
-            self._cpg = cpg.CpgState.initial(cfg.cpg)
-            self._servo = ServoState(angles, self._servo.clamped, self._servo.faults)
-            pwm = neutral_pulses(cfg.servo)
-        else:
-            command = cpg.CpgCommand(amp_target, offset_target)
-            self._cpg = cpg.step(self._cpg, command, dt, cfg.cpg)
-            angles[:N_BODY_JOINTS] = self._cpg.angles_rad()
-            self._servo, pwm = servo_step(self._servo, angles, dt, cfg.servo)
-        course = report_guidance.course_rad if report_guidance is not None else math.nan
-        self._fence_check(nav, cfg, course)
+        behaviour = self._behaviour(nav)
+        steering = self._steer(behaviour, nav, frame.time_usec, dt, cfg)
+        angles, pwm = self._gait(behaviour, steering.command, dt, cfg)
+        self._fence_check(nav, cfg, steering.course_rad)
         self.last = TickReport(
             time_usec=frame.time_usec,
             mode=self.modes.id,
             nav=nav,
-            guidance=report_guidance,
-            heading_error_rad=heading_error,
+            guidance=steering.guidance,
+            heading_error_rad=steering.heading_error_rad,
             joint_angles_rad=angles,
             pwm_us=pwm,
         )
         return ServoFrame(time_usec=frame.time_usec, pwm_us=pwm)
+
+    def _estimate(self, frame: SensorFrame, dt: float) -> NavState:
+        """Stage 1 — estimation: the estimator's update on ``frame``; while the sensor
+        failsafe is active the frame is stale and nothing is estimated on it."""
+        if FailsafeKind.SENSOR in self.failsafes:
+            nav = NavState.invalid(frame.time_usec)
+        else:
+            nav = self.estimator.update(frame, dt)
+        self._nav = nav
+        return nav
+
+    def _behaviour(self, nav: NavState) -> Behaviour:
+        """What the mode asks of this tick, given what there is to steer on."""
+        behaviour = self.modes.mode.update(self.status())
+        if behaviour is Behaviour.FOLLOW and not (nav.valid and self.mission is not None):
+            behaviour = Behaviour.GLIDE  # nothing to steer on this tick
+        if behaviour is Behaviour.GLIDE and nav.valid and self._circling:
+            behaviour = Behaviour.CIRCLE  # a glide would reach the fence: circle away from it
+        return behaviour
+
+    def _steer(
+        self, behaviour: Behaviour, nav: NavState, time_usec: int, dt: float, cfg: ControllerConfig
+    ) -> Steering:
+        """Stages 2–3 — guidance and mapping: FOLLOW runs LOS/ALOS on the mission and maps
+        the heading error to the CPG's targets (eq. 14–15); CIRCLE maps a right-angle error
+        to the side ``_circling`` says; anything else stills the body (zero targets)."""
+        if behaviour is Behaviour.FOLLOW:
+            return self._follow(nav, time_usec, dt, cfg)
+        if behaviour is Behaviour.CIRCLE:
+            heading_error = self._circling * 0.5 * math.pi  # as for a course at right angles
+            command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping))
+            return Steering(None, heading_error, command)
+        still = np.zeros(N_BODY_JOINTS)
+        return Steering(None, math.nan, cpg.CpgCommand(still, still))
+
+    def _follow(self, nav: NavState, time_usec: int, dt: float, cfg: ControllerConfig) -> Steering:
+        """Guidance along the mission (eq. 7–12) and the mapping of its heading error; the
+        mission's start and end are recorded, and its end asks for HOLD."""
+        assert self.mission is not None
+        if self.mission_started_usec is None:
+            self.mission_started_usec = time_usec
+        self._guidance, guidance = los_step(
+            self.mission, self._guidance, nav.x_m, nav.y_m, dt, cfg.guidance
+        )
+        self.reached.extend(guidance.reached)
+        heading_error = wrap_pi(guidance.course_rad - nav.psi_rad)
+        command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping))
+        if guidance.finished:
+            self.mission_completed_usec = time_usec
+            self.say(Severity.INFO, "mission complete")
+            self._request(ModeId.HOLD)
+        return Steering(guidance, heading_error, command)
+
+    def _gait(
+        self, behaviour: Behaviour, command: cpg.CpgCommand, dt: float, cfg: ControllerConfig
+    ) -> tuple[FloatArray, tuple[int, ...]]:
+        """Stages 4–5 — the CPG (eq. 13) towards ``command`` and the servo mapping: the joint
+        angles commanded (joints 1–9) and the pulses. NEUTRAL restarts the CPG and sends
+        every servo its trim."""
+        angles = np.zeros(N_JOINTS)  # flippers (J8, J9) held at trim
+        if behaviour is Behaviour.NEUTRAL:
+            self._cpg = cpg.CpgState.initial(cfg.cpg)
+            self._servo = ServoState(angles, self._servo.clamped, self._servo.faults)
+            return angles, neutral_pulses(cfg.servo)
+        self._cpg = cpg.step(self._cpg, command, dt, cfg.cpg)
+        angles[:N_BODY_JOINTS] = self._cpg.angles_rad()
+        self._servo, pwm = servo_step(self._servo, angles, dt, cfg.servo)
+        return angles, pwm
 
     def _failsafe_checks(self, nav: NavState, cfg: ControllerConfig) -> None:
         """The failsafes the tick decides before it steers: estimator health, the end of a
