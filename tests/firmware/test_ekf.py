@@ -1,4 +1,4 @@
-"""The EKF (firmware_py/ekf.py): models, gating, dead reckoning, divergence, and accuracy on
+"""The EKF (firmware_py/ekf/): models, gating, dead reckoning, divergence, and accuracy on
 a synthetic swim and on the plant's own sensor stream.
 
 Deterministic: every random draw comes from a seeded generator, time is simulation time.
