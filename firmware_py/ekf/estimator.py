@@ -136,6 +136,12 @@ class EkfEstimator:
     def update(self, frame: SensorFrame, dt_s: float) -> NavState:
         """Predict over ``dt_s`` [s], fuse what ``frame`` brings, return the estimate.
 
+        The stages, in order, each a method below: predict (the process model over dt) →
+        fuse the attitude samples (gyro, then compass) → fuse the position fix (gated, and
+        confirmed by the next one after a long dead reckoning) → check for divergence.
+        Until the first fix and heading the frame only initialises the filter; once the
+        filter has diverged, frames are not used until ``reset()``.
+
         A frame whose ``time_usec`` equals the previous one's (real-time runs may tick twice
         on the latest sample) is predicted over but its samples are not fused again.
         """
@@ -147,15 +153,8 @@ class EkfEstimator:
         if not self.initialised:
             self._try_initialise(frame)
             return self._nav(frame.time_usec)
-        if not (math.isfinite(dt_s) and dt_s >= 0.0):
-            self._bad_dt += 1
-        elif dt_s > 0.0:
-            self._predict(dt_s)
-        if repeated:
-            self._repeated += 1
-        else:
-            self._fuse_gyro(frame.gyro_z_radps)
-            self._fuse_heading(frame.heading_rad)
+        self._predict(dt_s)
+        self._fuse_attitude(frame, repeated)
         if frame.fix is not None:  # a repeated fix is recognised by its own time stamp
             self._fuse_fix(frame.fix, frame.time_usec)
         # The Cholesky test costs ~5 µs: at the fix rate, where P shrinks most, is enough.
@@ -204,7 +203,15 @@ class EkfEstimator:
         self.gps.accepted += 1
         self.heading.accepted += 1
 
+    # -- stage 1: prediction ------------------------------------------------------------------
     def _predict(self, dt_s: float) -> None:
+        """The process model over ``dt_s`` [s] in equal substeps of at most
+        ``MAX_PREDICT_STEP_S``; a NaN, infinite or negative step is counted, not predicted."""
+        if not (math.isfinite(dt_s) and dt_s >= 0.0):
+            self._bad_dt += 1
+            return
+        if not dt_s > 0.0:
+            return
         n = max(1, math.ceil(dt_s / MAX_PREDICT_STEP_S - 1e-9))
         h = dt_s / n
         kf = self.kf
@@ -213,6 +220,15 @@ class EkfEstimator:
         for _ in range(n):
             kf.F = process_jacobian(kf.x, h)  # at the prior, before predict_x moves x
             kf.predict()
+
+    # -- stages 2 and 3: fusion ----------------------------------------------------------------
+    def _fuse_attitude(self, frame: SensorFrame, repeated: bool) -> None:
+        """The frame's gyro and compass samples, once: a repeated frame's are counted."""
+        if repeated:
+            self._repeated += 1
+            return
+        self._fuse_gyro(frame.gyro_z_radps)
+        self._fuse_heading(frame.heading_rad)
 
     def _fuse(
         self,
@@ -333,7 +349,7 @@ class EkfEstimator:
         cov = 2.0 * self._r_gps + dt_s * dt_s * (j @ self.kf.P @ j.T)
         return _nis(d, cov) <= self._gate[2]
 
-    # -- divergence -------------------------------------------------------------------------
+    # -- stage 4: divergence ------------------------------------------------------------------
     def _sigma(self, i: Ix) -> float:
         d = float(self.kf.P[i, i])
         return math.sqrt(d) if d >= 0.0 else math.nan
