@@ -16,8 +16,6 @@ dolphin-sitl experiment --out DIR [--feedback ekf|truth] [--seeds K] [--schedule
 from __future__ import annotations
 
 import argparse
-import csv
-import itertools
 import json
 import math
 import signal
@@ -28,9 +26,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
-from sitl_runner.batch import run_many
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
 from sitl_runner.run import RunResult, RunSpec, run_inprocess, run_processes
+from sitl_runner.sweep import parse_grid, rank, run_sweep, write_csv
 
 SUBCOMMANDS = ("launch", "run", "sweep", "experiment")
 EXPERIMENT_HELP = (
@@ -243,65 +241,20 @@ def cmd_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     return 0 if result.completed else 1
 
 
-def _grid(args: argparse.Namespace) -> list[dict[str, float]]:
-    names, values = [], []
-    for item in args.sweep_params:
-        name, sep, text = item.partition("=")
-        if not sep:
-            raise ValueError(f"--param {item!r}: expected NAME=V1,V2,...")
-        names.append(name.strip().upper())
-        values.append([float(v) for v in text.split(",")])
-    return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*values)]
-
-
 def cmd_sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     args.sweep_params, args.param = args.param, []
     base = spec_from_args(args, parser)
     try:
-        grid = _grid(args)
+        grid = parse_grid(args.sweep_params)
     except ValueError as exc:
         parser.error(str(exc))
-    specs = [
-        RunSpec(**{**base.__dict__, "seed": seed, "params": tuple(point.items())})
-        for point in grid
-        for seed in range(args.seeds)
-    ]
-    results = run_many(specs, args.jobs, args.scheduler, what="sweep")
-    rows = [{**dict(r.spec.params), **_row(r)} for r in results]
-    with open(args.out, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    ranked = sorted(
-        (
-            (
-                sum(r.rmse_m for r in group) / len(group),
-                sum(r.mae_m for r in group) / len(group),
-                all(r.completed for r in group),
-                point,
-            )
-            for point in grid
-            for group in [[r for r in results if dict(r.spec.params) == point]]
-        ),
-        key=lambda row: (not row[2], row[0]),
-    )
+    results = run_sweep(base, grid, args.seeds, args.jobs, args.scheduler)
+    write_csv(args.out, results)
     print(f"wrote {args.out}; best first (mean over {args.seeds} seed(s)):")
-    for rmse, mae, completed, point in ranked[:10]:
-        flag = "" if completed else "  (not all completed)"
-        print(f"  RMSE {rmse:.4f} m  MAE {mae:.4f} m  {json.dumps(point)}{flag}")
+    for row in rank(results, grid)[:10]:
+        flag = "" if row.completed else "  (not all completed)"
+        print(f"  RMSE {row.rmse_m:.4f} m  MAE {row.mae_m:.4f} m  {json.dumps(row.point)}{flag}")
     return 0
-
-
-def _row(r: RunResult) -> dict[str, object]:
-    return {
-        "seed": r.spec.seed,
-        "rmse_m": r.rmse_m,
-        "mae_m": r.mae_m,
-        "max_error_m": r.max_error_m,
-        "completed": r.completed,
-        "mission_s": r.mission_s,
-        "est_rmse_m": r.est_rmse_m,
-    }
 
 
 def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
