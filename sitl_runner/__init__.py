@@ -3,5 +3,8 @@ lockstep or real time, or in one process), fly complete runs, sweep parameters, 
 the paper's study.
 
 It flies the vehicle through the ground station's client (``groundstation``), as an
-operator at a ground station would, and reads the truth from the plant's logs.
+operator at a ground station would, and reads the truth from the plant's logs. ``run`` is
+one run and ``batch`` many; ``sweep`` searches a grid of parameters (a tuner would stand
+beside it, on the same runs) and ``inprocess`` steps firmware and plant in one loop (what
+an environment for learning would wrap).
 """
