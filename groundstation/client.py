@@ -75,6 +75,9 @@ _INT_PARAM_TYPES = {
 
 
 # -- errors ----------------------------------------------------------------------------------
+ATTITUDE_GRACE_S = 2.0  # wait_pose: how long to wait for ATTITUDE once a position is known
+
+
 class GcsError(Exception):
     """Base of the client's errors; ``exit_code`` is what ``dolphin-gcs`` exits with."""
 
@@ -508,13 +511,26 @@ class VehicleClient:
         return None
 
     def wait_pose(self, home: Home | None, timeout_s: float = 5.0) -> tuple[float, float, float]:
-        """(north [m], east [m], heading [rad]) once the vehicle reports them."""
+        """(north [m], east [m], heading [rad]) once the vehicle reports them.
+
+        The heading is ATTITUDE's yaw; GLOBAL_POSITION_INT's hdg (0.01° steps) only for a
+        vehicle that sends no ATTITUDE within ``ATTITUDE_GRACE_S`` of its position. Taking
+        whichever came first made a mission generated here depend on the link's timing
+        (issue 14, item 11: the same seed flew two different missions)."""
         deadline = self.clock() + timeout_s
+        position_since: float | None = None
         while True:
-            pos, hdg = self.position_ned(home), self.heading_rad()
-            if pos is not None and hdg is not None:
+            pos, att = self.position_ned(home), self.latest("ATTITUDE")
+            now = self.clock()
+            if pos is not None and position_since is None:
+                position_since = now
+            if pos is not None and att is not None and math.isfinite(att.yaw):
+                return pos[0], pos[1], float(att.yaw)
+            hdg = self.heading_rad()
+            waited = position_since is not None and now - position_since >= ATTITUDE_GRACE_S
+            if pos is not None and hdg is not None and (waited or now >= deadline):
                 return pos[0], pos[1], hdg
-            remaining = deadline - self.clock()
+            remaining = deadline - now
             if remaining <= 0.0:
                 raise VehicleTimeout(f"no position and heading from the vehicle in {timeout_s:g} s")
             self.pump(min(remaining, 0.2))

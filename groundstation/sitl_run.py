@@ -126,9 +126,11 @@ class RunResult:
 
 
 def mission_items(spec: RunSpec, client: VehicleClient, home: Home) -> list[Waypoint]:
+    # Whatever the mission's source, wait for the firmware's estimate: arming needs it, and
+    # in two processes the first sensor frame may come after the first heartbeat (item 12).
+    x0, y0, heading = client.wait_pose(home, timeout_s=CONNECT_TIMEOUT_S)
     if spec.mission_file is not None:
         return read_wpl(spec.mission_file)
-    x0, y0, heading = client.wait_pose(home, timeout_s=CONNECT_TIMEOUT_S)
     return sine_mission(
         x0, y0, heading, home, spec.amplitude_m, spec.periods, spec.length_m, spec.n_points
     )
@@ -211,6 +213,13 @@ def run_inprocess(spec: RunSpec) -> RunResult:
     )  # fmt: skip
 
 
+def run_end_s(completed_usec: int | None, plant_sim_s: float) -> float:
+    """The simulated time a run ends [s]: its last waypoint's tick, as in-process; the plant
+    goes on until the launcher, on the wall clock, sees the end and stops it, so its own
+    clock is only the end of a run that timed out (issue 14, item 11)."""
+    return completed_usec * 1e-6 if completed_usec is not None else plant_sim_s
+
+
 def run_processes(spec: RunSpec, run_dir: Path) -> RunResult:
     """dolphin-plant and dolphin-fw in lockstep over Zenoh; returns when the last waypoint
     is reached or the simulated timeout has passed."""
@@ -249,6 +258,7 @@ def run_processes(spec: RunSpec, run_dir: Path) -> RunResult:
         flight["time_usec"][valid].astype(np.int64),
         np.column_stack((flight["x_m"][valid], flight["y_m"][valid])),
         fw["mission_started_usec"], fw["mission_completed_usec"],
-        float(plant["sim_s"]), wall_s, int(fw["control_loop"]["overruns"]),
+        run_end_s(fw["mission_completed_usec"], float(plant["sim_s"])), wall_s,
+        int(fw["control_loop"]["overruns"]),
         int(plant["frames_dropped"]) + int(fw["frames_dropped"]), int(plant["wall_contacts"]),
     )  # fmt: skip

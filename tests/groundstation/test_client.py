@@ -21,7 +21,7 @@ from groundstation.client import (
 from groundstation.geo import Home
 from groundstation.link import mavlink
 from groundstation.mission import Waypoint, sine_mission
-from tests.groundstation.fakes import EndpointVehicle, FakeClock
+from tests.groundstation.fakes import EndpointVehicle, FakeClock, Packer
 
 HOME = Home(47.397742, 8.545594, 488.0)  # the firmware's default home parameters
 MISSION = sine_mission(1.0, 1.0, 0.0, HOME, radius_m=0.3)
@@ -301,3 +301,55 @@ def test_float_params_are_plain() -> None:
     assert decode_param(1.75, real, True) == 1.75
     assert math.isnan(decode_param(math.nan, real, True))
     assert decode_param(encode_param(255, mavlink.MAV_PARAM_TYPE_UINT8, True), 1, True) == 255
+
+
+# -- the pose a mission is generated from --------------------------------------------------
+class ScriptedVehicle:
+    """A transport whose vehicle sends scripted messages at given client-clock times."""
+
+    def __init__(self, clock: FakeClock, script: list[tuple[float, Any]]) -> None:
+        self.clock = clock
+        self.packer = Packer(1, 1)
+        self.rx = Packer(255, 190)
+        self.script = [(t, self.rx.parse(self.packer.pack(m))) for t, m in script]
+
+    def send(self, msg: Any) -> None:
+        pass
+
+    def recv(self, timeout_s: float) -> Any:
+        end = self.clock.t + max(0.0, timeout_s)
+        if self.script and self.script[0][0] <= end:
+            t, msg = self.script.pop(0)
+            self.clock.t = max(self.clock.t, t)
+            return msg
+        self.clock.t = end
+        return None
+
+
+def _pose_after(order: list[tuple[float, str]]) -> tuple[float, float, float]:
+    psi = -0.014216535724699497  # the estimate's heading [rad]; hdg holds it in 0.01°
+    hdg = round(math.degrees(psi) * 100) % 36000
+    lat, lon = 473977840, 85456060
+    heartbeat = mavlink.MAVLink_heartbeat_message(12, 0, 0, 0, 3, 3)
+    made = {
+        "ATTITUDE": mavlink.MAVLink_attitude_message(0, 0.0, 0.0, psi, 0.0, 0.0, 0.0),
+        "GLOBAL_POSITION_INT": mavlink.MAVLink_global_position_int_message(
+            0, lat, lon, 488000, 0, 0, 0, 0, hdg
+        ),
+    }
+    clock = FakeClock()
+    link = ScriptedVehicle(clock, [(0.0, heartbeat)] + [(t, made[k]) for t, k in order])
+    client = VehicleClient(link, clock=clock)
+    client.wait_heartbeat(5.0)
+    client.pump(0.1)  # e.g. while reading the home position
+    return client.wait_pose(HOME, timeout_s=5.0)
+
+
+def test_wait_pose_gives_the_same_heading_whichever_telemetry_message_comes_first() -> None:
+    # Issue 14 item 11: the mission is generated from this pose; taking the heading from
+    # whichever of ATTITUDE (float yaw) and GLOBAL_POSITION_INT (hdg in 0.01°) arrived first
+    # made the uploaded mission — and so the run — depend on the link's timing.
+    attitude_first = _pose_after([(0.01, "ATTITUDE"), (0.02, "GLOBAL_POSITION_INT")])
+    position_first = _pose_after([(0.01, "GLOBAL_POSITION_INT"), (0.3, "ATTITUDE")])
+    assert attitude_first == position_first
+    assert attitude_first[2] == pytest.approx(-0.014216535724699497)

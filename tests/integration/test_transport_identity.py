@@ -3,9 +3,21 @@ in-process (one loop, no transport) and over Zenoh lockstep between the two proc
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 
+from groundstation.geo import Home
+from groundstation.mission import waypoints_from_ned, write_wpl
 from groundstation.sitl_run import RunSpec, run_inprocess, run_processes
+
+HOME = Home(47.397742, 8.545594, 488.0)  # the firmware's default home parameters
 
 
 def test_inprocess_and_zenoh_lockstep_trajectories_are_identical(tmp_path) -> None:
@@ -27,3 +39,42 @@ def test_another_seed_changes_the_noise_and_therefore_the_track() -> None:
     again = run_inprocess(RunSpec(seed=1, timeout_s=10.0))
     assert np.array_equal(a.track_xy, again.track_xy)
     assert not np.array_equal(a.track_xy, b.track_xy)
+
+
+# -- as a user runs it: the CLI, several times, with the other core busy (issue 14, 11–12) --
+VARYING = {"wall_s", "rtf", "transport"}  # the only fields allowed to differ between runs
+
+
+def _cli_run(tmp_path: Path, name: str, *args: str) -> dict[str, Any]:
+    out = tmp_path / f"{name}.json"
+    cmd = [sys.executable, "-m", "groundstation.sitl_cli", "run", *args, "--json", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    body: dict[str, Any] = json.loads(out.read_text())
+    return {k: v for k, v in body.items() if k not in VARYING}
+
+
+@contextmanager
+def busy_other_core() -> Iterator[None]:
+    """A process spinning on the CPU, as another user's simulation would."""
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        yield
+    finally:
+        spinner.kill()
+        spinner.wait()
+
+
+def test_the_cli_reproduces_a_seed_over_zenoh_under_load_as_in_process(tmp_path: Path) -> None:
+    # A mission file in the default two-process mode (item 12: its arm used to come before
+    # the firmware had an estimate), flown to its end (item 11: sim_s used to run on until
+    # the launcher noticed the end on the wall clock), three times with the other core busy.
+    mission = tmp_path / "line.waypoints"
+    write_wpl(mission, waypoints_from_ned(HOME, [(1.0, 1.0), (2.0, 1.1), (3.0, 1.0)]))
+    args = ("--mission", str(mission), "--seed", "42", "--feedback", "ekf", "--timeout", "60")
+    reference = _cli_run(tmp_path, "inprocess", *args, "--inprocess")
+    assert reference["completed"] and reference["samples"] > 500
+    with busy_other_core():
+        runs = [_cli_run(tmp_path, f"zenoh{i}", *args) for i in range(3)]
+    for run in runs:
+        assert run == reference
