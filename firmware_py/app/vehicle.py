@@ -28,7 +28,12 @@ from firmware_py.app.telemetry import LoopFigures, Telemetry
 from firmware_py.comms.codec import MavMessage, discard_partial, new_mavlink, pack
 from firmware_py.comms.gcs import GcsEndpoint
 from firmware_py.comms.geo import Home, from_e7, global_to_ned
-from firmware_py.comms.signing import SigningParser, enable_signing, is_signature_rejection
+from firmware_py.comms.signing import (
+    SigningParser,
+    enable_signing,
+    is_signature_rejection,
+    timestamp_from_unix,
+)
 from firmware_py.config import new_param_store
 from firmware_py.controller import Controller, Severity
 from firmware_py.estimation import Estimator
@@ -55,7 +60,8 @@ class VehicleOptions:
     state_dir: Path | None = None
     flight_log: Path | None = None  # one CSV row per control tick (flightlog.py)
     signing_key: bytes | None = None  # MAVLink 2 signing on the GCS link (comms/signing.py)
-    signing_timestamp: int = 0  # our first signing timestamp [10 µs since 2015]
+    signing_timestamp: int = 0  # least first signing timestamp [10 µs since 2015]; the
+    # timestamp follows the wall clock (``unix_clock``) and what has been accepted
 
 
 class Vehicle:
@@ -68,8 +74,10 @@ class Vehicle:
         params: ParamStore | None = None,
         estimator: Estimator | None = None,
         timer_us: Callable[[], int] = perf_counter_us,
+        unix_clock: Callable[[], float] = time.time,
     ) -> None:
         self.options = options
+        self._unix_clock = unix_clock  # the calendar, for the signing timestamp only
         self._send_gcs = send_gcs
         self._send_servo = send_servo
         self._recv_gcs = recv_gcs
@@ -112,9 +120,12 @@ class Vehicle:
         )
         self._gcs_parser.robust_parsing = True
         if options.signing_key is not None:
-            key, stamp = options.signing_key, options.signing_timestamp
+            key = options.signing_key
+            stamp = max(options.signing_timestamp, timestamp_from_unix(unix_clock()))
             enable_signing(self.mav, key, stamp, sign_outgoing=True)
-            enable_signing(self._gcs_parser, key, stamp, sign_outgoing=False)
+            # One signing state for both directions (the spec's one timestamp per link):
+            # what we send is never stamped before anything we have accepted.
+            self._gcs_parser.signing = self.mav.signing
         self.flight_log = FlightLog(options.flight_log) if options.flight_log else None
         self._frame: SensorFrame | None = None  # the frame the next control tick uses
         self._frame_fresh = False
@@ -132,6 +143,11 @@ class Vehicle:
 
     # -- wiring ---------------------------------------------------------------------------
     def send(self, msg: MavMessage) -> None:
+        signing = self.mav.signing
+        if signing.sign_outgoing:
+            # Never behind the wall clock: pymavlink grows the timestamp by one unit per
+            # packet, and a ground station refuses a new stream > 60 s in its past.
+            signing.timestamp = max(signing.timestamp, timestamp_from_unix(self._unix_clock()))
         self._send_gcs(pack(self.mav, msg))
 
     def _to_ned(self, lat_e7: int, lon_e7: int) -> tuple[float, float]:

@@ -20,11 +20,14 @@ MAG_GAUSS = 0.3  # horizontal field: heading ψ ⇒ body mag (H cos ψ, −H sin
 
 
 class VehicleBench:
-    def __init__(self, options: VehicleOptions | None = None, **params: float) -> None:
+    def __init__(
+        self, options: VehicleOptions | None = None, unix_s0: float = 1.75e9, **params: float
+    ) -> None:
         store = new_param_store()
         params.setdefault("EST_TYPE", 0)  # the frames are exact: direct feedback
         for name, value in params.items():
             assert store.set(name, value).ok, name
+        self.wall_s = 0.0
         self.gcs_out: list[bytes] = []
         self.servo_out: list[bytes] = []
         self.inbox: list[bytes] = []
@@ -34,6 +37,7 @@ class VehicleBench:
             send_servo=self.servo_out.append,
             recv_gcs=self._drain,
             params=store,
+            unix_clock=lambda: unix_s0 + self.wall_s,  # the calendar, kept with wall_s
         )
         self.controller = self.vehicle.controller
         self.home = Home.from_params(store.values())
@@ -42,7 +46,6 @@ class VehicleBench:
         self.gcs_rx: Any = new_mavlink(255, 190)
         self.gcs_rx.robust_parsing = True
         self.servo_rx: Any = new_mavlink(255, 190)
-        self.wall_s = 0.0
         self.t_us = 0
         self.received: list[Any] = []  # everything the vehicle sent the GCS, parsed
         self.raw: list[bytes] = []  # and as it was sent

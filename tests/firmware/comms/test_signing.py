@@ -17,7 +17,8 @@ from tests.firmware.vehicle_bench import VehicleBench
 
 KEY = bytes(range(32))
 OTHER_KEY = bytes(range(1, 33))
-T0 = timestamp_from_unix(1_750_000_000.0)  # the vehicle's signing clock at start
+UNIX_T0 = 1_750_000_000.0  # the bench's wall clock at start [s since 1970]
+T0 = timestamp_from_unix(UNIX_T0)  # the vehicle's signing clock at start
 
 
 def signer(key: bytes = KEY, timestamp: int = T0 + 1, ids: tuple[int, int] = (255, 190)) -> Any:
@@ -29,7 +30,7 @@ def signer(key: bytes = KEY, timestamp: int = T0 + 1, ids: tuple[int, int] = (25
 
 
 def signed_vehicle() -> VehicleBench:
-    bench = VehicleBench(VehicleOptions(signing_key=KEY, signing_timestamp=T0))
+    bench = VehicleBench(VehicleOptions(signing_key=KEY, signing_timestamp=T0), unix_s0=UNIX_T0)
     bench.frames(0.2)
     return bench
 
@@ -140,3 +141,36 @@ def test_key_files_hold_exactly_32_bytes(tmp_path: Path) -> None:
     assert load_key(good) == KEY
     with pytest.raises(ValueError, match="exactly 32 bytes"):
         load_key(bad)
+
+
+def test_a_ground_station_connecting_minutes_after_boot_accepts_the_telemetry() -> None:
+    # Issue 14 item 1: the outgoing timestamp used to start at boot and grow one unit per
+    # packet, so after a minute it lay further behind the wall clock than a stock
+    # (pymavlink) ground station accepts for a new stream: every packet was refused.
+    bench = signed_vehicle()
+    bench.link(120.0)
+    bench.raw.clear()
+    gcs = mavlink.MAVLink(None, 255, 190)  # MAVProxy's / dolphin-gcs's check, unchanged
+    gcs.signing.secret_key = KEY
+    gcs.signing.timestamp = timestamp_from_unix(UNIX_T0 + bench.wall_s)  # its own clock
+    gcs.robust_parsing = True
+    bench.link(1.0)
+    messages = [m for d in bench.raw for m in gcs.parse_buffer(d) or []]
+    assert messages and all(m.get_type() != "BAD_DATA" for m in messages)
+    # and it can command the vehicle, signing on its own clock
+    tx = signer(timestamp=timestamp_from_unix(UNIX_T0 + bench.wall_s))
+    deliver(bench, param_set(2.5), tx)
+    assert bench.controller.params["LOS_DELTA_L"] == 2.5
+
+
+def test_one_signing_clock_never_behind_what_the_vehicle_has_seen_or_the_wall() -> None:
+    bench = signed_vehicle()
+    future = T0 + 30 * 100_000  # a ground station whose clock runs 30 s ahead
+    deliver(bench, param_set(2.5), signer(timestamp=future))
+    bench.raw.clear()
+    bench.link(0.1)
+    stamps = []
+    for data in bench.raw:
+        stamps.append(int.from_bytes(data[-12:-6], "little"))
+    assert stamps and min(stamps) >= future  # never before a timestamp accepted
+    assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
