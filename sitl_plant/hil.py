@@ -152,6 +152,17 @@ class ServoDecoder:
         return answers
 
 
+def answered_time_usec(answer_usec: int, newest_frame_usec: int) -> int:
+    """The full simulation time [µs] of the frame an answer stamped ``answer_usec`` (uint32)
+    names, given the newest frame sent: the nearest time with those low 32 bits, so that
+    comparisons hold across the wrap every 71.6 min. After ``newest_frame_usec`` means the
+    answer names a frame not sent yet."""
+    age = (newest_frame_usec - answer_usec) % UINT32_WRAP
+    if age >= UINT32_WRAP // 2:
+        return newest_frame_usec + UINT32_WRAP - age
+    return newest_frame_usec - age
+
+
 def answers_frame(answer_usec: int, frame_usec: int) -> bool:
     """Does an answer stamped ``answer_usec`` (uint32) answer the frame at ``frame_usec``?"""
     return answer_usec == frame_usec % UINT32_WRAP

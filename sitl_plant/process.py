@@ -4,9 +4,17 @@ Lockstep (default): publish the sensor frame for time t, wait until the firmware
 SERVO_OUTPUT_RAW stamped t arrives, step the physics one control period with those pulses,
 repeat. The plant owns the clock, so runs are deterministic and as fast as the two
 processes allow. A frame that goes unanswered is sent again every ``resend_s`` of wall
-clock; before the firmware's first answer that is normal start-up, afterwards every resend
-is a dropped frame and counted. A firmware that stays silent for ``peer_timeout_s`` ends the
-run with a clear error instead of a silent hang.
+clock (before the firmware's first answer that is normal start-up). The firmware answers
+every copy it receives, so a resend is a *dropped* frame only if one of its copies is never
+answered; a firmware that was merely slow answers the resend too, and that duplicate
+answer is counted late. A firmware that stays silent for ``peer_timeout_s`` ends the run
+with a clear error instead of a silent hang, and so does one that never answers within
+``startup_timeout_s`` of start, or a hold at t = 0 never released in that time (a launcher
+that died).
+
+Answers are stamped with the frame time modulo 2³² µs (SERVO_OUTPUT_RAW.time_usec is
+uint32): every comparison goes through ``hil.answered_time_usec``, which holds across the
+wrap every 71.6 simulated minutes.
 
 Real time (``--realtime``): the plant steps on the wall clock (period / speed-up), always
 with the latest answer it has (latest-sample semantics), and counts answers that came late
@@ -34,7 +42,7 @@ import numpy as np
 
 from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
-from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answers_frame
+from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answered_time_usec, answers_frame
 from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
@@ -48,13 +56,18 @@ class Link(Protocol):
 
 
 class PeerTimeout(RuntimeError):
-    """The firmware stopped answering in lockstep."""
+    """The firmware stopped answering in lockstep (or never started, or the hold at t = 0
+    was never released)."""
+
+
+COPIES_TRACKED = 16  # lockstep: recent frames whose copies and answers are counted
 
 
 @dataclass
 class FrameCounters:
     frames_sent: int = 0  # sensor frames published, resends included
     resends: int = 0  # frames published again because no answer came (after start-up)
+    copies_lost: int = 0  # lockstep: copies (first sends and resends) never answered
     startup_resends: int = 0  # the same before the firmware's first answer
     answers: int = 0  # answers to the frame being stepped, applied
     answers_late: int = 0  # answers to an older frame (lockstep: a duplicate; real time:
@@ -66,8 +79,9 @@ class FrameCounters:
 
     @property
     def dropped(self) -> int:
-        """Frames lost on the way after start-up: resends in lockstep, misses in real time."""
-        return self.resends + self.missed
+        """Frames lost on the way after start-up: in lockstep the copies never answered (a
+        resend answered as a duplicate is late, not lost), in real time the misses."""
+        return self.copies_lost + self.missed
 
 
 @dataclass
@@ -150,6 +164,8 @@ class RunOptions:
     duration_s: float = 0.0  # stop after this much simulated time; 0 = until stopped
     resend_s: float = 0.2  # lockstep: wall time before an unanswered frame is sent again
     peer_timeout_s: float = 10.0  # lockstep: wall time of silence that ends the run
+    startup_timeout_s: float = 60.0  # lockstep: wall time allowed for the first answer, and
+    # for the hold at t = 0 (--start-paused) to be released
     speedup: float = 1.0  # real time: simulated seconds per wall second
     truth_every: int = 1  # publish HIL_STATE_QUATERNION every n-th step
 
@@ -183,6 +199,8 @@ class PlantRunner:
         self._step_s_total = 0.0
         self._waiting_s = 0.0  # lockstep: in recv for an answer, after the release
         self._started = False  # the firmware has answered at least once
+        # lockstep, after start-up: frame time → [copies sent, answers received]
+        self._copies: dict[int, list[int]] = {}
 
     # -- shared pieces --------------------------------------------------------------------
     def _publish(self, payload: bytes, step: int) -> None:
@@ -192,6 +210,31 @@ class PlantRunner:
         self.counters.frames_sent += 1
         if step % self.options.truth_every == 0:
             self.link.send(self.keys[1], self.encoder.truth(truth))
+
+    def _sent_copy(self, frame_usec: int) -> None:
+        """Lockstep: one more copy of ``frame_usec`` is out; frames that leave the window
+        count the copies that were never answered."""
+        if not self._started:
+            return
+        copies = self._copies.setdefault(frame_usec, [0, 0])
+        copies[0] += 1
+        while len(self._copies) > COPIES_TRACKED:
+            oldest = next(iter(self._copies))
+            sent, answered = self._copies.pop(oldest)
+            self.counters.copies_lost += max(0, sent - answered)
+
+    def _count_unanswered_copies(self) -> None:
+        """At the end: every frame but the newest has had all its answers (the firmware
+        answers in order); the newest one's may still be on the way."""
+        frames = list(self._copies)
+        for frame_usec in frames[:-1]:
+            sent, answered = self._copies.pop(frame_usec)
+            self.counters.copies_lost += max(0, sent - answered)
+
+    def _answered_copy(self, frame_usec: int) -> None:
+        copies = self._copies.get(frame_usec)
+        if copies is not None:
+            copies[1] += 1
 
     def _answers(self, payload: bytes) -> list[Any]:
         before = self.decoder.bad_packets
@@ -252,6 +295,7 @@ class PlantRunner:
                 steps += 1
         except PeerTimeout as exc:
             error = str(exc)
+        self._count_unanswered_copies()
         end = self.clock()
         return self._report(
             "lockstep", end - start, steps, error,
@@ -261,11 +305,18 @@ class PlantRunner:
     def _hold(self, payload: bytes, frame_usec: int, pwm: np.ndarray) -> np.ndarray | None:
         """Start paused: keep offering the first frame (so the firmware knows the stream is
         alive) until ``paused`` is cleared, and step with the latest answer to it. Nothing
-        here is a dropped frame: the clock has not started."""
-        last_sent = self.clock()
+        here is a dropped frame: the clock has not started. A hold not released within
+        ``startup_timeout_s`` ends the run (whoever was to release it is gone)."""
+        last_sent = held_since = self.clock()
         while self.paused is not None and self.paused.is_set():
             if self.stop():
                 return None
+            if self.clock() - held_since > self.options.startup_timeout_s:
+                raise PeerTimeout(
+                    f"the hold at t = 0 was not released within "
+                    f"{self.options.startup_timeout_s:g} s of wall clock: is the launcher "
+                    "(dolphin-sitl) still running?"
+                )
             item = self.link.recv(self.options.resend_s)
             if item is not None:
                 for answer in self._answers(item[1]):
@@ -282,6 +333,7 @@ class PlantRunner:
     def _exchange(self, payload: bytes, frame_usec: int, step: int) -> np.ndarray | None:
         """Publish one frame and wait for its answer, resending on silence."""
         self._publish(payload, step)
+        self._sent_copy(frame_usec)
         last_sent = silent_since = self.clock()
         while True:
             waited_from = self.clock()
@@ -291,13 +343,18 @@ class PlantRunner:
                 self._waiting_s += now - waited_from
             if item is not None:
                 for answer in self._answers(item[1]):
-                    if answers_frame(answer.time_usec, frame_usec):
+                    named_usec = answered_time_usec(answer.time_usec, frame_usec)
+                    if named_usec == frame_usec:
                         self.counters.answers += 1
-                        self._started = True
+                        if not self._started:
+                            self._started = True
+                            self._sent_copy(frame_usec)
+                        self._answered_copy(frame_usec)
                         pwm: np.ndarray = answer.pwm_us
                         return pwm
-                    if answer.time_usec < frame_usec % (1 << 32):
-                        self.counters.answers_late += 1
+                    if named_usec < frame_usec:
+                        self.counters.answers_late += 1  # e.g. the answer to a resend
+                        self._answered_copy(named_usec)
                     else:
                         self.counters.answers_unexpected += 1
             if self.stop():
@@ -307,11 +364,18 @@ class PlantRunner:
                     f"the firmware did not answer the frame at t = {frame_usec * 1e-6:.3f} s "
                     f"for {self.options.peer_timeout_s:g} s of wall clock: is dolphin-fw running?"
                 )
+            if not self._started and now - silent_since > self.options.startup_timeout_s:
+                raise PeerTimeout(
+                    f"no answer from the firmware within {self.options.startup_timeout_s:g} s "
+                    "of wall clock after start: did dolphin-fw start (same --sysid, Zenoh "
+                    "endpoint)?"
+                )
             if now - last_sent >= self.options.resend_s:
                 self.link.send(self.keys[0], payload)
                 self.counters.frames_sent += 1
                 if self._started:
                     self.counters.resends += 1
+                    self._sent_copy(frame_usec)
                 else:
                     self.counters.startup_resends += 1
                 last_sent = now
@@ -325,7 +389,7 @@ class PlantRunner:
         steps = overruns = 0
         periods = RecentSamples()
         last_start: float | None = None
-        last_applied_usec = -1  # stamp of the answer applied last
+        last_applied_usec = -1  # frame time [µs] of the answer applied last (unwrapped)
         while not self._done():
             now = self.clock()
             if now - next_step > period_s:
@@ -343,14 +407,14 @@ class PlantRunner:
                 if item is None:
                     continue
                 for answer in self._answers(item[1]):
-                    stamp = answer.time_usec
-                    if stamp > sample.time_usec % (1 << 32):
+                    stamp = answered_time_usec(answer.time_usec, sample.time_usec)
+                    if stamp > sample.time_usec:
                         self.counters.answers_unexpected += 1
                     elif stamp > last_applied_usec:
                         fresh = True
                         last_applied_usec = stamp
                         pwm = answer.pwm_us  # latest sample wins
-                        if answers_frame(stamp, sample.time_usec):
+                        if answers_frame(answer.time_usec, sample.time_usec):
                             self.counters.answers += 1
                         else:
                             self.counters.answers_late += 1  # for the frame before
@@ -438,6 +502,19 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         help="lockstep: wall seconds without an answer that end the run with an error",
     )
     parser.add_argument(
+        "--startup-timeout",
+        type=float,
+        default=RunOptions.startup_timeout_s,
+        help="lockstep: wall seconds allowed for the firmware's first answer and for the "
+        "hold of --start-paused; past them the run ends with the peer-timeout exit code",
+    )
+    parser.add_argument(
+        "--resend",
+        type=float,
+        default=RunOptions.resend_s,
+        help="lockstep: wall seconds before an unanswered frame is sent again",
+    )
+    parser.add_argument(
         "--allow-remote", action="store_true", help="accept Zenoh endpoints off loopback"
     )
 
@@ -480,8 +557,16 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         paused.set()
         signal.signal(signal.SIGUSR1, lambda *_: paused.clear())
     plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=scenario.initial_state())
+    for name in ("peer_timeout", "startup_timeout", "resend"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and value > 0):
+            parser.error(f"--{name.replace('_', '-')} must be a positive number of seconds")
     options = RunOptions(
-        duration_s=args.duration, peer_timeout_s=args.peer_timeout, speedup=args.speedup
+        duration_s=args.duration,
+        resend_s=args.resend,
+        peer_timeout_s=args.peer_timeout,
+        startup_timeout_s=args.startup_timeout,
+        speedup=args.speedup,
     )
     truth_log = TruthLog(args.truth_log)
     mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"

@@ -81,6 +81,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--speedup", type=float, default=1.0, help="real time: simulated seconds per wall second"
     )
     parser.add_argument(
+        "--sensor-liveness",
+        type=float,
+        default=VehicleOptions.sensor_liveness_s,
+        metavar="S",
+        help="lockstep: wall seconds without a sensor frame that count as the stream lost "
+        "(FS_SENSOR_TMO is then on the sensor clock)",
+    )
+    parser.add_argument(
         "--param",
         action="append",
         default=[],
@@ -129,6 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--sysid must be 1–255")
     if not (math.isfinite(args.speedup) and args.speedup > 0):
         parser.error("--speedup must be a positive number")
+    if not (math.isfinite(args.sensor_liveness) and args.sensor_liveness > 0):
+        parser.error("--sensor-liveness must be a positive number of seconds")
     try:
         gcs_url = UdpUrl.parse(args.gcs, allow_remote=args.allow_remote)
         endpoints = endpoints_from_args(args, "connect", args.allow_remote)
@@ -159,6 +169,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             state_dir=args.state_dir,
             flight_log=args.flight_log,
             signing_key=signing_key,
+            sensor_liveness_s=args.sensor_liveness,
             signing_timestamp=timestamp_from_unix(time.time()),
         ),
         send_gcs=gcs.send,

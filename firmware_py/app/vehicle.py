@@ -5,7 +5,10 @@
   tick, which answers the frame with SERVO_OUTPUT_RAW before anything else happens.
 * The **link scheduler** runs on the wall clock at 50 Hz: ground-station input, protocol
   timeouts, telemetry, and the watchdogs of the sensor stream and the ground station (the
-  failsafes that need a wall clock: FS_SENSOR_TMO, FS_GCS_TMO). Telemetry rates are
+  failsafes that need a wall clock: FS_GCS_TMO; FS_SENSOR_TMO in real time). In lockstep
+  FS_SENSOR_TMO is on the sensor clock — a gap in the frames' time — and the wall clock only
+  has a liveness limit (``sensor_liveness_s``), so that a paused or loaded lockstep run
+  flies the same trajectory. Telemetry rates are
   therefore per wall-clock second even when a lockstep run goes 50× faster than real
   time — a ground station sees a steady stream, and the run is not slowed down by
   thousands of messages per second.
@@ -60,6 +63,7 @@ class VehicleOptions:
     state_dir: Path | None = None
     flight_log: Path | None = None  # one CSV row per control tick (flightlog.py)
     signing_key: bytes | None = None  # MAVLink 2 signing on the GCS link (comms/signing.py)
+    sensor_liveness_s: float = 10.0  # lockstep: wall time without a frame = stream lost [s]
     signing_timestamp: int = 0  # least first signing timestamp [10 µs since 2015]; the
     # timestamp follows the wall clock (``unix_clock``) and what has been accepted
 
@@ -137,6 +141,7 @@ class Vehicle:
         self._signing_noticed_s = -math.inf
         # watchdogs (wall clock of the link loop)
         self._frames_arrived = False
+        self._lockstep = True  # which sensor path runs (on_sensor_payload or …_realtime)
         self._last_frame_s: float | None = None
         self._sensor_lost = False
         self._gcs_lost = False
@@ -182,10 +187,14 @@ class Vehicle:
     def on_sensor_payload(self, payload: bytes) -> None:
         """Lockstep: every new frame runs one control loop at its own time and is answered;
         a repeated frame is answered again without a tick."""
+        self._lockstep = True
         for frame in self._decode_sensors(payload):
+            last_usec = self.frames.last_time_usec
             kind = self.frames.classify(frame.time_usec)
             if kind is FrameKind.RESET:
                 self.controller.on_sensor_reset()
+            if kind is FrameKind.NEW and last_usec is not None:
+                self._check_sensor_gap((frame.time_usec - last_usec) * 1e-6)
             if kind is FrameKind.DUPLICATE:
                 if self._last_answer:
                     self._send_servo(self._last_answer)
@@ -195,8 +204,16 @@ class Vehicle:
             self._frame, self._frame_fresh = frame, True
             self.control.run_loop(frame.time_usec)
 
+    def _check_sensor_gap(self, gap_s: float) -> None:
+        """Lockstep: FS_SENSOR_TMO on the sensor clock. Frames that skip more than it are a
+        stream lost for that long and back now (the mission resumes per FS_SENSOR_RESUME)."""
+        if gap_s > self.controller.config.failsafe.sensor_timeout_s and not self._sensor_lost:
+            self.controller.on_sensor_lost(gap_s)
+            self.controller.on_sensor_back()
+
     def on_sensor_payload_realtime(self, payload: bytes) -> None:
         """Real time: keep only the newest frame for the next timer tick."""
+        self._lockstep = False
         for frame in self._decode_sensors(payload):
             kind = self.frames.classify(frame.time_usec)
             if kind is FrameKind.RESET:
@@ -293,16 +310,20 @@ class Vehicle:
         self.telemetry.run(self._wall_s, self.boot_ms)
 
     def _failsafe_task(self, now_usec: int) -> None:
-        """Watchdogs on the link's wall clock: the sensor stream (after its first frame)
-        and the ground station (after its first heartbeat)."""
+        """Watchdogs on the link's wall clock: the sensor stream (after its first frame;
+        FS_SENSOR_TMO in real time, the liveness limit in lockstep) and the ground station
+        (after its first heartbeat)."""
         now = self._wall_s
         cfg = self.controller.config.failsafe
+        limit_s = cfg.sensor_timeout_s
+        if self._lockstep:
+            limit_s = max(limit_s, self.options.sensor_liveness_s)
         if self._frames_arrived:
             self._frames_arrived = False
             self._last_frame_s = now
         elif self._last_frame_s is not None and not self._sensor_lost:
             silent = now - self._last_frame_s
-            if silent > cfg.sensor_timeout_s:
+            if silent > limit_s:
                 self._sensor_lost = True  # frames coming back clear it (_decode_sensors)
                 self.controller.on_sensor_lost(silent)
         age = self.endpoint.gcs_heartbeat_age_s(now)

@@ -46,9 +46,10 @@ def test_defaults_are_documented_and_do_not_stop_a_mission() -> None:
 def test_a_silent_sensor_stream_is_a_failsafe_and_the_mission_is_not_resumed() -> None:
     bench = swimming()
     ctrl = bench.controller
-    # the plant dies: frames stop, the wall clock goes on
-    bench.link(1.9)
-    assert ctrl.modes.id == ModeId.AUTO  # within FS_SENSOR_TMO = 2 s
+    # the plant dies: frames stop, the wall clock goes on; in lockstep the wall-clock
+    # liveness limit (10 s) applies, FS_SENSOR_TMO being on the sensor clock
+    bench.link(9.9)
+    assert ctrl.modes.id == ModeId.AUTO
     bench.link(0.3)
     assert ctrl.modes.id == ModeId.FAILSAFE
     assert any(t.startswith("failsafe: sensor stream lost") for t in bench.texts())
@@ -65,10 +66,30 @@ def test_a_silent_sensor_stream_is_a_failsafe_and_the_mission_is_not_resumed() -
     assert ctrl.set_mode(ModeId.HOLD) == "" and ctrl.set_mode(ModeId.AUTO) == ""
 
 
+def test_a_lockstep_pause_on_the_wall_clock_is_not_a_sensor_failsafe() -> None:
+    # Issue 14 item 7: the 2 s watchdog ran on the wall clock, so a paused or loaded
+    # lockstep run tripped a failsafe and changed a "deterministic" trajectory.
+    bench, again = swimming(), swimming()
+    bench.link(5.0)  # the plant (or the machine) stalls for 5 s; no frame is missed
+    bench.frames(2.0)
+    again.frames(2.0)
+    assert bench.controller.failsafes == {} and bench.controller.modes.id == ModeId.AUTO
+    assert bench.servo_out[-100:] == again.servo_out[-100:]  # the same run
+
+
+def test_in_lockstep_fs_sensor_tmo_is_on_the_sensor_clock() -> None:
+    bench = swimming()
+    bench.t_us += 2_500_000  # 2.5 s of simulated time without a frame, at once
+    bench.frames(0.5)
+    ctrl = bench.controller
+    assert ctrl.modes.id == ModeId.FAILSAFE and FailsafeKind.SENSOR not in ctrl.failsafes
+    assert any(t.startswith("failsafe: sensor stream lost (2.5 s") for t in bench.texts())
+
+
 def test_fs_sensor_resume_continues_the_interrupted_mission() -> None:
     bench = swimming(FS_SENSOR_RESUME=1)
     segment = bench.controller.guidance_state.segment
-    bench.link(2.5)
+    bench.link(10.5)
     assert bench.controller.modes.id == ModeId.FAILSAFE
     bench.frames(0.5)
     assert bench.controller.modes.id == ModeId.AUTO

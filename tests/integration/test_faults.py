@@ -59,7 +59,7 @@ def test_a_plant_restarted_mid_mission_is_detected_as_a_reset(tmp_path) -> None:
         assert procs.plant is not None
         procs.plant.kill()  # kill -9 of dolphin-plant mid-mission
         procs.plant.wait(10)
-        statustext(gcs, "failsafe: sensor stream lost", 15.0)
+        statustext(gcs, "failsafe: sensor stream lost", 30.0)  # lockstep: 10 s liveness
         gcs.wait("HEARTBEAT", 5.0, lambda m: m.custom_mode == FAILSAFE_MODE)
         # the plant comes back (its clock starts again at 0): a reset, not garbage
         config = dataclasses.replace(procs.config, start_paused=False, duration_s=4.0)

@@ -153,3 +153,32 @@ def test_plant_and_firmware_over_tls_limited_to_their_key_space(tmp_path) -> Non
     assert "tls/127.0.0.1" in (config.run_dir / "fw.log").read_text()
     plant = json.loads(config.plant_stats.read_text())
     assert plant["steps"] == plant["counters"]["answers"] == 150
+
+
+@pytest.mark.parametrize("paused", [False, True])
+def test_a_plant_alone_ends_with_the_peer_timeout_code(tmp_path, paused: bool) -> None:
+    # Issue 14 item 8: a plant whose firmware died on start (or, held at t = 0, whose
+    # launcher died) used to wait for ever.
+    cmd = [
+        sys.executable, "-m", "sitl_plant.cli", "run",
+        "--zenoh-listen", f"tcp/127.0.0.1:{free_tcp_port()}",
+        "--startup-timeout", "1.5", "--stats-json", str(tmp_path / "plant.json"),
+        *(["--start-paused"] if paused else []),
+    ]  # fmt: skip
+    if paused:  # a firmware that answers, so that the plant reaches its hold
+        config = SitlConfig(
+            run_dir=tmp_path, zenoh_port=free_tcp_port(), start_paused=True,
+            gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        )  # fmt: skip
+        cmd[cmd.index("--zenoh-listen") + 1] = config.zenoh_endpoint()
+        firmware = subprocess.Popen(config.fw_command(), stdout=subprocess.DEVNULL)
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    finally:
+        if paused:
+            firmware.send_signal(signal.SIGINT)
+            firmware.wait(10)
+    assert done.returncode == 3, done.stdout + done.stderr
+    report = json.loads((tmp_path / "plant.json").read_text())
+    assert report["steps"] == 0
+    assert ("released" if paused else "did dolphin-fw start") in report["error"]

@@ -67,7 +67,10 @@ def test_lockstep_mission_to_the_last_waypoint(sitl) -> None:
     closest = float(np.hypot(at_completion[1] - last[0], at_completion[2] - last[1]))
     assert closest <= RADIUS_M + 0.01, closest  # the estimate is the truth rounded to 1e-7°
     assert plant["mode"] == "lockstep" and plant["error"] == ""
-    assert plant["frames_dropped"] == 0 and plant["counters"]["answers_late"] == 0
+    # a firmware paused past resend_s (a loaded machine) answers the resend late: no loss
+    assert plant["frames_dropped"] == 0
+    c = plant["counters"]
+    assert c["answers_late"] <= c["resends"] + c["startup_resends"]
     assert fw["frames"]["missed"] == 0 and fw["frames"]["out_of_order"] == 0
     assert fw["frames_dropped"] == 0 and fw["gcs_handler_errors"] == 0
     assert fw["frames"]["ticks"] == plant["counters"]["answers"]
