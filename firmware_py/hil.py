@@ -34,19 +34,21 @@ def compass_heading(mag_x: float, mag_y: float) -> float:
 class HilDecoder:
     """Turns the plant's payloads into sensor frames; counts what it cannot use."""
 
-    def __init__(self, to_ned: LatLonToNed) -> None:
+    def __init__(self, to_ned: LatLonToNed, sysid: int | None = None) -> None:
         self._to_ned = to_ned
+        self._sysid = sysid  # only frames of this system (the plant speaks as the vehicle)
         self._mav: Any = mavlink.MAVLink(None)
         self._mav.robust_parsing = True
         self._pending_fix: PositionFix | None = None
         self.bad_packets = 0
         self.other_messages = 0
         self.gps_no_fix = 0
+        self.other_system = 0  # packets from another system id: ignored
 
     def decode(self, payload: bytes) -> list[SensorFrame]:
         frames: list[SensorFrame] = []
         # clean packets by struct (mavzenoh.hilwire, pymavlink's bytes); the rest by pymavlink
-        fast = hilwire.parse(payload) if not self._mav.buf_len() else None
+        fast = hilwire.parse(payload, self._sysid) if not self._mav.buf_len() else None
         try:
             messages = fast if fast is not None else self._mav.parse_buffer(payload) or []
         except mavlink.MAVError:
@@ -56,6 +58,10 @@ class HilDecoder:
             self.bad_packets += 1
         for msg in messages:
             kind = msg.get_type()
+            foreign = fast is None and kind != "BAD_DATA" and self._sysid is not None
+            if foreign and msg.get_srcSystem() != self._sysid:
+                self.other_system += 1
+                continue
             if kind == "HIL_GPS":
                 self._on_gps(msg)
             elif kind == "HIL_SENSOR":

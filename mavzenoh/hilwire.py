@@ -172,9 +172,10 @@ def pack(codec: _Codec, seq: int, sysid: int, compid: int, *values: Any) -> byte
     return header + payload + _CRC.pack(crc)
 
 
-def parse(data: bytes) -> list[Any] | None:
+def parse(data: bytes, sysid: int | None = None) -> list[Any] | None:
     """Every packet of ``data`` as its NamedTuple, if ``data`` is nothing but whole,
-    unsigned MAVLink 2 packets of the four messages with good CRCs; otherwise None."""
+    unsigned MAVLink 2 packets of the four messages with good CRCs (and, with ``sysid``,
+    all from that system); otherwise None (the caller's pymavlink path sorts it out)."""
     out: list[Any] = []
     n = len(data)
     i = 0
@@ -184,6 +185,8 @@ def parse(data: bytes) -> list[Any] | None:
         mlen = data[i + 1]
         end = i + HEADER_LEN + mlen
         if data[i + 2] != 0 or end + CRC_LEN > n:  # incompat flags: signed (or unknown)
+            return None
+        if sysid is not None and data[i + 5] != sysid:
             return None
         codec = _BY_ID.get(data[i + 7] | data[i + 8] << 8 | data[i + 9] << 16)
         if codec is None or mlen > codec.body.size:

@@ -128,6 +128,15 @@ class FrameLink:
     def recv_nowait(self) -> tuple[str, bytes] | None:
         return self.queue.get_nowait()
 
+    @property
+    def overflowed(self) -> int:
+        """Payloads the receive queue dropped because its consumer fell behind."""
+        return self.queue.overflowed
+
+    def counters(self) -> dict[str, int]:
+        """Sent, received and dropped payloads, for a process's stats."""
+        return {"sent": self.sent, "received": self.queue.received, "overflowed": self.overflowed}
+
     def wakeup_fd(self) -> int:
         """Readable when a payload has arrived (``RingQueue.wakeup_fd``)."""
         return self.queue.wakeup_fd()

@@ -122,24 +122,41 @@ class ServoAnswer:
 class ServoDecoder:
     """Parses the firmware's payloads; anything that is not SERVO_OUTPUT_RAW is counted."""
 
-    def __init__(self) -> None:
+    def __init__(self, sysid: int | None = None) -> None:
         self.mav: Any = mavlink.MAVLink(None)
         self.mav.robust_parsing = True
+        self.sysid = sysid  # only answers of this system (None: any)
         self.bad_packets = 0
         self.other_messages = 0
+        self.other_system = 0
 
     def decode(self, payload: bytes) -> list[ServoAnswer]:
+        """The answers in one payload. A packet never spans two payloads: what is left of
+        one cut short is dropped with its payload, so it cannot swallow the next one."""
         answers = []
-        # clean packets by struct; anything else (or a packet pymavlink holds half of) by it
-        messages: list[Any] | None = hilwire.parse(payload) if not self.mav.buf_len() else None
+        # clean packets by struct; anything else by pymavlink
+        fast: list[Any] | None = hilwire.parse(payload, self.sysid)
+        messages = fast
         if messages is None:
             try:
                 messages = self.mav.parse_buffer(payload) or []
             except mavlink.MAVError:
+                messages = [None]
+            if len(self.mav.buf) - self.mav.buf_index:
+                self.mav.buf, self.mav.buf_index = bytearray(), 0
+                self.mav.expected_length = mavlink.HEADER_LEN_V1 + 2
                 self.bad_packets += 1
-                return []
         for msg in messages:
-            if msg.get_type() == "BAD_DATA":
+            if msg is None:
+                self.bad_packets += 1
+            elif (
+                fast is None
+                and self.sysid is not None
+                and msg.get_type() != "BAD_DATA"
+                and (msg.get_srcSystem() != self.sysid)
+            ):
+                self.other_system += 1
+            elif msg.get_type() == "BAD_DATA":
                 self.bad_packets += 1
             elif msg.get_type() == "SERVO_OUTPUT_RAW":
                 pwm = np.array(

@@ -76,6 +76,8 @@ class FrameCounters:
     answers_while_paused: int = 0  # answers to the first frame while held at t = 0
     missed: int = 0  # real time: steps with no answer newer than the last one applied
     bad_packets: int = 0  # undecodable bytes on the servo key
+    other_system: int = 0  # answers from another system id: ignored
+    link_overflowed: int = 0  # answers the receive queue dropped (the loop fell behind)
 
     @property
     def dropped(self) -> int:
@@ -188,7 +190,7 @@ class PlantRunner:
         self.link = link
         self.keys = (sensors_key, truth_key)
         self.encoder = encoder
-        self.decoder = ServoDecoder()
+        self.decoder = ServoDecoder(encoder.mav.srcSystem)  # the vehicle we simulate
         self.options = options
         self.truth_log = truth_log if truth_log is not None else TruthLog(None)
         self.stop = stop
@@ -237,9 +239,10 @@ class PlantRunner:
             copies[1] += 1
 
     def _answers(self, payload: bytes) -> list[Any]:
-        before = self.decoder.bad_packets
+        before, other_before = self.decoder.bad_packets, self.decoder.other_system
         answers = self.decoder.decode(payload)
         self.counters.bad_packets += self.decoder.bad_packets - before
+        self.counters.other_system += self.decoder.other_system - other_before
         return answers
 
     def _done(self) -> bool:
@@ -259,6 +262,7 @@ class PlantRunner:
     ) -> RunReport:
         sim_s = self.plant.state.t_s
         truth = self.plant.truth()
+        self.counters.link_overflowed = int(getattr(self.link, "overflowed", 0))
         return RunReport(
             mode=mode,
             sim_s=sim_s,

@@ -26,6 +26,7 @@ class FrameCounters:
     resets: int = 0
     missed: int = 0  # frames the sensor clock skipped (gaps longer than one period)
     bad_packets: int = 0  # undecodable bytes on the sensor key
+    other_system: int = 0  # packets of another system id on the sensor key: ignored
     stale_ticks: int = 0  # real time: ticks that had no new frame and reused the last
     skipped: int = 0  # real time: frames overtaken by a newer one before a tick used them
 

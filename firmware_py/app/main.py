@@ -176,6 +176,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         send_servo=lambda payload: zlink.send(keys.servo, payload),
         recv_gcs=lambda: gcs.recv_all(GCS_DATAGRAMS_PER_PASS),
         params=params,
+        trust_gcs_sender=gcs.trust_last_sender,
     )
     # Overrides after the saved parameters, so that a launcher's settings win.
     errors = apply_param_overrides(params, args.param)
@@ -202,6 +203,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         inputs.close()
         stats = vehicle.stats()
+        stats["zenoh"] = zlink.counters()  # "overflowed": sensor payloads the ring dropped
+        stats["gcs_link"] = {"received": gcs.received, "sent": gcs.sent, "errors": gcs.send_errors}
         if args.stats_json is not None:
             args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
         vehicle.close()

@@ -2,14 +2,17 @@
 
 ``udpout:HOST:PORT`` sends to HOST:PORT from an ephemeral port on the matching loopback
 address and accepts replies there (the vehicle speaks first, as ArduPilot SITL's default
-link does). ``udpin:HOST:PORT`` binds HOST:PORT and replies to whoever spoke last. Never
-broadcast.
+link does). ``udpin:HOST:PORT`` binds HOST:PORT and replies to the last sender whose
+datagram held a valid packet (with signing: a verified one) — the caller says so with
+``trust_last_sender`` after parsing, so that a stray or forged datagram cannot take the
+telemetry and the replies away from the ground station. Never broadcast.
 """
 
 from __future__ import annotations
 
 import ipaddress
 import socket
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 MAX_DATAGRAM = 65_535
@@ -48,6 +51,7 @@ class UdpLink:
         self.sock.setblocking(False)
         self.url = url
         self._peer: tuple[str, int] | None
+        self._last_sender: tuple[str, int] | None = None
         if url.mode == "udpin":
             self.sock.bind((url.host, url.port))
             self._peer = None
@@ -74,22 +78,27 @@ class UdpLink:
             # e.g. ECONNREFUSED from an ICMP port-unreachable: no GCS yet; keep going.
             self.send_errors += 1
 
-    def recv_all(self, limit: int = 256) -> list[bytes]:
-        """Every datagram waiting now (at most ``limit``), without blocking."""
-        out: list[bytes] = []
-        while len(out) < limit:
+    def recv_all(self, limit: int = 256) -> Iterator[bytes]:
+        """The datagrams waiting now, one at a time, without blocking: at most ``limit``
+        reads, failed ones included (a socket that keeps failing cannot hold the loop).
+        Between two, ``trust_last_sender`` refers to the one just yielded."""
+        for _ in range(limit):
             try:
                 data, sender = self.sock.recvfrom(MAX_DATAGRAM)
             except (BlockingIOError, InterruptedError):
-                break
+                return
             except OSError:
                 self.send_errors += 1  # an ICMP error surfacing on a read
                 continue
             self.received += 1
-            if self.url.mode == "udpin":
-                self._peer = (sender[0], sender[1])
-            out.append(data)
-        return out
+            self._last_sender = (sender[0], sender[1])
+            yield data
+
+    def trust_last_sender(self) -> None:
+        """udpin: reply from now on to the sender of the datagram just received (call it
+        once that datagram has proved valid)."""
+        if self.url.mode == "udpin" and self._last_sender is not None:
+            self._peer = self._last_sender
 
     def close(self) -> None:
         self.sock.close()

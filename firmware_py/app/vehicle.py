@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,7 +49,7 @@ LINK_HZ = 50
 SIGNING_NOTICE_S = 10.0  # at most one STATUSTEXT about rejected unsigned messages per this
 CONTROL_BUDGET_US = 5_000  # the tick measures ~0.3 ms; 5 ms leaves room on a loaded CPU
 SendBytes = Callable[[bytes], None]
-RecvBytes = Callable[[], list[bytes]]
+RecvBytes = Callable[[], Iterable[bytes]]
 
 
 def perf_counter_us() -> int:
@@ -79,12 +79,14 @@ class Vehicle:
         estimator: Estimator | None = None,
         timer_us: Callable[[], int] = perf_counter_us,
         unix_clock: Callable[[], float] = time.time,
+        trust_gcs_sender: Callable[[], None] = lambda: None,
     ) -> None:
         self.options = options
         self._unix_clock = unix_clock  # the calendar, for the signing timestamp only
         self._send_gcs = send_gcs
         self._send_servo = send_servo
         self._recv_gcs = recv_gcs
+        self._trust_gcs_sender = trust_gcs_sender  # after a datagram that held a valid packet
         self.controller = Controller(params if params is not None else new_param_store(), estimator)
         self.mav: Any = new_mavlink(options.sysid, options.compid)
         self.endpoint = GcsEndpoint.create(
@@ -102,7 +104,7 @@ class Vehicle:
         self.telemetry = Telemetry(self.controller, self.endpoint, self.send, self.figures)
         self._home_version = -1
         self._home = Home.from_params(self.controller.params.values())
-        self.hil = HilDecoder(self._to_ned)
+        self.hil = HilDecoder(self._to_ned, options.sysid)
         self.servo_encoder = ServoEncoder(options.sysid, options.compid)
         loop_hz = self.controller.config.loop_hz
         self.frames = FrameTracker(1_000_000 // loop_hz)
@@ -224,9 +226,10 @@ class Vehicle:
                 self._frame, self._frame_fresh = frame, True
 
     def _decode_sensors(self, payload: bytes) -> list[SensorFrame]:
-        before = self.hil.bad_packets
+        before, other_before = self.hil.bad_packets, self.hil.other_system
         frames = self.hil.decode(payload)
         self.frames.counters.bad_packets += self.hil.bad_packets - before
+        self.frames.counters.other_system += self.hil.other_system - other_before
         if frames:
             self._frames_arrived = True
             if self._sensor_lost:
@@ -260,10 +263,12 @@ class Vehicle:
             self.flight_log.close()
 
     # -- ground-station side --------------------------------------------------------------
-    def on_gcs_datagram(self, data: bytes, now_s: float) -> None:
+    def on_gcs_datagram(self, data: bytes, now_s: float) -> bool:
         """One UDP datagram: every whole packet in it is handled; what is left of a packet
         cut short is dropped with the datagram. With a signing key, packets that are not
-        signed with it (or replay an earlier one) are refused and counted."""
+        signed with it (or replay an earlier one) are refused and counted. True when at
+        least one packet was valid (and verified): its sender may be replied to."""
+        valid = False
         try:
             messages = self._gcs_parser.parse_buffer(data) or []
         except Exception:  # pymavlink raises on some malformed input; count, never crash
@@ -277,7 +282,9 @@ class Vehicle:
                 else:
                     self.gcs_bad_packets += 1
                 continue
+            valid = True
             self.endpoint.handle(msg, now_s)
+        return valid
 
     def _signature_rejected(self, now_s: float) -> None:
         self.gcs_signature_rejected += 1
@@ -297,11 +304,11 @@ class Vehicle:
         the answer to the one before, then runs at the link's round-trip time instead of
         one message per 20 ms link loop. Telemetry and timeouts stay on the link loop."""
         for datagram in self._recv_gcs():
-            self.on_gcs_datagram(datagram, now_s)
+            if self.on_gcs_datagram(datagram, now_s):
+                self._trust_gcs_sender()
 
     def _gcs_in_task(self, now_usec: int) -> None:
-        for datagram in self._recv_gcs():
-            self.on_gcs_datagram(datagram, self._wall_s)
+        self.service_gcs_input(self._wall_s)
 
     def _gcs_poll_task(self, now_usec: int) -> None:
         self.endpoint.poll(self._wall_s)

@@ -42,6 +42,7 @@ log = logging.getLogger(__name__)
 MISSION_FILE = "mission.json"
 PARAMS_FILE = "params.json"
 MAV_TYPE_GCS = 6
+MAX_TYPES_COUNTED = 64  # distinct keys of ``by_type``; past it, new types count as "OTHER"
 
 
 @dataclass
@@ -50,7 +51,15 @@ class EndpointCounters:
     unhandled: int = 0  # message types no server handles (telemetry from other systems, …)
     own_echo: int = 0  # messages carrying our own system and component id
     gcs_heartbeats: int = 0
+    # per message type; every UNKNOWN_<msgid> (ids no dialect knows, which pymavlink
+    # cannot CRC-check) under "UNKNOWN", and at most MAX_TYPES_COUNTED keys
     by_type: dict[str, int] = field(default_factory=dict)
+
+    def count_type(self, kind: str) -> None:
+        key = "UNKNOWN" if kind.startswith("UNKNOWN_") else kind
+        if key not in self.by_type and len(self.by_type) >= MAX_TYPES_COUNTED - 1:
+            key = "OTHER"
+        self.by_type[key] = self.by_type.get(key, 0) + 1
 
 
 class GcsEndpoint:
@@ -193,7 +202,7 @@ class GcsEndpoint:
     def _route(self, msg: MavMessage, now_s: float) -> None:
         kind = msg.get_type()
         self.counters.received += 1
-        self.counters.by_type[kind] = self.counters.by_type.get(kind, 0) + 1
+        self.counters.count_type(kind)
         peer = peer_of(msg)
         if peer == Peer(self.sysid, self.compid):
             self.counters.own_echo += 1

@@ -13,6 +13,7 @@ from firmware_py.app.vehicle import Vehicle, VehicleOptions
 from firmware_py.comms.codec import mavlink, new_mavlink
 from mavzenoh.link import RingQueue
 from tests.firmware.comms.wire import GCS, count, paper_mission
+from tests.firmware.vehicle_bench import VehicleBench
 
 
 class GroundStation:
@@ -138,3 +139,16 @@ def test_sensor_frames_still_tick_when_input_is_served_early() -> None:
         vehicle.on_sensor_payload(encoder.sensors(sample))
         vehicle.service_gcs_input(k * 0.02)
     assert vehicle.frames.counters.ticks == 3 and len(servo) == 3
+
+
+def test_hil_frames_of_another_system_are_counted_not_flown() -> None:
+    # Issue 14 item 5: the firmware accepted HIL frames whatever their system id.
+    bench = VehicleBench()
+    other = VehicleBench()
+    other.plant_tx.srcSystem = 2  # another vehicle's plant on the same key space
+    before = bench.vehicle.frames.counters.ticks
+    bench.vehicle.on_sensor_payload(other.payload(0, 5.0, 1.0, 0.0))
+    assert bench.vehicle.frames.counters.ticks == before
+    assert bench.vehicle.frames.counters.other_system == 2  # its HIL_GPS and HIL_SENSOR
+    bench.vehicle.on_sensor_payload(bench.payload(0, 5.0, 1.0, 0.0))
+    assert bench.vehicle.frames.counters.ticks == before + 1

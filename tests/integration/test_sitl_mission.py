@@ -73,6 +73,7 @@ def test_lockstep_mission_to_the_last_waypoint(sitl) -> None:
     assert c["answers_late"] <= c["resends"] + c["startup_resends"]
     assert fw["frames"]["missed"] == 0 and fw["frames"]["out_of_order"] == 0
     assert fw["frames_dropped"] == 0 and fw["gcs_handler_errors"] == 0
+    assert fw["zenoh"]["overflowed"] == 0 and c["link_overflowed"] == 0  # reported, none
     assert fw["frames"]["ticks"] == plant["counters"]["answers"]
     print(
         f"lockstep: {plant['sim_s']:.1f} s simulated at ×{plant['rtf']:.1f}, "

@@ -224,3 +224,20 @@ def test_the_firmware_servo_encoder_sends_pymavlinks_bytes_and_the_plant_reads_t
         ref.seq += 1
         (answer,) = ServoDecoder().decode(wire)
         assert answer.time_usec == t % (1 << 32) and list(answer.pwm_us) == list(pwm)
+
+
+def test_the_plants_servo_decoder_drops_a_packet_cut_short_with_its_payload() -> None:
+    # Issue 14 item 5: pymavlink kept the bytes of a packet cut short and glued the next
+    # payload to them, so one truncated answer swallowed the valid one after it (the
+    # firmware's decoder already dropped them).
+    from sitl_plant.hil import ServoDecoder
+
+    tx = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    answer = bytes(tx.servo_output_raw_encode(20_000, 0, *[1500] * 8, 1500).pack(tx))
+    decoder = ServoDecoder()
+    assert decoder.decode(answer[:-5]) == []
+    (decoded,) = decoder.decode(answer)
+    assert decoded.time_usec == 20_000 and decoder.bad_packets == 1
+    other = mavlink.MAVLink(None, srcSystem=2, srcComponent=1)
+    foreign = bytes(other.servo_output_raw_encode(40_000, 0, *[1500] * 8, 1500).pack(other))
+    assert ServoDecoder(sysid=1).decode(foreign) == []

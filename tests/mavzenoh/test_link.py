@@ -98,4 +98,5 @@ def test_a_stalled_consumer_never_blocks_the_other_subscription() -> None:
             "the ping behind the flood",
         )
         wait_for(lambda: stalled.queue.overflowed > 0, 10.0, "the ring to overflow")
+        assert stalled.counters()["overflowed"] == stalled.overflowed == stalled.queue.overflowed
         assert len(stalled.queue) == 8

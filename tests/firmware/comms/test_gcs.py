@@ -349,3 +349,25 @@ def test_a_flood_of_ground_stations_cannot_grow_the_endpoints_memory() -> None:
         s.endpoint.handle(wire.up(count(3)), float(sysid))
     assert len(s.endpoint.gcs_last_seen_s) <= 32
     assert s.endpoint.gcs_last_heartbeat_s == 249.0
+
+
+def unknown_packet(msgid: int, sysid: int = 255) -> bytes:
+    """A MAVLink 2 frame with a message id no dialect knows: pymavlink cannot check its CRC
+    (it has no CRC_EXTRA for it) and hands it on as UNKNOWN_<msgid>."""
+    payload = bytes(4)
+    header = bytes((0xFD, len(payload), 0, 0, 0, sysid, 190)) + msgid.to_bytes(3, "little")
+    return header + payload + b"\0\0"
+
+
+def test_unknown_message_ids_cannot_grow_the_per_type_counters() -> None:
+    # Issue 14 item 3: one key per UNKNOWN_<msgid>, before any CRC or signature check: up to
+    # 2^24 keys from one unauthenticated port.
+    from tests.firmware.vehicle_bench import VehicleBench
+
+    bench = VehicleBench()
+    for msgid in range(20_000, 24_000):
+        bench.vehicle.on_gcs_datagram(unknown_packet(msgid), 1.0)
+    counters = bench.vehicle.endpoint.counters
+    assert counters.received == 4000 and counters.unhandled == 4000
+    assert len(counters.by_type) <= 64
+    assert counters.by_type["UNKNOWN"] == 4000
