@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv test lint typecheck unit run bench clean
+.PHONY: venv test lint typecheck unit run bench soak clean
 
 venv: $(STAMP)
 
@@ -38,6 +38,11 @@ run: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench.run --out bench/results.json
+
+# Three simulated hours of missions in lockstep with a ground station (README,
+# "Reliability"); about 25 minutes here. Figures → bench/soak.json.
+soak: $(STAMP)
+	$(VENV)/bin/pytest -m soak -s tests/soak
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -48,6 +48,7 @@ class SitlConfig:
     scenario: Scenario = field(default_factory=Scenario)
     fw_params: Mapping[str, float] = field(default_factory=dict)
     duration_s: float = 0.0  # plant stops after this simulated time; 0 = until stopped
+    clock_start_s: float = 0.0  # the plant's clock starts here (e.g. near the uint32 wrap)
     peer_timeout_s: float = 10.0
     state_dir: Path | None = None  # default run_dir / "fw-state"
     start_paused: bool = False  # lockstep: the plant holds t = 0 until release()
@@ -102,6 +103,7 @@ class SitlConfig:
             "--truth-log", str(self.truth_log),
             "--stats-json", str(self.plant_stats),
             "--duration", repr(self.duration_s),
+            *(("--clock-start", repr(self.clock_start_s)) if self.clock_start_s else ()),
             "--peer-timeout", repr(self.peer_timeout_s),
             *self.scenario.to_args(),
             *self.zenoh_security_args(),

@@ -34,7 +34,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import IO, Any, Protocol
 
@@ -163,7 +163,8 @@ def read_truth_log(path: Path) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RunOptions:
-    duration_s: float = 0.0  # stop after this much simulated time; 0 = until stopped
+    duration_s: float = 0.0  # stop after this much simulated time (from the clock's start,
+    # see --clock-start); 0 = until stopped
     resend_s: float = 0.2  # lockstep: wall time before an unanswered frame is sent again
     peer_timeout_s: float = 10.0  # lockstep: wall time of silence that ends the run
     startup_timeout_s: float = 60.0  # lockstep: wall time allowed for the first answer, and
@@ -197,6 +198,7 @@ class PlantRunner:
         self.clock = clock
         self.paused = paused  # lockstep: while set, hold at the first frame (t = 0)
         self.counters = FrameCounters()
+        self._start_s = plant.state.t_s  # where the clock starts (--clock-start)
         self._step_us = RecentSamples()
         self._step_s_total = 0.0
         self._waiting_s = 0.0  # lockstep: in recv for an answer, after the release
@@ -247,7 +249,8 @@ class PlantRunner:
 
     def _done(self) -> bool:
         duration = self.options.duration_s
-        return self.stop() or (duration > 0 and self.plant.state.t_s >= duration - 1e-9)
+        elapsed = self.plant.state.t_s - self._start_s
+        return self.stop() or (duration > 0 and elapsed >= duration - 1e-9)
 
     def _step(self, pwm: np.ndarray) -> None:
         t0 = time.perf_counter()
@@ -458,6 +461,14 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     parser.add_argument(
+        "--clock-start",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="start the simulation clock here [s], e.g. just before 4294.967296 s, where "
+        "SERVO_OUTPUT_RAW.time_usec (uint32) wraps",
+    )
+    parser.add_argument(
         "--start", default="1,1,0", metavar="X,Y,PSI", help="start pose: NED metres, heading deg"
     )
     parser.add_argument(
@@ -560,7 +571,12 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     if args.start_paused:
         paused.set()
         signal.signal(signal.SIGUSR1, lambda *_: paused.clear())
-    plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=scenario.initial_state())
+    initial = scenario.initial_state()
+    if args.clock_start:
+        if not (math.isfinite(args.clock_start) and args.clock_start > 0):
+            parser.error("--clock-start must be a positive number of seconds")
+        initial = replace(initial, time_usec=round(args.clock_start * 1e6))
+    plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=initial)
     for name in ("peer_timeout", "startup_timeout", "resend"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):
