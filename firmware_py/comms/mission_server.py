@@ -16,12 +16,16 @@ past the count is MAV_MISSION_INVALID_SEQUENCE; if the final ACK is lost and the
 the last item, the same ACK is sent again.
 
 Which request message to send: the spec (and MAVSDK, which answers a legacy MISSION_REQUEST
-with MISSION_ACK UNSUPPORTED) wants MISSION_REQUEST_INT; MAVProxy answers only the legacy
-MISSION_REQUEST (with a MISSION_ITEM_INT). The server starts with MISSION_REQUEST_INT (or, for a
-GCS seen before, the kind it last answered), alternates the two kinds on re-requests, and
-sticks to MISSION_REQUEST_INT for a GCS that answers a legacy request with MISSION_ACK
-UNSUPPORTED (MAVSDK does; no GCS is known to refuse the _INT request that way).
-Items are accepted in either form. Downloads always answer with MISSION_ITEM_INT, also for a
+with MISSION_ACK UNSUPPORTED) wants MISSION_REQUEST_INT, and MAVProxy (1.8.75), QGC and
+dolphin-gcs answer it. Every upload starts with MISSION_REQUEST_INT and re-requests _INT
+through all ``max_retries`` retries: a lost packet is the likely cause of silence, and the
+legacy request invites float MISSION_ITEMs (float32 degrees: ~0.2 m here, in a 2 m pool).
+Only a GCS that never answered an _INT request in this transfer is then asked
+``max_retries`` more times with the legacy MISSION_REQUEST; nothing of that is remembered
+for the next upload (issue 14, item 2). A GCS that answers a legacy request with
+MISSION_ACK UNSUPPORTED (MAVSDK) is never asked with it again. Items are accepted in
+either form; float MISSION_ITEMs with global coordinates are accepted with a STATUSTEXT
+warning. Downloads always answer with MISSION_ITEM_INT, also for a
 legacy MISSION_REQUEST, as the spec asks since MISSION_ITEM was deprecated.
 """
 
@@ -44,6 +48,7 @@ from firmware_py.comms.codec import (
 )
 from firmware_py.comms.geo import Home
 from firmware_py.comms.mission import (
+    GLOBAL_FRAMES,
     ItemError,
     MissionFileError,
     MissionItem,
@@ -72,10 +77,11 @@ class _Upload:
     peer: Peer
     count: int
     use_int: bool  # which request message we currently send
-    answered: bool = False  # the GCS has answered a request of the current kind
+    answered: bool = False  # the GCS has answered an _INT request in this transfer
     items: list[MissionItem] = field(default_factory=list)
     last_request_s: float = 0.0
     retries: int = 0
+    float_items: int = 0  # items that came as float MISSION_ITEM in global frames
 
     @property
     def expected(self) -> int:
@@ -147,7 +153,6 @@ class MissionServer:
         self.counters = MissionCounters()
         self._upload: _Upload | None = None
         self._finished: _Finished | None = None
-        self._prefers_int: dict[Peer, bool] = {}  # the request kind a GCS last answered
         self._fixed_kind: dict[Peer, bool] = {}  # the only kind a GCS accepts (from a NACK)
 
     # -- state ------------------------------------------------------------------------------
@@ -199,21 +204,24 @@ class MissionServer:
         upload = self._upload
         if upload is None or now_s - upload.last_request_s < self.timeout_s:
             return
-        if upload.retries >= self.max_retries:
+        if upload.retries >= self.max_retries and not self._fall_back(upload):
             self.counters.timeouts += 1
             self._fail(upload, mavlink.MAV_MISSION_OPERATION_CANCELLED, "timed out")
             return
         self._retry(upload, now_s)
 
+    def _fall_back(self, upload: _Upload) -> bool:
+        """After every _INT retry: a GCS that never answered one may know only the legacy
+        request; it gets ``max_retries`` of those. True if the upload goes on."""
+        if not upload.use_int or upload.answered or upload.peer in self._fixed_kind:
+            return False
+        upload.use_int = False
+        upload.retries = 0
+        return True
+
     def _retry(self, upload: _Upload, now_s: float) -> None:
         upload.retries += 1
         self.counters.re_requests += 1
-        # The GCS may only know the other kind: alternate, but keep a kind it has answered in
-        # this transfer for the first half of the retries (its packets are just being lost).
-        keep = upload.answered and upload.retries <= self.max_retries // 2
-        if upload.peer not in self._fixed_kind and not keep:
-            upload.use_int = not upload.use_int
-            upload.answered = False
         self._request(upload, now_s)
 
     # -- upload -----------------------------------------------------------------------------
@@ -227,7 +235,11 @@ class MissionServer:
             self._ack(peer, mavlink.MAV_MISSION_DENIED)
             self._say(Severity.WARNING, "mission upload refused: another upload in progress")
             return
-        self._upload = None  # the same GCS starting again restarts its upload
+        # The same GCS starting again restarts its upload. If it had answered none of our
+        # requests, its restart is one more retry of the same attempt (a GCS that knows only
+        # the legacy request resends MISSION_COUNT on the spec's timeout too).
+        restarted = self._upload
+        self._upload = None
         count = int(msg.count)
         if count > self.capacity:
             self._ack(peer, mavlink.MAV_MISSION_NO_SPACE)
@@ -237,8 +249,12 @@ class MissionServer:
         if count == 0:
             self._finish(peer, 0, None)
             return
-        use_int = self._fixed_kind.get(peer, self._prefers_int.get(peer, True))
-        upload = _Upload(peer=peer, count=count, use_int=use_int)
+        upload = _Upload(peer=peer, count=count, use_int=True)
+        if restarted is not None and not restarted.items and not restarted.answered:
+            upload.use_int = restarted.use_int
+            upload.retries = restarted.retries + 1
+            if upload.retries >= self.max_retries:
+                self._fall_back(upload)
         self._upload = upload
         self._finished = None
         self._request(upload, now_s)
@@ -293,8 +309,9 @@ class MissionServer:
             return
         upload.items.append(item)
         upload.retries = 0
-        upload.answered = True
-        bounded_put(self._prefers_int, peer, upload.use_int)
+        upload.answered = upload.answered or upload.use_int
+        if msg.get_type() == "MISSION_ITEM" and item.frame in GLOBAL_FRAMES:
+            upload.float_items += 1
         if upload.expected < upload.count:
             self._request(upload, now_s)
             return
@@ -303,6 +320,12 @@ class MissionServer:
             self._fail(upload, plan.result, plan.reason)
             return
         self._finish(peer, upload.count, plan)
+        if upload.float_items:
+            self._say(
+                Severity.WARNING,
+                f"mission: {upload.float_items} float MISSION_ITEM (float32 degrees, "
+                "~0.2 m error): use MISSION_ITEM_INT",
+            )
 
     def _on_gcs_ack(self, msg: MavMessage, now_s: float) -> None:
         upload = self._upload
@@ -314,7 +337,7 @@ class MissionServer:
             # arrive late, for an earlier request, so it only ever moves us to _INT.
             bounded_put(self._fixed_kind, upload.peer, True)
             if not upload.use_int:
-                upload.use_int, upload.answered = True, False
+                upload.use_int = True
                 self._request(upload, now_s)
         elif result != mavlink.MAV_MISSION_ACCEPTED:
             self._upload = None  # the GCS cancelled (or gave up); nothing changes

@@ -90,17 +90,17 @@ def test_a_mavproxy_style_session_loads_a_wpl_file_arms_and_sets_auto() -> None:
     assert len(values) == len(s.controller.params)
     (value,) = s.gcs(mavlink.MAVLink_param_set_message(*VEHICLE, b"WP_RADIUS", 0.3, 9))
     assert value.param_value == 0.30000001192092896
-    # `wp load`: MISSION_CLEAR_ALL, MISSION_COUNT, items on legacy MISSION_REQUEST only, with
-    # item 0 the home line of the QGC WPL file and frame 3 (relative alt) × 1e7
+    # `wp load`: MISSION_CLEAR_ALL, MISSION_COUNT, MISSION_ITEM_INT on either request kind
+    # (MAVProxy 1.8.75 serves both), with item 0 the home line of the QGC WPL file and
+    # frame 3 (relative alt) × 1e7
     mission = paper_mission(6)
     wpl = [item_int(0, mission[0].x, mission[0].y, frame=C.MAV_FRAME_GLOBAL)] + [
         item_int(i + 1, m.x, m.y, frame=C.MAV_FRAME_GLOBAL_RELATIVE_ALT, current=0)
         for i, m in enumerate(mission)
     ]
     assert s.gcs(clear_all())[0].type == C.MAV_MISSION_ACCEPTED
-    assert s.gcs(count(len(wpl)))[0].get_type() == "MISSION_REQUEST_INT"  # ignored
-    replies = s.tick(1.5)
-    while replies[0].get_type() == "MISSION_REQUEST":
+    replies = s.gcs(count(len(wpl)))
+    while replies[0].get_type() == "MISSION_REQUEST_INT":
         replies = s.gcs(wpl[replies[0].seq])
     assert replies[0].type == C.MAV_MISSION_ACCEPTED
     # home item 0 and waypoint 1 coincide: one path waypoint
@@ -327,7 +327,7 @@ def test_mutated_uploads_end_with_the_old_mission_or_a_valid_new_one(messages: l
         now += 0.1
         endpoint.handle(wire.up(msg), now)
         endpoint.poll(now)
-    for _ in range(10):
+    for _ in range(20):  # past every _INT retry and every legacy one
         now += 1.5
         endpoint.poll(now)
     assert endpoint.errors == 0, endpoint.last_error

@@ -116,8 +116,8 @@ def test_upload_over_a_lossy_link_is_exact_or_cleanly_refused(drop: float) -> No
 @pytest.mark.parametrize(
     ("kwargs", "share"),
     [
-        # MAVProxy-like: legacy requests only. Half of the vehicle's first re-requests are
-        # _INT ones it ignores, so its uploads fail sooner under loss.
+        # An old GCS that answers legacy requests only: it gets them once every _INT retry
+        # has gone unanswered, so its uploads fail sooner under loss.
         ({"answers": ("MISSION_REQUEST",)}, 0.9),
         # MAVSDK-like: _INT only, answers legacy requests with MISSION_ACK UNSUPPORTED
         ({"nack_legacy": True}, 1.0),

@@ -241,8 +241,8 @@ class TestBadUploadsKeepTheOldMission:
         self.bench.gcs(count(6))
         self.bench.gcs(new[0])
         self.bench.gcs(new[1])
-        # the GCS answered _INT requests, so the first retries keep that kind, then alternate
-        kinds = ["_INT", "_INT", "", "_INT", ""]
+        # the GCS answered _INT requests: every retry is _INT (item 2), then it is cancelled
+        kinds = ["_INT"] * 5
         for kind in kinds:
             assert self.bench.wait(1.0) == []  # not yet
             req = only(self.bench.wait(0.5), "MISSION_REQUEST" + kind)
@@ -336,22 +336,26 @@ def test_partial_transfers_are_unsupported() -> None:
 
 
 class TestStockGroundStations:
-    def test_mavproxy_answers_only_legacy_requests(self) -> None:
-        # MAVProxy (mission_item_protocol.py) serves MISSION_REQUEST, not _INT, and sends
-        # MISSION_ITEM_INT with the legacy frame numbers and degrees × 1e7
+    def test_a_gcs_that_answers_only_legacy_requests_gets_them_after_every_int_retry(
+        self,
+    ) -> None:
+        # Older MAVProxy serves only MISSION_REQUEST (1.8.75 serves both), with
+        # MISSION_ITEM_INT in the legacy frame numbers and degrees × 1e7
         bench = Bench()
         mission = [
             item_int(i, m.x, m.y, frame=R.MAV_FRAME_GLOBAL_RELATIVE_ALT)
             for i, m in enumerate(paper_mission(5))
         ]
         assert bench.gcs(clear_all())[0].type == R.MAV_MISSION_ACCEPTED
-        only(bench.gcs(count(5)), "MISSION_REQUEST_INT")  # ignored by MAVProxy
-        req = only(bench.wait(1.5), "MISSION_REQUEST")  # so the re-request is legacy
+        only(bench.gcs(count(5)), "MISSION_REQUEST_INT")  # ignored
+        for _ in range(5):
+            only(bench.wait(1.5), "MISSION_REQUEST_INT")  # ignored
+        req = only(bench.wait(1.5), "MISSION_REQUEST")  # the fallback, for this upload
         while req.get_type() == "MISSION_REQUEST":
             (req,) = bench.gcs(mission[req.seq])
         assert req.type == R.MAV_MISSION_ACCEPTED
-        # and the next upload from MAVProxy starts with the kind it answers
-        assert only(bench.gcs(count(5)), "MISSION_REQUEST").seq == 0
+        # nothing remembered: the next upload starts with _INT again
+        assert only(bench.gcs(count(5)), "MISSION_REQUEST_INT").seq == 0
 
     def test_mavsdk_refuses_legacy_requests_with_unsupported(self) -> None:
         # MAVSDK (mavlink_mission_transfer_client.cpp) answers MISSION_REQUEST from a non-
@@ -359,7 +363,9 @@ class TestStockGroundStations:
         bench = Bench()
         mission = paper_mission(4)
         bench.gcs(count(4))
-        only(bench.wait(1.5), "MISSION_REQUEST")  # as if the first _INT request were lost
+        for _ in range(5):
+            only(bench.wait(1.5), "MISSION_REQUEST_INT")  # as if all of them were lost
+        only(bench.wait(1.5), "MISSION_REQUEST")
         req = only(bench.gcs(ack(R.MAV_MISSION_UNSUPPORTED)), "MISSION_REQUEST_INT")
         assert bench.server.receiving
         # from now on it never alternates for this GCS
@@ -446,3 +452,28 @@ class TestPersistence:
         restarted = Bench(path)
         restarted.server.load()
         assert same_items(restarted.server.items, stored(old))
+
+
+def test_one_lost_request_does_not_put_a_gcs_on_float_items_for_good() -> None:
+    # Issue 14 item 2: after a lost first MISSION_REQUEST_INT the server fell back to the
+    # legacy MISSION_REQUEST, remembered that for the GCS and took float MISSION_ITEMs
+    # (~0.2 m error at these latitudes, in a 2 m pool) from it from then on.
+    bench = Bench()
+    mission = paper_mission(4)
+    only(bench.gcs(count(4)), "MISSION_REQUEST_INT")  # lost on the way
+    for _ in range(bench.server.max_retries):  # every retry asks for _INT again first
+        req = only(bench.wait(1.5), "MISSION_REQUEST_INT")
+    while req.get_type() == "MISSION_REQUEST_INT":
+        (req,) = bench.gcs(mission[req.seq])
+    assert req.type == R.MAV_MISSION_ACCEPTED
+    # nothing remembered: the next upload starts with _INT, and float items never came
+    assert only(bench.gcs(count(4)), "MISSION_REQUEST_INT").seq == 0
+    assert not any("float" in text for _, text in bench.said)
+
+
+def test_float_items_are_accepted_with_a_warning() -> None:
+    bench = Bench()
+    floats = [item_float(i, HOME.lat_deg + i * 2e-5, HOME.lon_deg) for i in range(3)]
+    assert bench.upload(floats).type == R.MAV_MISSION_ACCEPTED
+    warnings = [text for sev, text in bench.said if sev == Severity.WARNING]
+    assert any("3 float MISSION_ITEM" in text for text in warnings)
