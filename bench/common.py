@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from groundstation.launcher import SitlConfig, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, free_udp_port
 from groundstation.sitl_run import RunSpec
 
 # The paper's mission, as every speed figure flies it.
@@ -136,7 +136,7 @@ def loopback_config(run_dir: Path, **settings: Any) -> tuple[SitlConfig, str]:
     gcs_port = free_udp_port()
     config = SitlConfig(
         run_dir=run_dir,
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,  # a free one (SitlProcesses.start)
         gcs_url=f"udpout:127.0.0.1:{gcs_port}",
         **settings,
     )

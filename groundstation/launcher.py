@@ -9,6 +9,7 @@ writes its stats JSON on the way out), then kills.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -16,13 +17,15 @@ import subprocess
 import sys
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO
 
+from sitl_plant.process import EXIT_ADDRESS_IN_USE, LISTENING_BANNER
 from sitl_plant.scenario import Scenario
 
 STOP_TIMEOUT_S = 10.0
+PORT_ATTEMPTS = 5  # zenoh_port = 0: ports tried before giving up
 
 
 def free_tcp_port(host: str = "127.0.0.1") -> int:
@@ -41,7 +44,7 @@ def free_udp_port(host: str = "127.0.0.1") -> int:
 class SitlConfig:
     run_dir: Path  # logs, stats, truth and the firmware's state directory go here
     sysid: int = 1
-    zenoh_port: int = 7450
+    zenoh_port: int = 7450  # 0: a free one, chosen again if another process takes it first
     gcs_url: str = "udpout:127.0.0.1:14550"  # the firmware's ground-station link
     realtime: bool = False
     speedup: float = 1.0
@@ -156,12 +159,42 @@ class SitlProcesses:
         self._logs: list[IO[bytes]] = []
 
     def start(self) -> None:
+        """Start both. With ``zenoh_port = 0`` a free port is chosen, and chosen again (both
+        processes restarted) if another process binds it between the choice and the plant's
+        listen: a free-port check is only a guess until the port is bound."""
+        self.config.run_dir.mkdir(parents=True, exist_ok=True)
+        auto_port = self.config.zenoh_port == 0 and self.config.zenoh_router is None
+        for attempt in range(PORT_ATTEMPTS if auto_port else 1):
+            if auto_port:
+                self.config = replace(self.config, zenoh_port=free_tcp_port())
+            self._spawn_both()
+            if not auto_port or self._plant_listening() != EXIT_ADDRESS_IN_USE:
+                break
+            self.stop()
+            if attempt == PORT_ATTEMPTS - 1:
+                raise ProcessDied(f"no free Zenoh port after {PORT_ATTEMPTS} attempts")
+        pids = {"dolphin-fw": self.firmware.pid, "dolphin-plant": self.plant.pid}  # type: ignore[union-attr]
+        (self.config.run_dir / "pids.json").write_text(json.dumps(pids))
+
+    def _spawn_both(self) -> None:
         cfg = self.config
-        cfg.run_dir.mkdir(parents=True, exist_ok=True)
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         # Firmware first: it waits for frames, the plant resends its first frame until then.
         self.firmware = self._spawn(cfg.fw_command(), cfg.run_dir / "fw.log", env)
         self.plant = self._spawn(cfg.plant_command(), cfg.run_dir / "plant.log", env)
+
+    def _plant_listening(self, timeout_s: float = 60.0) -> int | None:
+        """Wait until the plant listens (None) or exits (its code); bounded."""
+        log = self.config.run_dir / "plant.log"
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if LISTENING_BANNER in _read(log):
+                return None
+            assert self.plant is not None
+            if self.plant.poll() is not None:
+                return self.plant.returncode
+            time.sleep(0.02)  # polling the plant's log while it imports and opens Zenoh
+        return None
 
     def _spawn(self, cmd: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen[bytes]:
         handle = open(log, "wb")  # noqa: SIM115 - closed in stop()

@@ -30,7 +30,7 @@ import numpy.typing as npt
 from groundstation.client import VehicleClient
 from groundstation.geo import Home
 from groundstation.inprocess import InMemoryTransport, InProcessSim
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, SitlProcesses, free_udp_port
 from groundstation.link import UdpTransport
 from groundstation.metrics import tracking_figures
 from groundstation.mission import Waypoint, mission_xy, read_wpl, sine_mission
@@ -227,7 +227,7 @@ def run_processes(spec: RunSpec, run_dir: Path) -> RunResult:
     gcs_port = free_udp_port()
     config = SitlConfig(
         run_dir=run_dir,
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,  # a free one (SitlProcesses.start)
         gcs_url=f"udpout:127.0.0.1:{gcs_port}",
         scenario=spec.scenario(),
         fw_params=spec.firmware_params(),

@@ -442,6 +442,8 @@ class PlantRunner:
 
 # -- the command line of `dolphin-plant run` ---------------------------------------------------
 EXIT_PEER_TIMEOUT = 3
+EXIT_ADDRESS_IN_USE = 4  # the Zenoh listen endpoint is taken (a launcher picks another)
+LISTENING_BANNER = "dolphin-plant: listening"
 
 
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
@@ -595,7 +597,14 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         f"Zenoh {', '.join(endpoints.listen + endpoints.connect)}",
         flush=True,
     )
-    with FrameLink(endpoints, [keys.sensors, keys.truth], [keys.servo]) as link:
+    try:
+        link = FrameLink(endpoints, [keys.sensors, keys.truth], [keys.servo])
+    except Exception as exc:  # zenoh.ZError; the message names the cause
+        in_use = "Address already in use" in str(exc)
+        print(f"dolphin-plant: error: {exc}", file=sys.stderr, flush=True)
+        return EXIT_ADDRESS_IN_USE if in_use else 1
+    print(f"{LISTENING_BANNER} ({', '.join(endpoints.listen) or 'client'})", flush=True)
+    with link:
         runner = PlantRunner(
             plant, link, keys.sensors, keys.truth, HilEncoder(args.sysid, home), options,
             truth_log=truth_log, stop=stop.is_set, paused=paused,

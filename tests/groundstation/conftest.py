@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from groundstation.client import VehicleClient
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, SitlProcesses, free_udp_port
 from groundstation.link import UdpTransport
 
 CONNECT_TIMEOUT_S = 30.0  # process start-up on a shared machine
@@ -35,7 +35,7 @@ def _sitl(tmp_path: Path, **settings: object) -> Iterator[SitlVehicle]:
     port = free_udp_port()
     config = SitlConfig(
         run_dir=tmp_path / "sitl",
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,  # a free one (SitlProcesses.start)
         gcs_url=f"udpout:127.0.0.1:{port}",
         **settings,  # type: ignore[arg-type]
     )

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, SitlProcesses, free_udp_port
 from tests.mavclient import GroundStation
 
 
@@ -21,7 +21,7 @@ class Sitl:
         gcs = GroundStation(gcs_port)  # bind before the firmware starts sending
         config = SitlConfig(
             run_dir=self.tmp_path / name,
-            zenoh_port=free_tcp_port(),
+            zenoh_port=0,  # a free one (SitlProcesses.start)
             gcs_url=f"udpout:127.0.0.1:{gcs_port}",
             **settings,  # type: ignore[arg-type]
         )

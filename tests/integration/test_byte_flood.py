@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, SitlProcesses, free_udp_port
 from mavzenoh import FrameLink, VehicleKeys, ZenohEndpoints
 from tests.mavclient import GroundStation, Timeout, mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
@@ -87,7 +87,7 @@ def test_a_byte_flood_on_both_inputs_changes_nothing_and_the_loop_keeps_its_rate
     gcs = GroundStation(port)
     config = SitlConfig(
         run_dir=tmp_path / "flood",
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,  # a free one (SitlProcesses.start)
         gcs_url=f"udpout:127.0.0.1:{port}",
         realtime=True,
     )
@@ -122,7 +122,7 @@ def test_a_byte_flood_on_both_inputs_changes_nothing_and_the_loop_keeps_its_rate
         valid_hil = [bytes(sensor.pack(plant_tx)), bytes(gps.pack(plant_tx))]
         (vehicle_addr,) = gcs.conn.clients  # where the vehicle's datagrams come from
         zenoh = FrameLink(  # a client of the plant's session, which routes to the firmware
-            ZenohEndpoints(mode="client", connect=(config.zenoh_endpoint(),)),
+            ZenohEndpoints(mode="client", connect=(procs.config.zenoh_endpoint(),)),
             [VehicleKeys(1).sensors],
             [],
         )

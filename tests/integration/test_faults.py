@@ -10,7 +10,7 @@ import os
 import subprocess
 from typing import Any
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, SitlProcesses, free_udp_port
 from sitl_plant.scenario import Scenario
 from tests.mavclient import GroundStation, mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
@@ -24,7 +24,7 @@ def start(tmp_path: Any, name: str, **settings: Any) -> tuple[SitlProcesses, Gro
     gcs = GroundStation(port)
     config = SitlConfig(
         run_dir=tmp_path / name,
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,  # a free one (SitlProcesses.start)
         gcs_url=f"udpout:127.0.0.1:{port}",
         start_paused=True,
         **settings,

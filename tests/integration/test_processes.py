@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import json
 import signal
+import socket
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -62,7 +62,7 @@ def test_two_vehicles_on_one_zenoh_router_do_not_hear_each_other(tmp_path) -> No
 def test_the_plant_stops_with_a_clear_error_when_the_firmware_goes_silent(tmp_path) -> None:
     config = SitlConfig(
         run_dir=tmp_path / "silent",
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,
         gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
         peer_timeout_s=2.0,
     )
@@ -112,16 +112,9 @@ def test_dolphin_sitl_says_where_to_connect_and_stops_cleanly_on_ctrl_c(tmp_path
 def test_dolphin_sitl_exits_non_zero_when_a_process_dies(tmp_path) -> None:
     launcher = _launcher(tmp_path, "--lockstep")
     try:
-        wait_for(lambda: (tmp_path / "sitl" / "fw.log").exists(), 60.0, "the firmware log")
-        deadline = time.monotonic() + 60.0
-        victim = None
-        while victim is None and time.monotonic() < deadline:
-            ps = subprocess.run(
-                ["pgrep", "-f", f"firmware_py.app.main.*{tmp_path}"],
-                capture_output=True, text=True,
-            )  # fmt: skip
-            victim = int(ps.stdout.split()[0]) if ps.stdout.strip() else None
-        assert victim is not None
+        pids = tmp_path / "sitl" / "pids.json"
+        wait_for(pids.exists, 60.0, "the launcher's pids.json")
+        victim = json.loads(pids.read_text())["dolphin-fw"]
         subprocess.run(["kill", "-9", str(victim)], check=True)
         out, _ = launcher.communicate(timeout=60)
     finally:
@@ -137,7 +130,7 @@ def test_plant_and_firmware_over_tls_limited_to_their_key_space(tmp_path) -> Non
         pytest.skip("openssl is not installed")
     config = SitlConfig(
         run_dir=tmp_path / "tls",
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,
         gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
         duration_s=3.0,
         zenoh_acl=True,
@@ -182,3 +175,29 @@ def test_a_plant_alone_ends_with_the_peer_timeout_code(tmp_path, paused: bool) -
     report = json.loads((tmp_path / "plant.json").read_text())
     assert report["steps"] == 0
     assert ("released" if paused else "did dolphin-fw start") in report["error"]
+
+
+def test_a_zenoh_port_taken_after_it_was_chosen_is_chosen_again(tmp_path, monkeypatch) -> None:
+    # Issue 14 item 13: the launcher checked a port free, then the plant bound it seconds
+    # later; anything binding it in between made the run fail.
+    from groundstation import launcher
+
+    taken = socket.socket()
+    taken.bind(("127.0.0.1", 0))
+    taken.listen()
+    offered = [taken.getsockname()[1]]
+    real = launcher.free_tcp_port
+    monkeypatch.setattr(launcher, "free_tcp_port", lambda: offered.pop() if offered else real())
+    config = SitlConfig(
+        run_dir=tmp_path, zenoh_port=0, duration_s=2.0,
+        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+    )  # fmt: skip
+    try:
+        with SitlProcesses(config) as procs:
+            assert procs.config.zenoh_port not in (0, taken.getsockname()[1])
+            wait_for(procs.plant_finished, 60.0, "the plant to run its 2 s")
+            codes = procs.stop()
+    finally:
+        taken.close()
+    assert codes == {"dolphin-plant": 0, "dolphin-fw": 0}
+    assert json.loads(procs.config.plant_stats.read_text())["steps"] == 100

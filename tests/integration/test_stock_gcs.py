@@ -42,7 +42,7 @@ from typing import IO, Any
 import numpy as np
 import pytest
 
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, SitlProcesses, free_udp_port
 from sitl_plant.process import read_truth_log
 from tests.mavclient import mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
@@ -162,7 +162,7 @@ class Vehicle:
         self.procs = SitlProcesses(
             SitlConfig(
                 run_dir=tmp_path / "sitl",
-                zenoh_port=free_tcp_port(),
+                zenoh_port=0,  # a free one (SitlProcesses.start)
                 gcs_url=f"udpout:127.0.0.1:{self.tap.port}",
                 # These tests are about the protocols. The sine mission ends 0.2 m from the
                 # east wall: gliding on in HOLD, the robot may trip the pool fence there,

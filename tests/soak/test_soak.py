@@ -20,7 +20,7 @@ from typing import Any
 import pytest
 
 from groundstation.client import VehicleClient
-from groundstation.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from groundstation.launcher import SitlConfig, SitlProcesses, free_udp_port
 from groundstation.link import UdpTransport
 from groundstation.mission import sine_mission
 from sitl_plant.hil import UINT32_WRAP
@@ -49,7 +49,7 @@ def test_three_simulated_hours_of_missions_with_the_ground_station_connected(
     gcs_port = free_udp_port()
     config = SitlConfig(
         run_dir=tmp_path,
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,  # a free one (SitlProcesses.start)
         gcs_url=f"udpout:127.0.0.1:{gcs_port}",
         scenario=Scenario(seed=3, open_water=True),  # missions chain on, the pool would end
         fw_params={"FENCE_ENABLE": 0.0},
