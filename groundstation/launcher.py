@@ -95,6 +95,9 @@ class SitlConfig:
         return args
 
     def plant_command(self) -> list[str]:
+        scenario = self.scenario
+        if "SCHED_LOOP_HZ" in self.fw_params:  # the plant steps at the firmware's rate
+            scenario = replace(scenario, loop_hz=int(self.fw_params["SCHED_LOOP_HZ"]))
         cmd = [
             sys.executable, "-m", "sitl_plant.cli", "run",
             "--sysid", str(self.sysid),
@@ -108,7 +111,7 @@ class SitlConfig:
             "--duration", repr(self.duration_s),
             *(("--clock-start", repr(self.clock_start_s)) if self.clock_start_s else ()),
             "--peer-timeout", repr(self.peer_timeout_s),
-            *self.scenario.to_args(),
+            *scenario.to_args(),
             *self.zenoh_security_args(),
         ]  # fmt: skip
         if self.realtime:

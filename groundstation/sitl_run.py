@@ -83,6 +83,7 @@ class RunSpec:
 
     def scenario(self) -> Scenario:
         return Scenario(
+            loop_hz=int(dict(self.params).get("SCHED_LOOP_HZ", Scenario.loop_hz)),
             seed=self.seed,
             current_n_mps=self.current_n_mps,
             ideal_sensors=self.feedback == "truth",

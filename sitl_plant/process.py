@@ -463,6 +463,13 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     parser.add_argument(
+        "--loop-hz",
+        type=int,
+        default=Scenario.loop_hz,
+        help="frames per second: the firmware's SCHED_LOOP_HZ (dolphin-fw refuses to run "
+        "against another period)",
+    )
+    parser.add_argument(
         "--clock-start",
         type=float,
         default=0.0,
@@ -553,6 +560,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         gps_outlier_rate_hz=args.outlier_rate,
         gps_outlier_duration_s=args.outlier_duration,
         open_water=args.open_water,
+        loop_hz=args.loop_hz,
     )
 
 

@@ -31,7 +31,6 @@ from firmware_py.app.udp import UdpLink, UdpUrl
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
-from firmware_py.params import ParamStore
 from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from mavzenoh.config import is_loopback
@@ -112,9 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def apply_param_overrides(store: ParamStore, overrides: Sequence[str]) -> list[str]:
-    """NAME=VALUE settings; returns the errors (nothing is applied for a refused one)."""
-    errors = []
+def parse_param_overrides(overrides: Sequence[str]) -> tuple[list[tuple[str, float]], list[str]]:
+    """NAME=VALUE settings as (NAME, value) pairs, and the errors of those that are not."""
+    pairs, errors = [], []
     for item in overrides:
         name, sep, text = item.partition("=")
         try:
@@ -124,10 +123,8 @@ def apply_param_overrides(store: ParamStore, overrides: Sequence[str]) -> list[s
         if not sep or not math.isfinite(value):
             errors.append(f"--param {item!r}: expected NAME=NUMBER")
             continue
-        result = store.set(name.strip().upper(), value)
-        if not result.ok:
-            errors.append(f"--param {item!r}: {result.reason}")
-    return errors
+        pairs.append((name.strip().upper(), value))
+    return pairs, errors
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -161,6 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
 
+    overrides, errors = parse_param_overrides(args.param)
     gcs = UdpLink(gcs_url)
     zlink = FrameLink(endpoints, [keys.servo], [keys.sensors])
     vehicle = Vehicle(
@@ -169,6 +167,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             state_dir=args.state_dir,
             flight_log=args.flight_log,
             signing_key=signing_key,
+            # after the saved parameters, so that a launcher's settings win
+            param_overrides=tuple(overrides),
             sensor_liveness_s=args.sensor_liveness,
             signing_timestamp=timestamp_from_unix(time.time()),
         ),
@@ -178,8 +178,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         params=params,
         trust_gcs_sender=gcs.trust_last_sender,
     )
-    # Overrides after the saved parameters, so that a launcher's settings win.
-    errors = apply_param_overrides(params, args.param)
+    errors += [f"--param {error}" for error in vehicle.override_errors]
     if errors:
         for error in errors:
             print(f"dolphin-fw: {error}", file=sys.stderr)
@@ -200,6 +199,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_realtime(vehicle, zlink, stop, args.speedup, inputs)
         else:
             run_lockstep(vehicle, zlink, stop, inputs)
+        if vehicle.period_error:
+            print(f"dolphin-fw: error: {vehicle.period_error}", file=sys.stderr, flush=True)
     finally:
         inputs.close()
         stats = vehicle.stats()
@@ -211,7 +212,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         zlink.close()
         gcs.close()
     print(f"dolphin-fw: stopped; frames {stats['frames']}", flush=True)
-    return 0
+    return 2 if vehicle.period_error else 0
 
 
 def drain_sensors(
@@ -265,7 +266,7 @@ def run_lockstep(
 ) -> None:
     period = 1.0 / LINK_HZ
     next_link = time.monotonic()
-    while not stop.is_set():
+    while not stop.is_set() and not vehicle.period_error:
         gcs_waiting = inputs.wait(next_link - time.monotonic())
         drain_sensors(zlink, vehicle.on_sensor_payload)
         now = time.monotonic()
@@ -279,7 +280,7 @@ def run_lockstep(
 def run_realtime(
     vehicle: Vehicle, zlink: FrameLink, stop: threading.Event, speedup: float, inputs: InputWait
 ) -> None:
-    period = 1.0 / vehicle.controller.config.loop_hz / speedup
+    period = 1.0 / vehicle.loop_hz / speedup  # SCHED_LOOP_HZ, read once at start
     link_period = 1.0 / LINK_HZ
     start = next_tick = time.monotonic()
     # The link loop (telemetry, up to a few ms on a busy machine) runs half a period out of

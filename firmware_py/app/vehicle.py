@@ -63,6 +63,9 @@ class VehicleOptions:
     state_dir: Path | None = None
     flight_log: Path | None = None  # one CSV row per control tick (flightlog.py)
     signing_key: bytes | None = None  # MAVLink 2 signing on the GCS link (comms/signing.py)
+    # NAME → value set after the saved parameters are loaded (dolphin-fw --param), before
+    # the loop rate is read
+    param_overrides: tuple[tuple[str, float], ...] = ()
     sensor_liveness_s: float = 10.0  # lockstep: wall time without a frame = stream lost [s]
     signing_timestamp: int = 0  # least first signing timestamp [10 µs since 2015]; the
     # timestamp follows the wall clock (``unix_clock``) and what has been accepted
@@ -101,12 +104,22 @@ class Vehicle:
         )
         for warning in self.endpoint.load_state():
             self.controller.say(Severity.WARNING, warning)
+        self.override_errors: list[str] = []
+        for name, value in options.param_overrides:
+            result = self.controller.params.set(name, value)
+            if not result.ok:
+                self.override_errors.append(f"{name}={value!r}: {result.reason}")
+        # SCHED_LOOP_HZ is read once, here: the schedulers, the frame tracker and the real-
+        # time timer are sized by it; a new value waits for the next start.
+        self.loop_hz = self.controller.config.loop_hz
+        self.period_error = ""  # lockstep: the plant's frames come at another period
+        self._loop_hz_noticed = False
         self.telemetry = Telemetry(self.controller, self.endpoint, self.send, self.figures)
         self._home_version = -1
         self._home = Home.from_params(self.controller.params.values())
         self.hil = HilDecoder(self._to_ned, options.sysid)
         self.servo_encoder = ServoEncoder(options.sysid, options.compid)
-        loop_hz = self.controller.config.loop_hz
+        loop_hz = self.loop_hz
         self.frames = FrameTracker(1_000_000 // loop_hz)
         self.control = Scheduler(
             [Task("control", loop_hz, CONTROL_BUDGET_US, self._control_task)], loop_hz, timer_us
@@ -196,7 +209,11 @@ class Vehicle:
             if kind is FrameKind.RESET:
                 self.controller.on_sensor_reset()
             if kind is FrameKind.NEW and last_usec is not None:
+                if self.frames.counters.ticks == 1:  # the first period the plant stepped
+                    self._check_period(frame.time_usec - last_usec)
                 self._check_sensor_gap((frame.time_usec - last_usec) * 1e-6)
+            if self.period_error:
+                continue  # refused: no tick, no answer (the plant stops with its timeout)
             if kind is FrameKind.DUPLICATE:
                 if self._last_answer:
                     self._send_servo(self._last_answer)
@@ -205,6 +222,15 @@ class Vehicle:
                 continue
             self._frame, self._frame_fresh = frame, True
             self.control.run_loop(frame.time_usec)
+
+    def _check_period(self, gap_us: int) -> None:
+        """Lockstep: plant and firmware must agree on the control period."""
+        if gap_us != self.frames.period_us:
+            self.period_error = (
+                f"the plant steps {gap_us / 1000:g} ms, SCHED_LOOP_HZ {self.loop_hz} Hz is "
+                f"{self.frames.period_us / 1000:g} ms: refusing to run (start both at one rate)"
+            )
+            self.controller.say(Severity.CRITICAL, self.period_error)
 
     def _check_sensor_gap(self, gap_s: float) -> None:
         """Lockstep: FS_SENSOR_TMO on the sensor clock. Frames that skip more than it are a
@@ -312,6 +338,13 @@ class Vehicle:
 
     def _gcs_poll_task(self, now_usec: int) -> None:
         self.endpoint.poll(self._wall_s)
+        wanted = self.controller.config.loop_hz
+        if wanted != self.loop_hz and not self._loop_hz_noticed:
+            self._loop_hz_noticed = True
+            self.controller.say(
+                Severity.WARNING,
+                f"SCHED_LOOP_HZ {wanted} takes effect at the next start (now {self.loop_hz} Hz)",
+            )
 
     def _telemetry_task(self, now_usec: int) -> None:
         self.telemetry.run(self._wall_s, self.boot_ms)

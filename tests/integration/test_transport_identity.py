@@ -78,3 +78,18 @@ def test_the_cli_reproduces_a_seed_over_zenoh_under_load_as_in_process(tmp_path:
         runs = [_cli_run(tmp_path, f"zenoh{i}", *args) for i in range(3)]
     for run in runs:
         assert run == reference
+
+
+def test_another_loop_rate_is_applied_to_plant_and_firmware_alike(tmp_path: Path) -> None:
+    # Issue 14 item 9: SCHED_LOOP_HZ was sized before the --param overrides and the plant's
+    # period was fixed at 20 ms; now both run at the rate asked, and the run is the same
+    # in-process and over Zenoh.
+    spec = RunSpec(seed=3, timeout_s=6.0, params=(("SCHED_LOOP_HZ", 25.0),))
+    over_zenoh = run_processes(spec, tmp_path / "zenoh")
+    in_process = run_inprocess(spec)
+    fw = json.loads((tmp_path / "zenoh" / "fw-stats.json").read_text())
+    assert fw["frames"]["missed"] == 0 and fw["control_loop"]["loops"] > 0
+    assert over_zenoh.samples == in_process.samples > 100
+    assert np.array_equal(over_zenoh.track_xy, in_process.track_xy)
+    truth = np.loadtxt(tmp_path / "zenoh" / "truth.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert set(np.diff(truth[:, 0]).astype(int)) == {40_000}  # 25 Hz frames
