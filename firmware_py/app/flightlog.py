@@ -1,7 +1,10 @@
 """The flight log: one CSV row per control tick (what the firmware believed and decided).
 
-Like an autopilot's onboard log, it is written through a buffered file, so the control
-loop only copies a line into memory; the operating system writes it out. Columns:
+The control tick only formats its row and hands it over; a writer thread of the log's own
+writes the rows to the file (issue 14, item 10: no file I/O beside the tick, as an
+autopilot's logger writes its buffer from a lower-priority thread). The hand-over is a
+bounded queue: if the disk falls that far behind, rows are dropped and counted
+(``dropped``), never allowed to grow memory or to block the tick. Columns:
 
     time_usec, mode, x_m, y_m, psi_rad, valid, xte_m, course_rad, beta_rad, segment
 """
@@ -9,31 +12,71 @@ loop only copies a line into memory; the operating system writes it out. Columns
 from __future__ import annotations
 
 import math
+import threading
+from collections import deque
 from pathlib import Path
 from typing import IO
 
 from firmware_py.controller import TickReport
 
 HEADER = "time_usec,mode,x_m,y_m,psi_rad,valid,xte_m,course_rad,beta_rad,segment\n"
+QUEUE_ROWS = 50_000  # 1000 s of rows at 50 Hz waiting for the disk, at most (~5 MB)
+
+
+def format_row(r: TickReport) -> str:
+    g = r.guidance
+    xte, course, beta, segment = (
+        (g.cross_track_m, g.course_rad, g.beta_hat_rad, g.segment)
+        if g is not None
+        else (math.nan, math.nan, math.nan, -1)
+    )
+    nav = r.nav
+    return (
+        f"{r.time_usec},{int(r.mode)},{nav.x_m!r},{nav.y_m!r},{nav.psi_rad!r},"
+        f"{int(nav.valid)},{xte!r},{course!r},{beta!r},{segment}\n"
+    )
 
 
 class FlightLog:
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, capacity: int = QUEUE_ROWS) -> None:
         self._file: IO[str] = open(path, "w", buffering=1 << 16)  # noqa: SIM115 - close()
         self._file.write(HEADER)
+        self._rows: deque[str] = deque()
+        self._capacity = capacity
+        self._cond = threading.Condition()
+        self._closing = False
+        self.dropped = 0  # rows the queue had no room for
+        self.written = 0
+        self.writer_thread = threading.Thread(target=self._run, name="flight-log", daemon=True)
+        self.writer_thread.start()
 
     def write(self, r: TickReport) -> None:
-        g = r.guidance
-        xte, course, beta, segment = (
-            (g.cross_track_m, g.course_rad, g.beta_hat_rad, g.segment)
-            if g is not None
-            else (math.nan, math.nan, math.nan, -1)
-        )
-        nav = r.nav
-        self._file.write(
-            f"{r.time_usec},{int(r.mode)},{nav.x_m!r},{nav.y_m!r},{nav.psi_rad!r},"
-            f"{int(nav.valid)},{xte!r},{course!r},{beta!r},{segment}\n"
-        )
+        """Queue the tick's row (never waits for the disk)."""
+        row = format_row(r)
+        with self._cond:
+            if len(self._rows) >= self._capacity:
+                self.dropped += 1
+                return
+            self._rows.append(row)
+            self._cond.notify()
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                self._cond.wait_for(lambda: bool(self._rows) or self._closing)
+                rows = list(self._rows)
+                self._rows.clear()
+                closing = self._closing
+            if rows:
+                self._file.write("".join(rows))
+                self.written += len(rows)
+            if closing and not rows:
+                return
 
     def close(self) -> None:
+        """Write every queued row, then close the file."""
+        with self._cond:
+            self._closing = True
+            self._cond.notify()
+        self.writer_thread.join(timeout=30.0)
         self._file.close()

@@ -31,6 +31,7 @@ from firmware_py.app.udp import UdpLink, UdpUrl
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
+from firmware_py.persist import WriterThread
 from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from mavzenoh.config import is_loopback
@@ -177,6 +178,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         recv_gcs=lambda: gcs.recv_all(GCS_DATAGRAMS_PER_PASS),
         params=params,
         trust_gcs_sender=gcs.trust_last_sender,
+        storage=WriterThread(),  # saves off the loop's thread, acknowledged once on disk
     )
     errors += [f"--param {error}" for error in vehicle.override_errors]
     if errors:

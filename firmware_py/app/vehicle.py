@@ -43,6 +43,7 @@ from firmware_py.estimation import Estimator
 from firmware_py.hil import HilDecoder, ServoEncoder
 from firmware_py.messages import SensorFrame
 from firmware_py.params import ParamStore
+from firmware_py.persist import ImmediateStorage, Storage
 from firmware_py.scheduler import Scheduler, Task
 
 LINK_HZ = 50
@@ -83,6 +84,7 @@ class Vehicle:
         timer_us: Callable[[], int] = perf_counter_us,
         unix_clock: Callable[[], float] = time.time,
         trust_gcs_sender: Callable[[], None] = lambda: None,
+        storage: Storage | None = None,
     ) -> None:
         self.options = options
         self._unix_clock = unix_clock  # the calendar, for the signing timestamp only
@@ -91,6 +93,9 @@ class Vehicle:
         self._recv_gcs = recv_gcs
         self._trust_gcs_sender = trust_gcs_sender  # after a datagram that held a valid packet
         self.controller = Controller(params if params is not None else new_param_store(), estimator)
+        # where parameters and the mission are written; the process passes a WriterThread
+        # so that no save runs beside the control tick (acknowledged once on disk)
+        self.storage: Storage = storage if storage is not None else ImmediateStorage()
         self.mav: Any = new_mavlink(options.sysid, options.compid)
         self.endpoint = GcsEndpoint.create(
             self.controller,
@@ -101,6 +106,7 @@ class Vehicle:
             say=self.controller.say,
             set_current=self.controller.set_current_waypoint,
             extra_message=self._requested_message,
+            storage=self.storage,
         )
         for warning in self.endpoint.load_state():
             self.controller.say(Severity.WARNING, warning)
@@ -285,6 +291,7 @@ class Vehicle:
             self.flight_log.write(self.controller.last)
 
     def close(self) -> None:
+        self.storage.close()  # pending saves are written and acknowledged first
         if self.flight_log is not None:
             self.flight_log.close()
 
@@ -322,6 +329,7 @@ class Vehicle:
     def service_link(self, now_s: float) -> None:
         """One link-scheduler loop on the wall clock [s]."""
         self._wall_s = now_s
+        self.storage.poll()  # acknowledge what has been saved since
         self.link.run_loop(round(now_s * 1e6))
 
     def service_gcs_input(self, now_s: float) -> None:
@@ -329,6 +337,7 @@ class Vehicle:
         link's wall clock]: a mission or parameter transfer, where every message waits for
         the answer to the one before, then runs at the link's round-trip time instead of
         one message per 20 ms link loop. Telemetry and timeouts stay on the link loop."""
+        self.storage.poll()
         for datagram in self._recv_gcs():
             if self.on_gcs_datagram(datagram, now_s):
                 self._trust_gcs_sender()

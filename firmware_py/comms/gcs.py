@@ -35,7 +35,7 @@ from firmware_py.comms.param_server import ParamServer
 from firmware_py.comms.streams import StreamRates
 from firmware_py.controller import Controller
 from firmware_py.params import ParamFileError
-from firmware_py.persist import remove_stale_temporaries
+from firmware_py.persist import Storage, remove_stale_temporaries
 
 log = logging.getLogger(__name__)
 
@@ -102,6 +102,7 @@ class GcsEndpoint:
         set_current: SetCurrent | None = None,
         extra_message: Callable[[int], MavMessage | None] | None = None,
         rates: StreamRates | None = None,
+        storage: Storage | None = None,
     ) -> GcsEndpoint:
         """The endpoint for ``controller``: missions go to ``controller.set_mission``, home
         comes from its HOME_* parameters, state files live in ``state_dir``.
@@ -125,10 +126,12 @@ class GcsEndpoint:
             sysid=sysid,
             compid=compid,
             set_current=set_current,
+            storage=storage,
         )
         params = ParamServer(
-            controller.params, send=send, say=say, path=params_path, sysid=sysid, compid=compid
-        )
+            controller.params, send=send, say=say, path=params_path, sysid=sysid,
+            compid=compid, storage=storage,
+        )  # fmt: skip
         commands = CommandHandler(
             controller,
             send=send,

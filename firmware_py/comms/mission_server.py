@@ -57,10 +57,11 @@ from firmware_py.comms.mission import (
     check_item,
     item_from_message,
     load_mission,
-    save_mission,
+    mission_to_json,
 )
 from firmware_py.controller import Severity
 from firmware_py.guidance.path import WaypointPath
+from firmware_py.persist import ImmediateStorage, Storage
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
 DEFAULT_CAPACITY = 1000  # mission items; a 10 m sine path needs tens
@@ -136,6 +137,7 @@ class MissionServer:
         timeout_s: float = DEFAULT_TIMEOUT_S,
         max_retries: int = DEFAULT_MAX_RETRIES,
         set_current: SetCurrent | None = None,
+        storage: Storage | None = None,
     ) -> None:
         if not 0 < capacity <= UINT16_MAX:
             raise ValueError(f"capacity must be 1…{UINT16_MAX}, got {capacity}")
@@ -144,6 +146,7 @@ class MissionServer:
         self._on_mission = on_mission
         self._say = say
         self._path = path
+        self._storage = storage if storage is not None else ImmediateStorage()
         self.sysid, self.compid = sysid, compid
         self.capacity = capacity
         self.timeout_s = timeout_s
@@ -361,9 +364,28 @@ class MissionServer:
         self._say(Severity.WARNING, f"mission refused, old mission kept: {reason}")
 
     def _finish(self, peer: Peer, count: int, plan: MissionPlan | None) -> None:
-        """Make ``plan`` the mission (None: clear), persist it, ACK the GCS."""
+        """Persist ``plan`` (None: clear); once it is on disk make it the mission and ACK the
+        GCS (the write runs on the storage's thread: the ACK means "saved")."""
         self._upload = None
-        reason = self._replace(plan)
+        self._finished = None  # a resend of the last item waits for the ACK below
+        self._replace(plan, lambda reason: self._saved(peer, count, plan, reason))
+
+    def _replace(self, plan: MissionPlan | None, then: Callable[[str], None]) -> None:
+        """Persist ``plan``; once it is on disk make it the mission. ``then`` gets "" or the
+        reason it was not (the old mission stays)."""
+
+        def saved(error: str) -> None:
+            if not error:
+                self.plan = plan
+                self._on_mission(plan.path if plan else None)
+            then(f"cannot save it: {error}" if error else "")
+
+        if self._path is None:
+            saved("")
+        else:
+            self._storage.submit(self._path, mission_to_json(plan.items if plan else ()), saved)
+
+    def _saved(self, peer: Peer, count: int, plan: MissionPlan | None, reason: str) -> None:
         result = mavlink.MAV_MISSION_ERROR if reason else mavlink.MAV_MISSION_ACCEPTED
         self._finished = _Finished(peer, count, result)
         self._ack(peer, result)
@@ -374,16 +396,6 @@ class MissionServer:
             self.counters.uploads_accepted += 1
             text = f"mission accepted: {count} items" if plan else "mission cleared"
             self._say(Severity.INFO, text)
-
-    def _replace(self, plan: MissionPlan | None) -> str:
-        if self._path is not None:
-            try:
-                save_mission(self._path, plan.items if plan else ())
-            except OSError as exc:
-                return f"cannot save it: {exc}"
-        self.plan = plan
-        self._on_mission(plan.path if plan else None)
-        return ""
 
     def _ack(self, peer: Peer, result: int, mission_type: int = MISSION) -> None:
         self._send(
@@ -426,10 +438,12 @@ class MissionServer:
             self._ack(peer, mavlink.MAV_MISSION_DENIED, mission_type)
             self._say(Severity.WARNING, "mission clear refused: an upload is in progress")
         else:
-            reason = self._replace(None)
-            result = mavlink.MAV_MISSION_ERROR if reason else mavlink.MAV_MISSION_ACCEPTED
-            self._ack(peer, result, mission_type)
-            self._say(Severity.INFO if not reason else Severity.ERROR, reason or "mission cleared")
+            self._replace(None, lambda reason: self._cleared(peer, mission_type, reason))
+
+    def _cleared(self, peer: Peer, mission_type: int, reason: str) -> None:
+        result = mavlink.MAV_MISSION_ERROR if reason else mavlink.MAV_MISSION_ACCEPTED
+        self._ack(peer, result, mission_type)
+        self._say(Severity.INFO if not reason else Severity.ERROR, reason or "mission cleared")
 
     def set_current(self, seq: int) -> tuple[int, str]:
         """Make mission item ``seq`` the current target: (MAV_RESULT, reason)."""

@@ -6,8 +6,9 @@
 * PARAM_SET → always answered with PARAM_VALUE: the new value, or the unchanged value and a
   STATUSTEXT with the reason when it is refused (NaN, infinite, out of range, not an integer,
   incoherent). An unknown name has no value to answer with: it gets the STATUSTEXT only.
-  An accepted change is saved atomically (``ParamStore.save``) before it is acknowledged; if
-  the save fails the change is undone and the old value is answered.
+  An accepted change is saved atomically (through ``storage``: in dolphin-fw a writer thread,
+  so the loop does not wait on the disk) and acknowledged only once it is on disk; if the
+  save fails the change is undone and the old value is answered.
 
 Encoding of values in the float ``param_value`` field:
   FLOAT parameters travel as MAV_PARAM_TYPE_REAL32. INT parameters travel as
@@ -44,6 +45,7 @@ from firmware_py.comms.codec import (
 )
 from firmware_py.controller import Severity
 from firmware_py.params import ParamStore, ParamType, Value
+from firmware_py.persist import ImmediateStorage, Storage
 
 REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 INT32 = mavlink.MAV_PARAM_TYPE_INT32
@@ -109,6 +111,7 @@ class ParamServer:
         sysid: int = 1,
         compid: int = 1,
         burst: int = DEFAULT_BURST,
+        storage: Storage | None = None,
     ) -> None:
         if burst < 1:
             raise ValueError(f"burst must be ≥ 1, got {burst}")
@@ -116,6 +119,7 @@ class ParamServer:
         self._send = send
         self._say = say
         self.path = path
+        self._storage = storage if storage is not None else ImmediateStorage()
         self.sysid, self.compid = sysid, compid
         self.burst = burst
         self._next_index: int | None = None  # streaming position, None when idle
@@ -182,19 +186,27 @@ class ParamServer:
         value = decode_set_value(float(msg.param_value), int(msg.param_type))
         old = self.store[name] if name in self.store else None  # noqa: SIM401 (not a dict)
         result = self.store.set(name, value)
-        if result.ok and old is not None and result.value != old and self.path is not None:
-            try:
-                self.store.save(self.path)
-            except OSError as exc:
-                self.counters.save_failures += 1
-                self.store.set(name, old)
-                self._refused(name, f"{name}: not saved ({exc}), kept {old}")
-                return
-        if result.ok:
+        if not result.ok:
+            self._refused(name, result.reason)
+        elif old is not None and result.value != old and self.path is not None:
+            new = result.value
+            self._storage.submit(
+                self.path, self.store.to_json(), lambda error: self._saved(name, old, new, error)
+            )
+        else:
             self.counters.sets_accepted += 1
             self._send(self.value_message(name))
-        else:
-            self._refused(name, result.reason)
+
+    def _saved(self, name: str, old: float, new: float | None, error: str) -> None:
+        """The write of a change has finished: acknowledge it (PARAM_VALUE), or undo it."""
+        if error:
+            self.counters.save_failures += 1
+            if self.store[name] == new:  # not changed again since
+                self.store.set(name, old)
+            self._refused(name, f"{name}: not saved ({error}), kept {old}")
+            return
+        self.counters.sets_accepted += 1
+        self._send(self.value_message(name))
 
     def _refused(self, name: str, reason: str) -> None:
         self.counters.sets_refused += 1

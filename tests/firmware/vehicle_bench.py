@@ -14,6 +14,7 @@ from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.codec import mavlink, new_mavlink, text_field
 from firmware_py.comms.geo import Home, ned_to_global, to_e7
 from firmware_py.config import new_param_store
+from firmware_py.persist import Storage
 
 FRAME_US = 20_000  # the plant's control period
 MAG_GAUSS = 0.3  # horizontal field: heading ψ ⇒ body mag (H cos ψ, −H sin ψ)
@@ -21,7 +22,11 @@ MAG_GAUSS = 0.3  # horizontal field: heading ψ ⇒ body mag (H cos ψ, −H sin
 
 class VehicleBench:
     def __init__(
-        self, options: VehicleOptions | None = None, unix_s0: float = 1.75e9, **params: float
+        self,
+        options: VehicleOptions | None = None,
+        unix_s0: float = 1.75e9,
+        storage: Storage | None = None,
+        **params: float,
     ) -> None:
         store = new_param_store()
         params.setdefault("EST_TYPE", 0)  # the frames are exact: direct feedback
@@ -38,6 +43,7 @@ class VehicleBench:
             recv_gcs=self._drain,
             params=store,
             unix_clock=lambda: unix_s0 + self.wall_s,  # the calendar, kept with wall_s
+            storage=storage,
         )
         self.controller = self.vehicle.controller
         self.home = Home.from_params(store.values())

@@ -251,7 +251,7 @@ def test_no_well_formed_message_makes_the_endpoint_fail(messages: list[Any]) -> 
         now += dt
         endpoint.handle(wire.up(msg), now)
         endpoint.poll(now)
-    for _ in range(10):  # long enough for any transfer to finish or time out
+    for _ in range(20):  # long enough for any transfer to finish or time out (_INT, legacy)
         now += 1.5
         endpoint.poll(now)
     assert endpoint.errors == 0, endpoint.last_error

@@ -8,7 +8,6 @@ from typing import Any
 
 import pytest
 
-from firmware_py.comms import mission as mission_module
 from firmware_py.comms.codec import mavlink
 from firmware_py.comms.mission_server import (
     MissionServer,
@@ -17,6 +16,7 @@ from firmware_py.comms.mission_server import (
 )
 from firmware_py.controller import Severity
 from firmware_py.guidance.path import WaypointPath
+from firmware_py.persist import ImmediateStorage
 from tests.firmware.comms.wire import (
     HOME,
     VEHICLE,
@@ -443,7 +443,7 @@ class TestPersistence:
         def disk_full(path: Path, data: bytes) -> None:
             raise OSError(28, "No space left on device")
 
-        monkeypatch.setattr(mission_module, "write_atomic", disk_full)
+        monkeypatch.setattr(bench.server, "_storage", ImmediateStorage(disk_full))
         reply = bench.upload(paper_mission(7))
         monkeypatch.undo()
         assert reply.type == R.MAV_MISSION_ERROR

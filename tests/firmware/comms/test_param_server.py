@@ -17,6 +17,7 @@ from firmware_py.comms.param_server import ParamServer, decode_set_value, encode
 from firmware_py.config import new_param_store
 from firmware_py.controller import Severity
 from firmware_py.params import ParamDef, ParamStore, ParamType
+from firmware_py.persist import ImmediateStorage
 from tests.firmware.comms.wire import VEHICLE, Wire
 
 INT32, REAL32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32
@@ -192,10 +193,10 @@ def test_accepted_set_is_saved_before_it_is_acknowledged(tmp_path: Path) -> None
 def test_a_failed_save_undoes_the_change(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     bench = Bench(tmp_path / "params.json")
 
-    def disk_full(path: Path) -> None:
+    def disk_full(path: Path, data: bytes) -> None:
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(bench.store, "save", disk_full)
+    monkeypatch.setattr(bench.server, "_storage", ImmediateStorage(disk_full))
     (reply,) = bench.set("LOS_DELTA_L", 2.0, REAL32)
     assert reply.param_value == pytest.approx(1.75)
     assert bench.store["LOS_DELTA_L"] == 1.75
