@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import socket
 import threading
 from collections import deque
 from collections.abc import Callable
@@ -122,8 +123,16 @@ class WriterThread:
         self._in_flight = 0  # jobs taken by the thread and not finished yet
         self.writes = 0  # files written
         self.coalesced = 0  # submissions folded into a newer one before their write
+        # readable while completions wait: the loop's select wakes for them (no 20 ms delay)
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_r.setblocking(False)
+        self._wake_w.setblocking(False)
         self._thread = threading.Thread(target=self._run, name="storage", daemon=True)
         self._thread.start()
+
+    def wakeup_fd(self) -> int:
+        """Readable when a write has finished and its completion waits for ``poll``."""
+        return self._wake_r.fileno()
 
     def submit(self, path: Path, data: bytes, done: Done) -> None:
         with self._cond:
@@ -155,9 +164,14 @@ class WriterThread:
                 self._in_flight -= 1
                 self._finished.append((job.done, error))
                 self._cond.notify_all()
+            with contextlib.suppress(OSError):  # full: the loop is awake anyway
+                self._wake_w.send(b"\0")
 
     def poll(self) -> None:
         """Run the completions of the writes that have finished (on the caller's thread)."""
+        with contextlib.suppress(OSError):
+            while self._wake_r.recv(64):
+                pass
         while True:
             with self._cond:
                 if not self._finished:
@@ -182,3 +196,5 @@ class WriterThread:
             self._cond.notify_all()
         self._thread.join(timeout=30.0)
         self.poll()
+        self._wake_r.close()
+        self._wake_w.close()

@@ -161,6 +161,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     overrides, errors = parse_param_overrides(args.param)
     gcs = UdpLink(gcs_url)
+    storage = WriterThread()  # saves off the loop's thread, acknowledged once on disk
     zlink = FrameLink(endpoints, [keys.servo], [keys.sensors])
     vehicle = Vehicle(
         VehicleOptions(
@@ -178,7 +179,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         recv_gcs=lambda: gcs.recv_all(GCS_DATAGRAMS_PER_PASS),
         params=params,
         trust_gcs_sender=gcs.trust_last_sender,
-        storage=WriterThread(),  # saves off the loop's thread, acknowledged once on disk
+        storage=storage,
     )
     errors += [f"--param {error}" for error in vehicle.override_errors]
     if errors:
@@ -195,7 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"Zenoh {', '.join(endpoints.connect + endpoints.listen)}; state {args.state_dir}",
         flush=True,
     )
-    inputs = InputWait(zlink, gcs)
+    inputs = InputWait(zlink, gcs, storage)
     try:
         if args.realtime:
             run_realtime(vehicle, zlink, stop, args.speedup, inputs)
@@ -241,23 +242,26 @@ class InputWait:
     over Zenoh or a datagram from the ground station (one ``select`` on both, as an MCU's
     main loop sleeps until its next timer or receive interrupt)."""
 
-    def __init__(self, zlink: FrameLink, gcs: UdpLink) -> None:
+    def __init__(self, zlink: FrameLink, gcs: UdpLink, storage: WriterThread) -> None:
         self._zlink = zlink
         self._gcs_fd = gcs.fileno()
+        self._storage_fd = storage.wakeup_fd()  # a save finished: its ACK is due
         # select(2), not epoll: epoll's timeout is in whole milliseconds (Python rounds it
         # up), which would make every timed wake-up of a 20 ms loop up to 1 ms late.
         self._selector = selectors.SelectSelector()
         self._selector.register(zlink.wakeup_fd(), selectors.EVENT_READ)
         self._selector.register(self._gcs_fd, selectors.EVENT_READ)
+        self._selector.register(self._storage_fd, selectors.EVENT_READ)
 
     def wait(self, timeout_s: float) -> bool:
         """Return after at most ``timeout_s`` [s], at once if frames are waiting; True when
-        the ground station has sent something. Drain the frames afterwards."""
+        the ground station has sent something (or a save it waits for has finished). Drain
+        the frames afterwards."""
         self._zlink.clear_wakeup()
         if len(self._zlink.queue):
             return False
         events = self._selector.select(max(0.0, timeout_s))
-        return any(key.fd == self._gcs_fd for key, _ in events)
+        return any(key.fd in (self._gcs_fd, self._storage_fd) for key, _ in events)
 
     def close(self) -> None:
         self._selector.close()

@@ -11,6 +11,7 @@ from typing import Any
 from firmware_py.app.main import InputWait
 from firmware_py.app.vehicle import Vehicle, VehicleOptions
 from firmware_py.comms.codec import mavlink, new_mavlink
+from firmware_py.persist import WriterThread
 from mavzenoh.link import RingQueue
 from tests.firmware.comms.wire import GCS, count, paper_mission
 from tests.firmware.vehicle_bench import VehicleBench
@@ -110,9 +111,10 @@ def test_the_ring_queue_wakeup_fd_is_readable_while_payloads_wait() -> None:
     queue.close()
 
 
-def test_input_wait_returns_for_a_frame_or_a_datagram_and_says_which() -> None:
+def test_input_wait_returns_for_a_frame_or_a_datagram_and_says_which(tmp_path) -> None:
     zenoh, udp = StubZenoh(), StubUdp()
-    inputs = InputWait(zenoh, udp)  # type: ignore[arg-type]
+    storage = WriterThread()
+    inputs = InputWait(zenoh, udp, storage)  # type: ignore[arg-type]
     try:
         assert inputs.wait(0.0) is False  # nothing: back at the deadline
         zenoh.queue.put("sensors", b"frame")
@@ -120,7 +122,15 @@ def test_input_wait_returns_for_a_frame_or_a_datagram_and_says_which() -> None:
         assert zenoh.recv_nowait() == ("sensors", b"frame")
         udp.tx.sendto(b"datagram", udp.rx.getsockname())
         assert inputs.wait(5.0) is True  # the ground station spoke
+        udp.rx.recv(64)
+        assert inputs.wait(0.0) is False
+        done: list[str] = []
+        storage.submit(tmp_path / "params.json", b"{}", done.append)
+        assert inputs.wait(5.0) is True  # a save finished: its acknowledgement is due
+        storage.poll()
+        assert done == [""] and inputs.wait(0.0) is False
     finally:
+        storage.close()
         inputs.close()
         udp.close()
         zenoh.queue.close()
