@@ -201,3 +201,25 @@ def test_a_zenoh_port_taken_after_it_was_chosen_is_chosen_again(tmp_path, monkey
         taken.close()
     assert codes == {"dolphin-plant": 0, "dolphin-fw": 0}
     assert json.loads(procs.config.plant_stats.read_text())["steps"] == 100
+
+
+def test_real_time_across_the_32_bit_wrap_of_the_answer_stamp(tmp_path) -> None:
+    # Issue 14 item 6, with the real processes: the plant's clock starts 4 s before
+    # SERVO_OUTPUT_RAW.time_usec wraps (4294.967296 s). Before the fix every answer after
+    # the wrap looked older than the last one applied: counted late, never applied.
+    start_s = 4294.967296 - 4.0
+    config = SitlConfig(
+        run_dir=tmp_path, zenoh_port=0, realtime=True, duration_s=8.0, clock_start_s=start_s,
+        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+    )  # fmt: skip
+    with SitlProcesses(config) as procs:
+        wait_for(procs.plant_finished, 60.0, "the plant to run its 8 s")
+        codes = procs.stop()
+    assert codes == {"dolphin-plant": 0, "dolphin-fw": 0}
+    plant = json.loads(config.plant_stats.read_text())
+    c = plant["counters"]
+    assert plant["steps"] == 400 and plant["sim_s"] > 4294.967296 + 3.9
+    # latest-sample semantics on a shared machine: a few late or missed, not half the run
+    assert c["answers"] >= 0.8 * plant["steps"], c
+    assert c["missed"] + c["answers_late"] <= 0.2 * plant["steps"], c
+    assert c["answers_unexpected"] == 0
