@@ -27,7 +27,7 @@ VEHICLE_AND_LOOP = (
         1,
         "Estimator: 0 = measurements as they come (truth feedback), 1 = EKF",
     ),
-    P("SCHED_LOOP_HZ", INT, 50, "Hz", 10, 400, "Control loop rate"),
+    P("SCHED_LOOP_HZ", INT, 50, "Hz", 10, 400, "Control loop rate; read once at start"),
 )
 
 GUIDANCE = (
