@@ -114,7 +114,7 @@ def run(
     runner = RecordingRunner(
         Plant(initial=start), ScriptedFirmware(clock, rule), "robodolphin/1/plant/sensors",
         "robodolphin/1/plant/truth", HilEncoder(1),
-        RunOptions(duration_s=start_usec * 1e-6 + duration_s, **options),
+        RunOptions(duration_s=duration_s, **options),  # from the clock's start
         clock=clock, paused=paused,
     )  # fmt: skip
     runner.applied = []
