@@ -4,9 +4,17 @@ Lockstep (default): publish the sensor frame for time t, wait until the firmware
 SERVO_OUTPUT_RAW stamped t arrives, step the physics one control period with those pulses,
 repeat. The plant owns the clock, so runs are deterministic and as fast as the two
 processes allow. A frame that goes unanswered is sent again every ``resend_s`` of wall
-clock; before the firmware's first answer that is normal start-up, afterwards every resend
-is a dropped frame and counted. A firmware that stays silent for ``peer_timeout_s`` ends the
-run with a clear error instead of a silent hang.
+clock (before the firmware's first answer that is normal start-up). The firmware answers
+every copy it receives, so a resend is a *dropped* frame only if one of its copies is never
+answered; a firmware that was merely slow answers the resend too, and that duplicate
+answer is counted late. A firmware that stays silent for ``peer_timeout_s`` ends the run
+with a clear error instead of a silent hang, and so does one that never answers within
+``startup_timeout_s`` of start, or a hold at t = 0 never released in that time (a launcher
+that died).
+
+Answers are stamped with the frame time modulo 2³² µs (SERVO_OUTPUT_RAW.time_usec is
+uint32): every comparison goes through ``hil.answered_time_usec``, which holds across the
+wrap every 71.6 simulated minutes.
 
 Real time (``--realtime``): the plant steps on the wall clock (period / speed-up), always
 with the latest answer it has (latest-sample semantics), and counts answers that came late
@@ -26,7 +34,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import IO, Any, Protocol
 
@@ -34,7 +42,7 @@ import numpy as np
 
 from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
-from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answers_frame
+from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answered_time_usec, answers_frame
 from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
@@ -48,13 +56,18 @@ class Link(Protocol):
 
 
 class PeerTimeout(RuntimeError):
-    """The firmware stopped answering in lockstep."""
+    """The firmware stopped answering in lockstep (or never started, or the hold at t = 0
+    was never released)."""
+
+
+COPIES_TRACKED = 16  # lockstep: recent frames whose copies and answers are counted
 
 
 @dataclass
 class FrameCounters:
     frames_sent: int = 0  # sensor frames published, resends included
     resends: int = 0  # frames published again because no answer came (after start-up)
+    copies_lost: int = 0  # lockstep: copies (first sends and resends) never answered
     startup_resends: int = 0  # the same before the firmware's first answer
     answers: int = 0  # answers to the frame being stepped, applied
     answers_late: int = 0  # answers to an older frame (lockstep: a duplicate; real time:
@@ -63,11 +76,14 @@ class FrameCounters:
     answers_while_paused: int = 0  # answers to the first frame while held at t = 0
     missed: int = 0  # real time: steps with no answer newer than the last one applied
     bad_packets: int = 0  # undecodable bytes on the servo key
+    other_system: int = 0  # answers from another system id: ignored
+    link_overflowed: int = 0  # answers the receive queue dropped (the loop fell behind)
 
     @property
     def dropped(self) -> int:
-        """Frames lost on the way after start-up: resends in lockstep, misses in real time."""
-        return self.resends + self.missed
+        """Frames lost on the way after start-up: in lockstep the copies never answered (a
+        resend answered as a duplicate is late, not lost), in real time the misses."""
+        return self.copies_lost + self.missed
 
 
 @dataclass
@@ -147,9 +163,12 @@ def read_truth_log(path: Path) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RunOptions:
-    duration_s: float = 0.0  # stop after this much simulated time; 0 = until stopped
+    duration_s: float = 0.0  # stop after this much simulated time (from the clock's start,
+    # see --clock-start); 0 = until stopped
     resend_s: float = 0.2  # lockstep: wall time before an unanswered frame is sent again
     peer_timeout_s: float = 10.0  # lockstep: wall time of silence that ends the run
+    startup_timeout_s: float = 60.0  # lockstep: wall time allowed for the first answer, and
+    # for the hold at t = 0 (--start-paused) to be released
     speedup: float = 1.0  # real time: simulated seconds per wall second
     truth_every: int = 1  # publish HIL_STATE_QUATERNION every n-th step
 
@@ -172,17 +191,20 @@ class PlantRunner:
         self.link = link
         self.keys = (sensors_key, truth_key)
         self.encoder = encoder
-        self.decoder = ServoDecoder()
+        self.decoder = ServoDecoder(encoder.mav.srcSystem)  # the vehicle we simulate
         self.options = options
         self.truth_log = truth_log if truth_log is not None else TruthLog(None)
         self.stop = stop
         self.clock = clock
         self.paused = paused  # lockstep: while set, hold at the first frame (t = 0)
         self.counters = FrameCounters()
+        self._start_s = plant.state.t_s  # where the clock starts (--clock-start)
         self._step_us = RecentSamples()
         self._step_s_total = 0.0
         self._waiting_s = 0.0  # lockstep: in recv for an answer, after the release
         self._started = False  # the firmware has answered at least once
+        # lockstep, after start-up: frame time → [copies sent, answers received]
+        self._copies: dict[int, list[int]] = {}
 
     # -- shared pieces --------------------------------------------------------------------
     def _publish(self, payload: bytes, step: int) -> None:
@@ -193,15 +215,42 @@ class PlantRunner:
         if step % self.options.truth_every == 0:
             self.link.send(self.keys[1], self.encoder.truth(truth))
 
+    def _sent_copy(self, frame_usec: int) -> None:
+        """Lockstep: one more copy of ``frame_usec`` is out; frames that leave the window
+        count the copies that were never answered."""
+        if not self._started:
+            return
+        copies = self._copies.setdefault(frame_usec, [0, 0])
+        copies[0] += 1
+        while len(self._copies) > COPIES_TRACKED:
+            oldest = next(iter(self._copies))
+            sent, answered = self._copies.pop(oldest)
+            self.counters.copies_lost += max(0, sent - answered)
+
+    def _count_unanswered_copies(self) -> None:
+        """At the end: every frame but the newest has had all its answers (the firmware
+        answers in order); the newest one's may still be on the way."""
+        frames = list(self._copies)
+        for frame_usec in frames[:-1]:
+            sent, answered = self._copies.pop(frame_usec)
+            self.counters.copies_lost += max(0, sent - answered)
+
+    def _answered_copy(self, frame_usec: int) -> None:
+        copies = self._copies.get(frame_usec)
+        if copies is not None:
+            copies[1] += 1
+
     def _answers(self, payload: bytes) -> list[Any]:
-        before = self.decoder.bad_packets
+        before, other_before = self.decoder.bad_packets, self.decoder.other_system
         answers = self.decoder.decode(payload)
         self.counters.bad_packets += self.decoder.bad_packets - before
+        self.counters.other_system += self.decoder.other_system - other_before
         return answers
 
     def _done(self) -> bool:
         duration = self.options.duration_s
-        return self.stop() or (duration > 0 and self.plant.state.t_s >= duration - 1e-9)
+        elapsed = self.plant.state.t_s - self._start_s
+        return self.stop() or (duration > 0 and elapsed >= duration - 1e-9)
 
     def _step(self, pwm: np.ndarray) -> None:
         t0 = time.perf_counter()
@@ -216,6 +265,7 @@ class PlantRunner:
     ) -> RunReport:
         sim_s = self.plant.state.t_s
         truth = self.plant.truth()
+        self.counters.link_overflowed = int(getattr(self.link, "overflowed", 0))
         return RunReport(
             mode=mode,
             sim_s=sim_s,
@@ -252,6 +302,7 @@ class PlantRunner:
                 steps += 1
         except PeerTimeout as exc:
             error = str(exc)
+        self._count_unanswered_copies()
         end = self.clock()
         return self._report(
             "lockstep", end - start, steps, error,
@@ -261,11 +312,18 @@ class PlantRunner:
     def _hold(self, payload: bytes, frame_usec: int, pwm: np.ndarray) -> np.ndarray | None:
         """Start paused: keep offering the first frame (so the firmware knows the stream is
         alive) until ``paused`` is cleared, and step with the latest answer to it. Nothing
-        here is a dropped frame: the clock has not started."""
-        last_sent = self.clock()
+        here is a dropped frame: the clock has not started. A hold not released within
+        ``startup_timeout_s`` ends the run (whoever was to release it is gone)."""
+        last_sent = held_since = self.clock()
         while self.paused is not None and self.paused.is_set():
             if self.stop():
                 return None
+            if self.clock() - held_since > self.options.startup_timeout_s:
+                raise PeerTimeout(
+                    f"the hold at t = 0 was not released within "
+                    f"{self.options.startup_timeout_s:g} s of wall clock: is the launcher "
+                    "(dolphin-sitl) still running?"
+                )
             item = self.link.recv(self.options.resend_s)
             if item is not None:
                 for answer in self._answers(item[1]):
@@ -282,6 +340,7 @@ class PlantRunner:
     def _exchange(self, payload: bytes, frame_usec: int, step: int) -> np.ndarray | None:
         """Publish one frame and wait for its answer, resending on silence."""
         self._publish(payload, step)
+        self._sent_copy(frame_usec)
         last_sent = silent_since = self.clock()
         while True:
             waited_from = self.clock()
@@ -291,13 +350,18 @@ class PlantRunner:
                 self._waiting_s += now - waited_from
             if item is not None:
                 for answer in self._answers(item[1]):
-                    if answers_frame(answer.time_usec, frame_usec):
+                    named_usec = answered_time_usec(answer.time_usec, frame_usec)
+                    if named_usec == frame_usec:
                         self.counters.answers += 1
-                        self._started = True
+                        if not self._started:
+                            self._started = True
+                            self._sent_copy(frame_usec)
+                        self._answered_copy(frame_usec)
                         pwm: np.ndarray = answer.pwm_us
                         return pwm
-                    if answer.time_usec < frame_usec % (1 << 32):
-                        self.counters.answers_late += 1
+                    if named_usec < frame_usec:
+                        self.counters.answers_late += 1  # e.g. the answer to a resend
+                        self._answered_copy(named_usec)
                     else:
                         self.counters.answers_unexpected += 1
             if self.stop():
@@ -307,11 +371,18 @@ class PlantRunner:
                     f"the firmware did not answer the frame at t = {frame_usec * 1e-6:.3f} s "
                     f"for {self.options.peer_timeout_s:g} s of wall clock: is dolphin-fw running?"
                 )
+            if not self._started and now - silent_since > self.options.startup_timeout_s:
+                raise PeerTimeout(
+                    f"no answer from the firmware within {self.options.startup_timeout_s:g} s "
+                    "of wall clock after start: did dolphin-fw start (same --sysid, Zenoh "
+                    "endpoint)?"
+                )
             if now - last_sent >= self.options.resend_s:
                 self.link.send(self.keys[0], payload)
                 self.counters.frames_sent += 1
                 if self._started:
                     self.counters.resends += 1
+                    self._sent_copy(frame_usec)
                 else:
                     self.counters.startup_resends += 1
                 last_sent = now
@@ -325,7 +396,7 @@ class PlantRunner:
         steps = overruns = 0
         periods = RecentSamples()
         last_start: float | None = None
-        last_applied_usec = -1  # stamp of the answer applied last
+        last_applied_usec = -1  # frame time [µs] of the answer applied last (unwrapped)
         while not self._done():
             now = self.clock()
             if now - next_step > period_s:
@@ -343,14 +414,14 @@ class PlantRunner:
                 if item is None:
                     continue
                 for answer in self._answers(item[1]):
-                    stamp = answer.time_usec
-                    if stamp > sample.time_usec % (1 << 32):
+                    stamp = answered_time_usec(answer.time_usec, sample.time_usec)
+                    if stamp > sample.time_usec:
                         self.counters.answers_unexpected += 1
                     elif stamp > last_applied_usec:
                         fresh = True
                         last_applied_usec = stamp
                         pwm = answer.pwm_us  # latest sample wins
-                        if answers_frame(stamp, sample.time_usec):
+                        if answers_frame(answer.time_usec, sample.time_usec):
                             self.counters.answers += 1
                         else:
                             self.counters.answers_late += 1  # for the frame before
@@ -371,6 +442,8 @@ class PlantRunner:
 
 # -- the command line of `dolphin-plant run` ---------------------------------------------------
 EXIT_PEER_TIMEOUT = 3
+EXIT_ADDRESS_IN_USE = 4  # the Zenoh listen endpoint is taken (a launcher picks another)
+LISTENING_BANNER = "dolphin-plant: listening"
 
 
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
@@ -389,6 +462,21 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         "--duration", type=float, default=0.0, help="stop after this simulated time [s]; 0 = never"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument(
+        "--loop-hz",
+        type=int,
+        default=Scenario.loop_hz,
+        help="frames per second: the firmware's SCHED_LOOP_HZ (dolphin-fw refuses to run "
+        "against another period)",
+    )
+    parser.add_argument(
+        "--clock-start",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="start the simulation clock here [s], e.g. just before 4294.967296 s, where "
+        "SERVO_OUTPUT_RAW.time_usec (uint32) wraps",
+    )
     parser.add_argument(
         "--start", default="1,1,0", metavar="X,Y,PSI", help="start pose: NED metres, heading deg"
     )
@@ -438,6 +526,19 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         help="lockstep: wall seconds without an answer that end the run with an error",
     )
     parser.add_argument(
+        "--startup-timeout",
+        type=float,
+        default=RunOptions.startup_timeout_s,
+        help="lockstep: wall seconds allowed for the firmware's first answer and for the "
+        "hold of --start-paused; past them the run ends with the peer-timeout exit code",
+    )
+    parser.add_argument(
+        "--resend",
+        type=float,
+        default=RunOptions.resend_s,
+        help="lockstep: wall seconds before an unanswered frame is sent again",
+    )
+    parser.add_argument(
         "--allow-remote", action="store_true", help="accept Zenoh endpoints off loopback"
     )
 
@@ -459,6 +560,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         gps_outlier_rate_hz=args.outlier_rate,
         gps_outlier_duration_s=args.outlier_duration,
         open_water=args.open_water,
+        loop_hz=args.loop_hz,
     )
 
 
@@ -479,9 +581,22 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     if args.start_paused:
         paused.set()
         signal.signal(signal.SIGUSR1, lambda *_: paused.clear())
-    plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=scenario.initial_state())
+    initial = scenario.initial_state()
+    if args.clock_start:
+        if not (math.isfinite(args.clock_start) and args.clock_start > 0):
+            parser.error("--clock-start must be a positive number of seconds")
+        initial = replace(initial, time_usec=round(args.clock_start * 1e6))
+    plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=initial)
+    for name in ("peer_timeout", "startup_timeout", "resend"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and value > 0):
+            parser.error(f"--{name.replace('_', '-')} must be a positive number of seconds")
     options = RunOptions(
-        duration_s=args.duration, peer_timeout_s=args.peer_timeout, speedup=args.speedup
+        duration_s=args.duration,
+        resend_s=args.resend,
+        peer_timeout_s=args.peer_timeout,
+        startup_timeout_s=args.startup_timeout,
+        speedup=args.speedup,
     )
     truth_log = TruthLog(args.truth_log)
     mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
@@ -490,7 +605,14 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         f"Zenoh {', '.join(endpoints.listen + endpoints.connect)}",
         flush=True,
     )
-    with FrameLink(endpoints, [keys.sensors, keys.truth], [keys.servo]) as link:
+    try:
+        link = FrameLink(endpoints, [keys.sensors, keys.truth], [keys.servo])
+    except Exception as exc:  # zenoh.ZError; the message names the cause
+        in_use = "Address already in use" in str(exc)
+        print(f"dolphin-plant: error: {exc}", file=sys.stderr, flush=True)
+        return EXIT_ADDRESS_IN_USE if in_use else 1
+    print(f"{LISTENING_BANNER} ({', '.join(endpoints.listen) or 'client'})", flush=True)
+    with link:
         runner = PlantRunner(
             plant, link, keys.sensors, keys.truth, HilEncoder(args.sysid, home), options,
             truth_log=truth_log, stop=stop.is_set, paused=paused,

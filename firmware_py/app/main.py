@@ -31,7 +31,7 @@ from firmware_py.app.udp import UdpLink, UdpUrl
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
-from firmware_py.params import ParamStore
+from firmware_py.persist import WriterThread
 from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from mavzenoh.config import is_loopback
@@ -81,6 +81,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--speedup", type=float, default=1.0, help="real time: simulated seconds per wall second"
     )
     parser.add_argument(
+        "--sensor-liveness",
+        type=float,
+        default=VehicleOptions.sensor_liveness_s,
+        metavar="S",
+        help="lockstep: wall seconds without a sensor frame that count as the stream lost "
+        "(FS_SENSOR_TMO is then on the sensor clock)",
+    )
+    parser.add_argument(
         "--param",
         action="append",
         default=[],
@@ -104,9 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def apply_param_overrides(store: ParamStore, overrides: Sequence[str]) -> list[str]:
-    """NAME=VALUE settings; returns the errors (nothing is applied for a refused one)."""
-    errors = []
+def parse_param_overrides(overrides: Sequence[str]) -> tuple[list[tuple[str, float]], list[str]]:
+    """NAME=VALUE settings as (NAME, value) pairs, and the errors of those that are not."""
+    pairs, errors = [], []
     for item in overrides:
         name, sep, text = item.partition("=")
         try:
@@ -116,10 +124,8 @@ def apply_param_overrides(store: ParamStore, overrides: Sequence[str]) -> list[s
         if not sep or not math.isfinite(value):
             errors.append(f"--param {item!r}: expected NAME=NUMBER")
             continue
-        result = store.set(name.strip().upper(), value)
-        if not result.ok:
-            errors.append(f"--param {item!r}: {result.reason}")
-    return errors
+        pairs.append((name.strip().upper(), value))
+    return pairs, errors
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -129,6 +135,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--sysid must be 1–255")
     if not (math.isfinite(args.speedup) and args.speedup > 0):
         parser.error("--speedup must be a positive number")
+    if not (math.isfinite(args.sensor_liveness) and args.sensor_liveness > 0):
+        parser.error("--sensor-liveness must be a positive number of seconds")
     try:
         gcs_url = UdpUrl.parse(args.gcs, allow_remote=args.allow_remote)
         endpoints = endpoints_from_args(args, "connect", args.allow_remote)
@@ -151,7 +159,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
 
+    overrides, errors = parse_param_overrides(args.param)
     gcs = UdpLink(gcs_url)
+    storage = WriterThread()  # saves off the loop's thread, acknowledged once on disk
     zlink = FrameLink(endpoints, [keys.servo], [keys.sensors])
     vehicle = Vehicle(
         VehicleOptions(
@@ -159,15 +169,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             state_dir=args.state_dir,
             flight_log=args.flight_log,
             signing_key=signing_key,
+            # after the saved parameters, so that a launcher's settings win
+            param_overrides=tuple(overrides),
+            sensor_liveness_s=args.sensor_liveness,
             signing_timestamp=timestamp_from_unix(time.time()),
         ),
         send_gcs=gcs.send,
         send_servo=lambda payload: zlink.send(keys.servo, payload),
         recv_gcs=lambda: gcs.recv_all(GCS_DATAGRAMS_PER_PASS),
         params=params,
+        trust_gcs_sender=gcs.trust_last_sender,
+        storage=storage,
     )
-    # Overrides after the saved parameters, so that a launcher's settings win.
-    errors = apply_param_overrides(params, args.param)
+    errors += [f"--param {error}" for error in vehicle.override_errors]
     if errors:
         for error in errors:
             print(f"dolphin-fw: {error}", file=sys.stderr)
@@ -182,22 +196,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"Zenoh {', '.join(endpoints.connect + endpoints.listen)}; state {args.state_dir}",
         flush=True,
     )
-    inputs = InputWait(zlink, gcs)
+    inputs = InputWait(zlink, gcs, storage)
     try:
         if args.realtime:
             run_realtime(vehicle, zlink, stop, args.speedup, inputs)
         else:
             run_lockstep(vehicle, zlink, stop, inputs)
+        if vehicle.period_error:
+            print(f"dolphin-fw: error: {vehicle.period_error}", file=sys.stderr, flush=True)
     finally:
         inputs.close()
         stats = vehicle.stats()
+        stats["zenoh"] = zlink.counters()  # "overflowed": sensor payloads the ring dropped
+        stats["gcs_link"] = {"received": gcs.received, "sent": gcs.sent, "errors": gcs.send_errors}
         if args.stats_json is not None:
             args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
         vehicle.close()
         zlink.close()
         gcs.close()
     print(f"dolphin-fw: stopped; frames {stats['frames']}", flush=True)
-    return 0
+    return 2 if vehicle.period_error else 0
 
 
 def drain_sensors(
@@ -224,23 +242,26 @@ class InputWait:
     over Zenoh or a datagram from the ground station (one ``select`` on both, as an MCU's
     main loop sleeps until its next timer or receive interrupt)."""
 
-    def __init__(self, zlink: FrameLink, gcs: UdpLink) -> None:
+    def __init__(self, zlink: FrameLink, gcs: UdpLink, storage: WriterThread) -> None:
         self._zlink = zlink
         self._gcs_fd = gcs.fileno()
+        self._storage_fd = storage.wakeup_fd()  # a save finished: its ACK is due
         # select(2), not epoll: epoll's timeout is in whole milliseconds (Python rounds it
         # up), which would make every timed wake-up of a 20 ms loop up to 1 ms late.
         self._selector = selectors.SelectSelector()
         self._selector.register(zlink.wakeup_fd(), selectors.EVENT_READ)
         self._selector.register(self._gcs_fd, selectors.EVENT_READ)
+        self._selector.register(self._storage_fd, selectors.EVENT_READ)
 
     def wait(self, timeout_s: float) -> bool:
         """Return after at most ``timeout_s`` [s], at once if frames are waiting; True when
-        the ground station has sent something. Drain the frames afterwards."""
+        the ground station has sent something (or a save it waits for has finished). Drain
+        the frames afterwards."""
         self._zlink.clear_wakeup()
         if len(self._zlink.queue):
             return False
         events = self._selector.select(max(0.0, timeout_s))
-        return any(key.fd == self._gcs_fd for key, _ in events)
+        return any(key.fd in (self._gcs_fd, self._storage_fd) for key, _ in events)
 
     def close(self) -> None:
         self._selector.close()
@@ -251,7 +272,7 @@ def run_lockstep(
 ) -> None:
     period = 1.0 / LINK_HZ
     next_link = time.monotonic()
-    while not stop.is_set():
+    while not stop.is_set() and not vehicle.period_error:
         gcs_waiting = inputs.wait(next_link - time.monotonic())
         drain_sensors(zlink, vehicle.on_sensor_payload)
         now = time.monotonic()
@@ -265,7 +286,7 @@ def run_lockstep(
 def run_realtime(
     vehicle: Vehicle, zlink: FrameLink, stop: threading.Event, speedup: float, inputs: InputWait
 ) -> None:
-    period = 1.0 / vehicle.controller.config.loop_hz / speedup
+    period = 1.0 / vehicle.loop_hz / speedup  # SCHED_LOOP_HZ, read once at start
     link_period = 1.0 / LINK_HZ
     start = next_tick = time.monotonic()
     # The link loop (telemetry, up to a few ms on a busy machine) runs half a period out of

@@ -16,12 +16,16 @@ past the count is MAV_MISSION_INVALID_SEQUENCE; if the final ACK is lost and the
 the last item, the same ACK is sent again.
 
 Which request message to send: the spec (and MAVSDK, which answers a legacy MISSION_REQUEST
-with MISSION_ACK UNSUPPORTED) wants MISSION_REQUEST_INT; MAVProxy answers only the legacy
-MISSION_REQUEST (with a MISSION_ITEM_INT). The server starts with MISSION_REQUEST_INT (or, for a
-GCS seen before, the kind it last answered), alternates the two kinds on re-requests, and
-sticks to MISSION_REQUEST_INT for a GCS that answers a legacy request with MISSION_ACK
-UNSUPPORTED (MAVSDK does; no GCS is known to refuse the _INT request that way).
-Items are accepted in either form. Downloads always answer with MISSION_ITEM_INT, also for a
+with MISSION_ACK UNSUPPORTED) wants MISSION_REQUEST_INT, and MAVProxy (1.8.75), QGC and
+dolphin-gcs answer it. Every upload starts with MISSION_REQUEST_INT and re-requests _INT
+through all ``max_retries`` retries: a lost packet is the likely cause of silence, and the
+legacy request invites float MISSION_ITEMs (float32 degrees: ~0.2 m here, in a 2 m pool).
+Only a GCS that never answered an _INT request in this transfer is then asked
+``max_retries`` more times with the legacy MISSION_REQUEST; nothing of that is remembered
+for the next upload (issue 14, item 2). A GCS that answers a legacy request with
+MISSION_ACK UNSUPPORTED (MAVSDK) is never asked with it again. Items are accepted in
+either form; float MISSION_ITEMs with global coordinates are accepted with a STATUSTEXT
+warning. Downloads always answer with MISSION_ITEM_INT, also for a
 legacy MISSION_REQUEST, as the spec asks since MISSION_ITEM was deprecated.
 """
 
@@ -44,6 +48,7 @@ from firmware_py.comms.codec import (
 )
 from firmware_py.comms.geo import Home
 from firmware_py.comms.mission import (
+    GLOBAL_FRAMES,
     ItemError,
     MissionFileError,
     MissionItem,
@@ -52,10 +57,11 @@ from firmware_py.comms.mission import (
     check_item,
     item_from_message,
     load_mission,
-    save_mission,
+    mission_to_json,
 )
 from firmware_py.controller import Severity
 from firmware_py.guidance.path import WaypointPath
+from firmware_py.persist import ImmediateStorage, Storage
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
 DEFAULT_CAPACITY = 1000  # mission items; a 10 m sine path needs tens
@@ -72,10 +78,11 @@ class _Upload:
     peer: Peer
     count: int
     use_int: bool  # which request message we currently send
-    answered: bool = False  # the GCS has answered a request of the current kind
+    answered: bool = False  # the GCS has answered an _INT request in this transfer
     items: list[MissionItem] = field(default_factory=list)
     last_request_s: float = 0.0
     retries: int = 0
+    float_items: int = 0  # items that came as float MISSION_ITEM in global frames
 
     @property
     def expected(self) -> int:
@@ -130,6 +137,7 @@ class MissionServer:
         timeout_s: float = DEFAULT_TIMEOUT_S,
         max_retries: int = DEFAULT_MAX_RETRIES,
         set_current: SetCurrent | None = None,
+        storage: Storage | None = None,
     ) -> None:
         if not 0 < capacity <= UINT16_MAX:
             raise ValueError(f"capacity must be 1…{UINT16_MAX}, got {capacity}")
@@ -138,6 +146,7 @@ class MissionServer:
         self._on_mission = on_mission
         self._say = say
         self._path = path
+        self._storage = storage if storage is not None else ImmediateStorage()
         self.sysid, self.compid = sysid, compid
         self.capacity = capacity
         self.timeout_s = timeout_s
@@ -147,7 +156,6 @@ class MissionServer:
         self.counters = MissionCounters()
         self._upload: _Upload | None = None
         self._finished: _Finished | None = None
-        self._prefers_int: dict[Peer, bool] = {}  # the request kind a GCS last answered
         self._fixed_kind: dict[Peer, bool] = {}  # the only kind a GCS accepts (from a NACK)
 
     # -- state ------------------------------------------------------------------------------
@@ -199,21 +207,24 @@ class MissionServer:
         upload = self._upload
         if upload is None or now_s - upload.last_request_s < self.timeout_s:
             return
-        if upload.retries >= self.max_retries:
+        if upload.retries >= self.max_retries and not self._fall_back(upload):
             self.counters.timeouts += 1
             self._fail(upload, mavlink.MAV_MISSION_OPERATION_CANCELLED, "timed out")
             return
         self._retry(upload, now_s)
 
+    def _fall_back(self, upload: _Upload) -> bool:
+        """After every _INT retry: a GCS that never answered one may know only the legacy
+        request; it gets ``max_retries`` of those. True if the upload goes on."""
+        if not upload.use_int or upload.answered or upload.peer in self._fixed_kind:
+            return False
+        upload.use_int = False
+        upload.retries = 0
+        return True
+
     def _retry(self, upload: _Upload, now_s: float) -> None:
         upload.retries += 1
         self.counters.re_requests += 1
-        # The GCS may only know the other kind: alternate, but keep a kind it has answered in
-        # this transfer for the first half of the retries (its packets are just being lost).
-        keep = upload.answered and upload.retries <= self.max_retries // 2
-        if upload.peer not in self._fixed_kind and not keep:
-            upload.use_int = not upload.use_int
-            upload.answered = False
         self._request(upload, now_s)
 
     # -- upload -----------------------------------------------------------------------------
@@ -227,7 +238,11 @@ class MissionServer:
             self._ack(peer, mavlink.MAV_MISSION_DENIED)
             self._say(Severity.WARNING, "mission upload refused: another upload in progress")
             return
-        self._upload = None  # the same GCS starting again restarts its upload
+        # The same GCS starting again restarts its upload. If it had answered none of our
+        # requests, its restart is one more retry of the same attempt (a GCS that knows only
+        # the legacy request resends MISSION_COUNT on the spec's timeout too).
+        restarted = self._upload
+        self._upload = None
         count = int(msg.count)
         if count > self.capacity:
             self._ack(peer, mavlink.MAV_MISSION_NO_SPACE)
@@ -237,8 +252,12 @@ class MissionServer:
         if count == 0:
             self._finish(peer, 0, None)
             return
-        use_int = self._fixed_kind.get(peer, self._prefers_int.get(peer, True))
-        upload = _Upload(peer=peer, count=count, use_int=use_int)
+        upload = _Upload(peer=peer, count=count, use_int=True)
+        if restarted is not None and not restarted.items and not restarted.answered:
+            upload.use_int = restarted.use_int
+            upload.retries = restarted.retries + 1
+            if upload.retries >= self.max_retries:
+                self._fall_back(upload)
         self._upload = upload
         self._finished = None
         self._request(upload, now_s)
@@ -293,8 +312,9 @@ class MissionServer:
             return
         upload.items.append(item)
         upload.retries = 0
-        upload.answered = True
-        bounded_put(self._prefers_int, peer, upload.use_int)
+        upload.answered = upload.answered or upload.use_int
+        if msg.get_type() == "MISSION_ITEM" and item.frame in GLOBAL_FRAMES:
+            upload.float_items += 1
         if upload.expected < upload.count:
             self._request(upload, now_s)
             return
@@ -303,6 +323,12 @@ class MissionServer:
             self._fail(upload, plan.result, plan.reason)
             return
         self._finish(peer, upload.count, plan)
+        if upload.float_items:
+            self._say(
+                Severity.WARNING,
+                f"mission: {upload.float_items} float MISSION_ITEM (float32 degrees, "
+                "~0.2 m error): use MISSION_ITEM_INT",
+            )
 
     def _on_gcs_ack(self, msg: MavMessage, now_s: float) -> None:
         upload = self._upload
@@ -314,7 +340,7 @@ class MissionServer:
             # arrive late, for an earlier request, so it only ever moves us to _INT.
             bounded_put(self._fixed_kind, upload.peer, True)
             if not upload.use_int:
-                upload.use_int, upload.answered = True, False
+                upload.use_int = True
                 self._request(upload, now_s)
         elif result != mavlink.MAV_MISSION_ACCEPTED:
             self._upload = None  # the GCS cancelled (or gave up); nothing changes
@@ -338,9 +364,28 @@ class MissionServer:
         self._say(Severity.WARNING, f"mission refused, old mission kept: {reason}")
 
     def _finish(self, peer: Peer, count: int, plan: MissionPlan | None) -> None:
-        """Make ``plan`` the mission (None: clear), persist it, ACK the GCS."""
+        """Persist ``plan`` (None: clear); once it is on disk make it the mission and ACK the
+        GCS (the write runs on the storage's thread: the ACK means "saved")."""
         self._upload = None
-        reason = self._replace(plan)
+        self._finished = None  # a resend of the last item waits for the ACK below
+        self._replace(plan, lambda reason: self._saved(peer, count, plan, reason))
+
+    def _replace(self, plan: MissionPlan | None, then: Callable[[str], None]) -> None:
+        """Persist ``plan``; once it is on disk make it the mission. ``then`` gets "" or the
+        reason it was not (the old mission stays)."""
+
+        def saved(error: str) -> None:
+            if not error:
+                self.plan = plan
+                self._on_mission(plan.path if plan else None)
+            then(f"cannot save it: {error}" if error else "")
+
+        if self._path is None:
+            saved("")
+        else:
+            self._storage.submit(self._path, mission_to_json(plan.items if plan else ()), saved)
+
+    def _saved(self, peer: Peer, count: int, plan: MissionPlan | None, reason: str) -> None:
         result = mavlink.MAV_MISSION_ERROR if reason else mavlink.MAV_MISSION_ACCEPTED
         self._finished = _Finished(peer, count, result)
         self._ack(peer, result)
@@ -351,16 +396,6 @@ class MissionServer:
             self.counters.uploads_accepted += 1
             text = f"mission accepted: {count} items" if plan else "mission cleared"
             self._say(Severity.INFO, text)
-
-    def _replace(self, plan: MissionPlan | None) -> str:
-        if self._path is not None:
-            try:
-                save_mission(self._path, plan.items if plan else ())
-            except OSError as exc:
-                return f"cannot save it: {exc}"
-        self.plan = plan
-        self._on_mission(plan.path if plan else None)
-        return ""
 
     def _ack(self, peer: Peer, result: int, mission_type: int = MISSION) -> None:
         self._send(
@@ -403,10 +438,12 @@ class MissionServer:
             self._ack(peer, mavlink.MAV_MISSION_DENIED, mission_type)
             self._say(Severity.WARNING, "mission clear refused: an upload is in progress")
         else:
-            reason = self._replace(None)
-            result = mavlink.MAV_MISSION_ERROR if reason else mavlink.MAV_MISSION_ACCEPTED
-            self._ack(peer, result, mission_type)
-            self._say(Severity.INFO if not reason else Severity.ERROR, reason or "mission cleared")
+            self._replace(None, lambda reason: self._cleared(peer, mission_type, reason))
+
+    def _cleared(self, peer: Peer, mission_type: int, reason: str) -> None:
+        result = mavlink.MAV_MISSION_ERROR if reason else mavlink.MAV_MISSION_ACCEPTED
+        self._ack(peer, result, mission_type)
+        self._say(Severity.INFO if not reason else Severity.ERROR, reason or "mission cleared")
 
     def set_current(self, seq: int) -> tuple[int, str]:
         """Make mission item ``seq`` the current target: (MAV_RESULT, reason)."""

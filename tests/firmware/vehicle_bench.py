@@ -14,17 +14,25 @@ from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.codec import mavlink, new_mavlink, text_field
 from firmware_py.comms.geo import Home, ned_to_global, to_e7
 from firmware_py.config import new_param_store
+from firmware_py.persist import Storage
 
 FRAME_US = 20_000  # the plant's control period
 MAG_GAUSS = 0.3  # horizontal field: heading ψ ⇒ body mag (H cos ψ, −H sin ψ)
 
 
 class VehicleBench:
-    def __init__(self, options: VehicleOptions | None = None, **params: float) -> None:
+    def __init__(
+        self,
+        options: VehicleOptions | None = None,
+        unix_s0: float = 1.75e9,
+        storage: Storage | None = None,
+        **params: float,
+    ) -> None:
         store = new_param_store()
         params.setdefault("EST_TYPE", 0)  # the frames are exact: direct feedback
         for name, value in params.items():
             assert store.set(name, value).ok, name
+        self.wall_s = 0.0
         self.gcs_out: list[bytes] = []
         self.servo_out: list[bytes] = []
         self.inbox: list[bytes] = []
@@ -34,6 +42,8 @@ class VehicleBench:
             send_servo=self.servo_out.append,
             recv_gcs=self._drain,
             params=store,
+            unix_clock=lambda: unix_s0 + self.wall_s,  # the calendar, kept with wall_s
+            storage=storage,
         )
         self.controller = self.vehicle.controller
         self.home = Home.from_params(store.values())
@@ -42,7 +52,6 @@ class VehicleBench:
         self.gcs_rx: Any = new_mavlink(255, 190)
         self.gcs_rx.robust_parsing = True
         self.servo_rx: Any = new_mavlink(255, 190)
-        self.wall_s = 0.0
         self.t_us = 0
         self.received: list[Any] = []  # everything the vehicle sent the GCS, parsed
         self.raw: list[bytes] = []  # and as it was sent

@@ -11,7 +11,7 @@ import subprocess
 from typing import Any
 
 from sitl_plant.scenario import Scenario
-from sitl_runner.launcher import SitlConfig, SitlProcesses, free_tcp_port, free_udp_port
+from sitl_runner.launcher import SitlConfig, SitlProcesses, free_udp_port
 from tests.mavclient import GroundStation, mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
 
@@ -24,7 +24,7 @@ def start(tmp_path: Any, name: str, **settings: Any) -> tuple[SitlProcesses, Gro
     gcs = GroundStation(port)
     config = SitlConfig(
         run_dir=tmp_path / name,
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,  # a free one (SitlProcesses.start)
         gcs_url=f"udpout:127.0.0.1:{port}",
         start_paused=True,
         **settings,
@@ -59,7 +59,7 @@ def test_a_plant_restarted_mid_mission_is_detected_as_a_reset(tmp_path) -> None:
         assert procs.plant is not None
         procs.plant.kill()  # kill -9 of dolphin-plant mid-mission
         procs.plant.wait(10)
-        statustext(gcs, "failsafe: sensor stream lost", 15.0)
+        statustext(gcs, "failsafe: sensor stream lost", 30.0)  # lockstep: 10 s liveness
         gcs.wait("HEARTBEAT", 5.0, lambda m: m.custom_mode == FAILSAFE_MODE)
         # the plant comes back (its clock starts again at 0): a reset, not garbage
         config = dataclasses.replace(procs.config, start_paused=False, duration_s=4.0)

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import json
 import signal
+import socket
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -62,7 +62,7 @@ def test_two_vehicles_on_one_zenoh_router_do_not_hear_each_other(tmp_path) -> No
 def test_the_plant_stops_with_a_clear_error_when_the_firmware_goes_silent(tmp_path) -> None:
     config = SitlConfig(
         run_dir=tmp_path / "silent",
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,
         gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
         peer_timeout_s=2.0,
     )
@@ -112,16 +112,9 @@ def test_dolphin_sitl_says_where_to_connect_and_stops_cleanly_on_ctrl_c(tmp_path
 def test_dolphin_sitl_exits_non_zero_when_a_process_dies(tmp_path) -> None:
     launcher = _launcher(tmp_path, "--lockstep")
     try:
-        wait_for(lambda: (tmp_path / "sitl" / "fw.log").exists(), 60.0, "the firmware log")
-        deadline = time.monotonic() + 60.0
-        victim = None
-        while victim is None and time.monotonic() < deadline:
-            ps = subprocess.run(
-                ["pgrep", "-f", f"firmware_py.app.main.*{tmp_path}"],
-                capture_output=True, text=True,
-            )  # fmt: skip
-            victim = int(ps.stdout.split()[0]) if ps.stdout.strip() else None
-        assert victim is not None
+        pids = tmp_path / "sitl" / "pids.json"
+        wait_for(pids.exists, 60.0, "the launcher's pids.json")
+        victim = json.loads(pids.read_text())["dolphin-fw"]
         subprocess.run(["kill", "-9", str(victim)], check=True)
         out, _ = launcher.communicate(timeout=60)
     finally:
@@ -137,7 +130,7 @@ def test_plant_and_firmware_over_tls_limited_to_their_key_space(tmp_path) -> Non
         pytest.skip("openssl is not installed")
     config = SitlConfig(
         run_dir=tmp_path / "tls",
-        zenoh_port=free_tcp_port(),
+        zenoh_port=0,
         gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
         duration_s=3.0,
         zenoh_acl=True,
@@ -153,3 +146,80 @@ def test_plant_and_firmware_over_tls_limited_to_their_key_space(tmp_path) -> Non
     assert "tls/127.0.0.1" in (config.run_dir / "fw.log").read_text()
     plant = json.loads(config.plant_stats.read_text())
     assert plant["steps"] == plant["counters"]["answers"] == 150
+
+
+@pytest.mark.parametrize("paused", [False, True])
+def test_a_plant_alone_ends_with_the_peer_timeout_code(tmp_path, paused: bool) -> None:
+    # Issue 14 item 8: a plant whose firmware died on start (or, held at t = 0, whose
+    # launcher died) used to wait for ever.
+    cmd = [
+        sys.executable, "-m", "sitl_plant.cli", "run",
+        "--zenoh-listen", f"tcp/127.0.0.1:{free_tcp_port()}",
+        "--startup-timeout", "1.5", "--stats-json", str(tmp_path / "plant.json"),
+        *(["--start-paused"] if paused else []),
+    ]  # fmt: skip
+    if paused:  # a firmware that answers, so that the plant reaches its hold
+        config = SitlConfig(
+            run_dir=tmp_path, zenoh_port=free_tcp_port(), start_paused=True,
+            gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        )  # fmt: skip
+        cmd[cmd.index("--zenoh-listen") + 1] = config.zenoh_endpoint()
+        firmware = subprocess.Popen(config.fw_command(), stdout=subprocess.DEVNULL)
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    finally:
+        if paused:
+            firmware.send_signal(signal.SIGINT)
+            firmware.wait(10)
+    assert done.returncode == 3, done.stdout + done.stderr
+    report = json.loads((tmp_path / "plant.json").read_text())
+    assert report["steps"] == 0
+    assert ("released" if paused else "did dolphin-fw start") in report["error"]
+
+
+def test_a_zenoh_port_taken_after_it_was_chosen_is_chosen_again(tmp_path, monkeypatch) -> None:
+    # Issue 14 item 13: the launcher checked a port free, then the plant bound it seconds
+    # later; anything binding it in between made the run fail.
+    from groundstation import launcher
+
+    taken = socket.socket()
+    taken.bind(("127.0.0.1", 0))
+    taken.listen()
+    offered = [taken.getsockname()[1]]
+    real = launcher.free_tcp_port
+    monkeypatch.setattr(launcher, "free_tcp_port", lambda: offered.pop() if offered else real())
+    config = SitlConfig(
+        run_dir=tmp_path, zenoh_port=0, duration_s=2.0,
+        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+    )  # fmt: skip
+    try:
+        with SitlProcesses(config) as procs:
+            assert procs.config.zenoh_port not in (0, taken.getsockname()[1])
+            wait_for(procs.plant_finished, 60.0, "the plant to run its 2 s")
+            codes = procs.stop()
+    finally:
+        taken.close()
+    assert codes == {"dolphin-plant": 0, "dolphin-fw": 0}
+    assert json.loads(procs.config.plant_stats.read_text())["steps"] == 100
+
+
+def test_real_time_across_the_32_bit_wrap_of_the_answer_stamp(tmp_path) -> None:
+    # Issue 14 item 6, with the real processes: the plant's clock starts 4 s before
+    # SERVO_OUTPUT_RAW.time_usec wraps (4294.967296 s). Before the fix every answer after
+    # the wrap looked older than the last one applied: counted late, never applied.
+    start_s = 4294.967296 - 4.0
+    config = SitlConfig(
+        run_dir=tmp_path, zenoh_port=0, realtime=True, duration_s=8.0, clock_start_s=start_s,
+        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+    )  # fmt: skip
+    with SitlProcesses(config) as procs:
+        wait_for(procs.plant_finished, 60.0, "the plant to run its 8 s")
+        codes = procs.stop()
+    assert codes == {"dolphin-plant": 0, "dolphin-fw": 0}
+    plant = json.loads(config.plant_stats.read_text())
+    c = plant["counters"]
+    assert plant["steps"] == 400 and plant["sim_s"] > 4294.967296 + 3.9
+    # latest-sample semantics on a shared machine: a few late or missed, not half the run
+    assert c["answers"] >= 0.8 * plant["steps"], c
+    assert c["missed"] + c["answers_late"] <= 0.2 * plant["steps"], c
+    assert c["answers_unexpected"] == 0
