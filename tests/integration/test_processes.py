@@ -180,7 +180,7 @@ def test_a_plant_alone_ends_with_the_peer_timeout_code(tmp_path, paused: bool) -
 def test_a_zenoh_port_taken_after_it_was_chosen_is_chosen_again(tmp_path, monkeypatch) -> None:
     # Issue 14 item 13: the launcher checked a port free, then the plant bound it seconds
     # later; anything binding it in between made the run fail.
-    from groundstation import launcher
+    from sitl_runner import launcher
 
     taken = socket.socket()
     taken.bind(("127.0.0.1", 0))
