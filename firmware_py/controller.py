@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import IntEnum
 
 import numpy as np
@@ -120,6 +120,7 @@ class Controller:
         self._cpg = cpg.CpgState.initial(self._config.cpg)
         self._servo = ServoState.initial()
         self._guidance = GuidanceState()
+        self._last_waypoint: int | None = None  # MISSION_START's last item, as a waypoint
         self._last_time_usec: int | None = None
         self._nav = NavState.invalid()
         self.last: TickReport | None = None
@@ -177,9 +178,12 @@ class Controller:
     def set_mode(self, mode: ModeId) -> str:
         return self._request(mode)
 
-    def start_mission(self) -> str:
-        """MAV_CMD_MISSION_START: follow the mission from its first waypoint."""
-        self._guidance = GuidanceState()
+    def start_mission(self, first_waypoint: int = 0, last_waypoint: int | None = None) -> str:
+        """MAV_CMD_MISSION_START: follow the mission heading for path waypoint
+        ``first_waypoint`` (0 and 1: from the start) and end it on reaching
+        ``last_waypoint`` (None: the last one)."""
+        self._guidance = GuidanceState(segment=max(first_waypoint - 1, 0))
+        self._last_waypoint = last_waypoint
         self.mission_started_usec = self.mission_completed_usec = None
         return self._request(ModeId.AUTO)
 
@@ -188,6 +192,7 @@ class Controller:
         at the first segment; in AUTO an empty mission drops the vehicle to HOLD."""
         self.mission = path
         self._guidance = GuidanceState()
+        self._last_waypoint = None
         if path is None and self.modes.id == ModeId.AUTO:
             self._request(ModeId.HOLD)
 
@@ -376,6 +381,12 @@ class Controller:
         self._guidance, guidance = los_step(
             self.mission, self._guidance, nav.x_m, nav.y_m, dt, cfg.guidance
         )
+        last = self._last_waypoint
+        if last is not None and last in guidance.reached:  # MISSION_START's last item
+            upto = guidance.reached.index(last) + 1
+            guidance = replace(guidance, reached=guidance.reached[:upto], finished=True)
+            self._guidance = replace(self._guidance, finished=True)
+            self._last_waypoint = None
         self.reached.extend(guidance.reached)
         heading_error = wrap_pi(guidance.course_rad - nav.psi_rad)
         command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping))

@@ -23,7 +23,7 @@ from typing import Any, Literal, Protocol
 
 os.environ["MAVLINK20"] = "1"  # before pymavlink is imported, or it starts in MAVLink 1
 from pymavlink import mavutil
-from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20 import development as mavlink  # common + standard modes
 
 __all__ = [
     "DEFAULT_URL",
@@ -138,7 +138,7 @@ class UdpTransport:
             url,
             source_system=source_system,
             source_component=source_component,
-            dialect="common",
+            dialect="development",  # common + AVAILABLE_MODES, CURRENT_MODE (codec.py)
             autoreconnect=False,
         )
         if scheme == "udpout" and ipaddress.ip_address(host).is_loopback:

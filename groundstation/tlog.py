@@ -109,7 +109,7 @@ class TlogRecord:
 def read_tlog(path: Path | str, kinds: tuple[str, ...] | None = None) -> Iterator[TlogRecord]:
     """Every valid message of a .tlog (of ``kinds`` if given), in file order, read by
     pymavlink's log reader. Corrupt records are skipped."""
-    conn: Any = mavutil.mavlink_connection(str(path), dialect="common", robust_parsing=True)
+    conn: Any = mavutil.mavlink_connection(str(path), dialect="development", robust_parsing=True)
     try:
         while True:
             msg = conn.recv_match(type=list(kinds) if kinds else None)

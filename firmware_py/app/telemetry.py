@@ -2,8 +2,9 @@
 
 Streams (intervals from ``StreamRates``, settable by MAV_CMD_SET_MESSAGE_INTERVAL):
 HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED and GLOBAL_POSITION_INT (the estimate,
-never the truth), SERVO_OUTPUT_RAW, MISSION_CURRENT, and NAMED_VALUE_FLOAT for the guidance
-state. Events: STATUSTEXT and MISSION_ITEM_REACHED, drained from the controller's queues.
+never the truth), SERVO_OUTPUT_RAW, MISSION_CURRENT, CURRENT_MODE (standard modes), and
+NAMED_VALUE_FLOAT for the guidance state. Events: STATUSTEXT and MISSION_ITEM_REACHED,
+drained from the controller's queues, and CURRENT_MODE whenever the mode changes.
 
 NAMED_VALUE_FLOAT names (≤ 10 characters):
 
@@ -39,6 +40,7 @@ from firmware_py.comms.mission_server import mission_current_message, mission_it
 from firmware_py.controller import Controller, FailsafeKind
 from firmware_py.ekf import EkfEstimator
 from firmware_py.modes import ModeId
+from firmware_py.standard_modes import current_mode_message
 
 UINT16_MAX = 65535
 # SYS_STATUS sensor bits this vehicle has: 3-D gyro, 3-D magnetometer, GPS
@@ -79,6 +81,7 @@ class Telemetry:
         self.send = send
         self.figures = figures
         self._chunk = 0
+        self._mode_sent: ModeId | None = None  # the mode of the last CURRENT_MODE event
         self._builders: dict[int, Callable[[int], list[MavMessage]]] = {
             mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._heartbeat,
             mavlink.MAVLINK_MSG_ID_SYS_STATUS: self._sys_status,
@@ -89,6 +92,7 @@ class Telemetry:
             mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self._mission_current,
             mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: self._named_values,
             mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS: self._estimator_status,
+            mavlink.MAVLINK_MSG_ID_CURRENT_MODE: self._current_mode,
         }
 
     def run(self, now_s: float, boot_ms: int) -> None:
@@ -107,6 +111,9 @@ class Telemetry:
             self._chunk = (self._chunk + 1) % UINT16_MAX
             for msg in statustext_messages(int(severity), text, self._chunk):
                 self.send(msg)
+        if ctrl.modes.id != self._mode_sent:  # the spec: CURRENT_MODE on any mode change
+            self._mode_sent = ctrl.modes.id
+            self.send(*self._current_mode(0))
         plan = self.endpoint.mission.plan
         while ctrl.reached:
             waypoint = ctrl.reached.popleft()
@@ -122,6 +129,10 @@ class Telemetry:
     def _heartbeat(self, boot_ms: int) -> list[MavMessage]:
         modes = self.controller.modes
         return [heartbeat_message(modes.id, modes.armed)]
+
+    def _current_mode(self, boot_ms: int) -> list[MavMessage]:
+        intended = self.endpoint.commands.intended_mode
+        return [current_mode_message(self.controller.modes.id, intended)]
 
     def _sys_status(self, boot_ms: int) -> list[MavMessage]:
         f = self.figures()

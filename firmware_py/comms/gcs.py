@@ -28,6 +28,7 @@ from firmware_py.comms.codec import (
     peer_of,
 )
 from firmware_py.comms.commands import CommandHandler
+from firmware_py.comms.fence import fence_items
 from firmware_py.comms.ftp import FtpRefuser
 from firmware_py.comms.geo import Home
 from firmware_py.comms.mission_server import MissionServer, SetCurrent
@@ -127,6 +128,7 @@ class GcsEndpoint:
             compid=compid,
             set_current=set_current,
             storage=storage,
+            fence=lambda: fence_items(controller.config.fence, home()),
         )
         params = ParamServer(
             controller.params, send=send, say=say, path=params_path, sysid=sysid,

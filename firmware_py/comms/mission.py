@@ -71,7 +71,12 @@ class MissionItem:
     y: int  # longitude [deg × 1e7] or east [m × 1e4]
     z: float  # altitude [m] (not controlled)
 
-    def to_message(self, target_system: int, target_component: int) -> MavMessage:
+    def to_message(
+        self,
+        target_system: int,
+        target_component: int,
+        mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
+    ) -> MavMessage:
         return mavlink.MAVLink_mission_item_int_message(
             target_system,
             target_component,
@@ -87,7 +92,7 @@ class MissionItem:
             self.x,
             self.y,
             self.z,
-            mavlink.MAV_MISSION_TYPE_MISSION,
+            mission_type,
         )
 
 

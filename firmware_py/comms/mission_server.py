@@ -46,6 +46,7 @@ from firmware_py.comms.codec import (
     mavlink,
     peer_of,
 )
+from firmware_py.comms.fence import FENCE_READ_ONLY
 from firmware_py.comms.geo import Home
 from firmware_py.comms.mission import (
     GLOBAL_FRAMES,
@@ -64,12 +65,15 @@ from firmware_py.guidance.path import WaypointPath
 from firmware_py.persist import ImmediateStorage, Storage
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
+FENCE = mavlink.MAV_MISSION_TYPE_FENCE
+RALLY = mavlink.MAV_MISSION_TYPE_RALLY
 DEFAULT_CAPACITY = 1000  # mission items; a 10 m sine path needs tens
 DEFAULT_TIMEOUT_S = 1.5  # the spec's default item timeout
 DEFAULT_MAX_RETRIES = 5
 UINT16_MAX = 65535
 
 MissionCallback = Callable[[WaypointPath | None], None]
+FenceItems = Callable[[], tuple[MissionItem, ...]]  # the fence as served now (comms/fence.py)
 SetCurrent = Callable[[int], str]  # path waypoint index → "" or the reason it was refused
 
 
@@ -121,6 +125,8 @@ class MissionServer:
     say : STATUSTEXT for refusals and failures (``StatusTextSender(send)`` or controller.say).
     path : the state file; None keeps the mission in memory only.
     set_current : moves guidance to a path waypoint (MISSION_SET_CURRENT); None = unsupported.
+    fence : the fence items to serve (mission type FENCE, read only); None: no fence, its
+        requests are MAV_MISSION_UNSUPPORTED. Rally points are served as an empty list.
     """
 
     def __init__(
@@ -138,6 +144,7 @@ class MissionServer:
         max_retries: int = DEFAULT_MAX_RETRIES,
         set_current: SetCurrent | None = None,
         storage: Storage | None = None,
+        fence: FenceItems | None = None,
     ) -> None:
         if not 0 < capacity <= UINT16_MAX:
             raise ValueError(f"capacity must be 1…{UINT16_MAX}, got {capacity}")
@@ -152,6 +159,7 @@ class MissionServer:
         self.timeout_s = timeout_s
         self.max_retries = max_retries
         self._set_current = set_current
+        self._fence = fence
         self.plan: MissionPlan | None = None
         self.counters = MissionCounters()
         self._upload: _Upload | None = None
@@ -232,7 +240,7 @@ class MissionServer:
         peer = peer_of(msg)
         mission_type = int(getattr(msg, "mission_type", MISSION))
         if mission_type != MISSION:
-            self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, mission_type)
+            self._refuse_plan_upload(peer, mission_type, int(msg.count))
             return
         if self._upload is not None and self._upload.peer != peer:
             self._ack(peer, mavlink.MAV_MISSION_DENIED)
@@ -261,6 +269,29 @@ class MissionServer:
         self._upload = upload
         self._finished = None
         self._request(upload, now_s)
+
+    def _refuse_plan_upload(self, peer: Peer, mission_type: int, count: int) -> None:
+        """Fence and rally uploads: the fence is read only (the FENCE_* parameters); rally
+        points are not supported, so only an empty list (what there is) is accepted."""
+        if mission_type == RALLY and count == 0:
+            self._ack(peer, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+        elif mission_type == FENCE and self._fence is not None:
+            self._ack(peer, mavlink.MAV_MISSION_DENIED, mission_type)
+            self._say(Severity.WARNING, f"fence upload refused: {FENCE_READ_ONLY}")
+        else:
+            self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, mission_type)
+            what = "rally points are" if mission_type == RALLY else f"type {mission_type} is"
+            self._say(Severity.WARNING, f"upload refused: {what} not supported")
+
+    def _plan_items(self, mission_type: int) -> tuple[MissionItem, ...] | None:
+        """What a download of ``mission_type`` serves; None when it is not supported."""
+        if mission_type == MISSION:
+            return self.items
+        if mission_type == FENCE and self._fence is not None:
+            return self._fence()
+        if mission_type == RALLY:
+            return ()
+        return None
 
     def _on_item(self, msg: MavMessage, now_s: float) -> None:
         peer = peer_of(msg)
@@ -334,6 +365,8 @@ class MissionServer:
         upload = self._upload
         if upload is None or peer_of(msg) != upload.peer:
             return  # the end of a download, or someone else's
+        if int(getattr(msg, "mission_type", MISSION)) != MISSION:
+            return  # the end of a fence or rally download during our upload
         result = int(msg.type)
         if result == mavlink.MAV_MISSION_UNSUPPORTED:
             # MAVSDK's answer to a legacy MISSION_REQUEST: "use MISSION_REQUEST_INT". It may
@@ -406,13 +439,14 @@ class MissionServer:
     def _on_request_list(self, msg: MavMessage, now_s: float) -> None:
         peer = peer_of(msg)
         mission_type = int(getattr(msg, "mission_type", MISSION))
-        if mission_type != MISSION:
+        items = self._plan_items(mission_type)
+        if items is None:
             self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, mission_type)
-        elif self._upload is not None:
+        elif self._upload is not None and mission_type == MISSION:
             self._ack(peer, mavlink.MAV_MISSION_DENIED)  # mid-upload, the list is changing
         else:
             count = mavlink.MAVLink_mission_count_message(
-                peer.sysid, peer.compid, len(self.items), MISSION
+                peer.sysid, peer.compid, len(items), mission_type
             )
             self._send(count)
 
@@ -420,19 +454,22 @@ class MissionServer:
         peer = peer_of(msg)
         mission_type = int(getattr(msg, "mission_type", MISSION))
         seq = int(msg.seq)
-        if mission_type != MISSION:
+        items = self._plan_items(mission_type)
+        if items is None:
             self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, mission_type)
-        elif self._upload is not None:
+        elif self._upload is not None and mission_type == MISSION:
             self._ack(peer, mavlink.MAV_MISSION_DENIED)
-        elif not 0 <= seq < len(self.items):
-            self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE)
+        elif not 0 <= seq < len(items):
+            self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE, mission_type)
         else:
-            self._send(self.items[seq].to_message(peer.sysid, peer.compid))
+            self._send(items[seq].to_message(peer.sysid, peer.compid, mission_type))
 
     def _on_clear_all(self, msg: MavMessage, now_s: float) -> None:
         peer = peer_of(msg)
         mission_type = int(getattr(msg, "mission_type", MISSION))
-        if mission_type not in (MISSION, mavlink.MAV_MISSION_TYPE_ALL):
+        if mission_type in (FENCE, RALLY):
+            self._refuse_plan_upload(peer, mission_type, 0)  # clearing is an empty upload
+        elif mission_type not in (MISSION, mavlink.MAV_MISSION_TYPE_ALL):
             self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, mission_type)
         elif self._upload is not None:
             self._ack(peer, mavlink.MAV_MISSION_DENIED, mission_type)

@@ -25,6 +25,7 @@ DEFAULT_INTERVALS_US: dict[int, int] = {
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 200_000,  # guidance state
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1_000_000,
     mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS: 1_000_000,  # EKF health (when it is selected)
+    mavlink.MAVLINK_MSG_ID_CURRENT_MODE: 2_000_000,  # 0.5 Hz, the spec's rate (and on change)
 }
 # Streams a GCS may not switch off: the GCS would lose the vehicle.
 MANDATORY = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT})

@@ -211,7 +211,9 @@ def test_autopilot_version_declares_what_we_implement() -> None:
     assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_INT  # MAVSDK refuses missions without it
     assert caps & C.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
     assert not caps & C.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
-    assert not caps & (C.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | C.MAV_PROTOCOL_CAPABILITY_FTP)
+    assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # the pool, served read only
+    assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY  # served empty
+    assert not caps & C.MAV_PROTOCOL_CAPABILITY_FTP
     assert version.flight_sw_version >> 16 == 0x0001  # 0.1.x
 
 

@@ -3,18 +3,23 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from firmware_py.comms.codec import mavlink
+from firmware_py.comms.fence import fence_items
+from firmware_py.comms.geo import global_to_ned
 from firmware_py.comms.mission_server import (
     MissionServer,
     mission_current_message,
     mission_item_reached_message,
 )
 from firmware_py.controller import Severity
+from firmware_py.failsafe import FenceConfig
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.persist import ImmediateStorage
 from tests.firmware.comms.wire import (
@@ -155,16 +160,64 @@ def test_count_over_capacity_is_no_space() -> None:
     assert "10 fit" in bench.said[-1][1]
 
 
-@pytest.mark.parametrize("mission_type", [R.MAV_MISSION_TYPE_FENCE, R.MAV_MISSION_TYPE_RALLY])
-def test_fence_and_rally_are_unsupported(mission_type: int) -> None:
-    bench = Bench()
+POOL = FenceConfig(enabled=True, x_min_m=0.0, x_max_m=15.0, y_min_m=0.0, y_max_m=2.0)
+
+
+def download(bench: Bench, mission_type: int) -> list[Any]:
+    """The spec's download of ``mission_type``: the items, then our MISSION_ACK."""
+    reply = only(bench.gcs(request_list(mission_type=mission_type)), "MISSION_COUNT")
+    assert reply.mission_type == mission_type
+    items = [
+        only(bench.gcs(request_int(seq, mission_type=mission_type)), "MISSION_ITEM_INT")
+        for seq in range(reply.count)
+    ]
+    assert bench.gcs(ack(mission_type=mission_type)) == []
+    return items
+
+
+def test_the_pool_is_served_as_a_fence_polygon() -> None:
+    bench = Bench(fence=lambda: fence_items(POOL, HOME))
+    items = download(bench, R.MAV_MISSION_TYPE_FENCE)
+    assert [i.command for i in items] == [R.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION] * 4
+    assert all(i.param1 == 4 and i.mission_type == R.MAV_MISSION_TYPE_FENCE for i in items)
+    corners = [global_to_ned(HOME, i.x / 1e7, i.y / 1e7) for i in items]
+    expected = [(0.0, 0.0), (15.0, 0.0), (15.0, 2.0), (0.0, 2.0)]  # SW, NW, NE, SE
+    assert np.allclose(corners, expected, atol=0.02)  # 1e-7 deg ≈ 1 cm
+    off = Bench(fence=lambda: fence_items(replace(POOL, enabled=False), HOME))
+    assert download(off, R.MAV_MISSION_TYPE_FENCE) == []
+
+
+def test_rally_is_an_empty_list_and_fence_uploads_are_refused_with_a_reason() -> None:
+    bench = Bench(fence=lambda: fence_items(POOL, HOME))
+    assert download(bench, R.MAV_MISSION_TYPE_RALLY) == []
+    reply = only(bench.gcs(count(0, mission_type=R.MAV_MISSION_TYPE_RALLY)), "MISSION_ACK")
+    assert (reply.type, reply.mission_type) == (R.MAV_MISSION_ACCEPTED, R.MAV_MISSION_TYPE_RALLY)
     for msg in (
-        count(3, mission_type=mission_type),
-        request_list(mission_type=mission_type),
-        clear_all(mission_type=mission_type),
+        count(3, mission_type=R.MAV_MISSION_TYPE_RALLY),
+        count(4, mission_type=R.MAV_MISSION_TYPE_FENCE),
+        clear_all(mission_type=R.MAV_MISSION_TYPE_FENCE),
     ):
+        bench.said.clear()
         reply = only(bench.gcs(msg), "MISSION_ACK")
-        assert (reply.type, reply.mission_type) == (R.MAV_MISSION_UNSUPPORTED, mission_type)
+        assert reply.mission_type == msg.mission_type
+        assert reply.type in (R.MAV_MISSION_DENIED, R.MAV_MISSION_UNSUPPORTED)
+        assert any("refused" in text for _, text in bench.said), bench.said
+    assert not bench.server.receiving
+    assert len(download(bench, R.MAV_MISSION_TYPE_FENCE)) == 4  # unchanged
+
+
+def test_without_a_fence_its_requests_are_unsupported() -> None:
+    bench = Bench()
+    for msg in (count(3, mission_type=1), request_list(mission_type=1), clear_all(mission_type=1)):
+        reply = only(bench.gcs(msg), "MISSION_ACK")
+        assert (reply.type, reply.mission_type) == (R.MAV_MISSION_UNSUPPORTED, 1)
+
+
+def test_a_fence_download_ack_does_not_cancel_a_mission_upload() -> None:
+    bench = Bench(fence=lambda: fence_items(POOL, HOME))
+    only(bench.gcs(count(3)), "MISSION_REQUEST_INT")
+    assert bench.gcs(ack(R.MAV_MISSION_ERROR, mission_type=R.MAV_MISSION_TYPE_FENCE)) == []
+    assert bench.server.receiving
 
 
 def test_messages_for_another_vehicle_are_ignored() -> None:

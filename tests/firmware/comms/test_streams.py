@@ -17,6 +17,7 @@ def test_defaults_cover_every_telemetry_stream_of_the_design() -> None:
         "NAMED_VALUE_FLOAT",
         "MISSION_CURRENT",
         "ESTIMATOR_STATUS",
+        "CURRENT_MODE",  # standard modes, 0.5 Hz as the spec has it
     }
     assert StreamRates().interval_s(HEARTBEAT) == 1.0
 

@@ -108,3 +108,35 @@ def test_estimator_status_reports_the_ekfs_health() -> None:
         for m in telemetry.message(mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, 2000)
     }
     assert {"EKF_GREJ", "EKF_HREJ", "EKF_DR_S"} <= names
+
+
+def test_current_mode_is_sent_on_every_mode_change_and_names_the_intended_mode() -> None:
+    v = Vehicle()
+    v.upload(paper_mission(5))
+    v.at(1.0, 1.0)
+    v.out.clear()
+    v.telemetry.events()
+    first = [v.wire.down(m) for m in v.out if m.get_type() == "CURRENT_MODE"]
+    assert [(m.custom_mode, m.standard_mode) for m in first] == [(0, 0)]  # STANDBY, custom
+    v.out.clear()
+    v.telemetry.events()
+    assert not [m for m in v.out if m.get_type() == "CURRENT_MODE"]  # no change, no event
+    auto = mavlink.MAVLink_command_long_message(
+        1, 1, mavlink.MAV_CMD_DO_SET_STANDARD_MODE, 0, mavlink.MAV_STANDARD_MODE_MISSION,
+        0, 0, 0, 0, 0, 0,
+    )  # fmt: skip
+    assert v.ctrl.arm() == ""
+    v.endpoint.handle(v.wire.up(auto), 0.0)
+    v.out.clear()
+    v.telemetry.events()
+    (now,) = [v.wire.down(m) for m in v.out if m.get_type() == "CURRENT_MODE"]
+    assert (now.custom_mode, now.standard_mode, now.intended_custom_mode) == (
+        3,
+        mavlink.MAV_STANDARD_MODE_MISSION,
+        3,
+    )
+    v.ctrl.raise_failsafe("test", FailsafeKind.SENSOR)  # the vehicle leaves AUTO by itself
+    v.out.clear()
+    v.telemetry.events()
+    (fs,) = [v.wire.down(m) for m in v.out if m.get_type() == "CURRENT_MODE"]
+    assert (fs.custom_mode, fs.intended_custom_mode) == (9, 3)  # FAILSAFE; AUTO was asked

@@ -102,9 +102,11 @@ def clear_all(target: tuple[int, int] = VEHICLE, mission_type: int = 0) -> Any:
     return mavlink.MAVLink_mission_clear_all_message(*target, mission_type)
 
 
-def command_long(command: int, *params: float, target: tuple[int, int] = VEHICLE) -> Any:
+def command_long(
+    command: int, *params: float, target: tuple[int, int] = VEHICLE, confirmation: int = 0
+) -> Any:
     p = [*params, *[0.0] * (7 - len(params))]
-    return mavlink.MAVLink_command_long_message(*target, command, 0, *p)
+    return mavlink.MAVLink_command_long_message(*target, command, confirmation, *p)
 
 
 def gcs_heartbeat() -> Any:
