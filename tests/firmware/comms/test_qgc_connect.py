@@ -1,0 +1,155 @@
+"""QGroundControl's connect sequence (tests/qgc_replay.py) against the vehicle's protocols,
+on simulated time, over a perfect and over a lossy link; then a mode change the QGC way."""
+
+from __future__ import annotations
+
+import heapq
+import random
+from typing import Any
+
+import pytest
+
+from firmware_py.app.telemetry import LoopFigures, Telemetry
+from firmware_py.comms.codec import mavlink
+from firmware_py.comms.gcs import GcsEndpoint
+from firmware_py.controller import Controller
+from firmware_py.messages import PositionFix, SensorFrame
+from firmware_py.modes import ModeId
+from firmware_py.param_table import PARAMS
+from tests.firmware.comms.wire import Wire, count, paper_mission
+from tests.qgc_replay import QgcReplay, Sequence
+
+C = mavlink
+STEP_S = 0.02
+LATENCY_S = 0.005
+
+
+class Link:
+    """The vehicle's protocols and telemetry, QGC's replay, and a seeded lossy link."""
+
+    def __init__(self, loss: float = 0.0, seed: int = 0) -> None:
+        self.wire = Wire(gcs=(255, 190))
+        self.rng = random.Random(seed)
+        self.loss = loss
+        self.ctrl = Controller()
+        assert self.ctrl.params.set("EST_TYPE", 0).ok  # the fixes are the position
+        self.endpoint = GcsEndpoint.create(self.ctrl, self._down, say=self.ctrl.say)
+        self.telemetry = Telemetry(
+            self.ctrl, self.endpoint, self._down, lambda: LoopFigures(0, 0.0, 0, 0, 0, True)
+        )
+        self.qgc = QgcReplay(self._up)
+        self.t = 0.0
+        self.queue: list[tuple[float, int, str, Any]] = []
+        self.serial = 0
+        self.dropped = {"up": 0, "down": 0}
+        self.uplink: list[str] = []  # what QGC sent, in order (for the docs)
+
+    def _post(self, direction: str, msg: Any) -> None:
+        if self.rng.random() < self.loss:
+            self.dropped[direction] += 1
+            return
+        self.serial += 1
+        heapq.heappush(self.queue, (self.t + LATENCY_S, self.serial, direction, msg))
+
+    def _up(self, msg: Any) -> None:
+        self.uplink.append(msg.get_type())
+        self._post("up", msg)
+
+    def _down(self, msg: Any) -> None:
+        self._post("down", msg)
+
+    def run(self, sequence: Sequence, limit_s: float = 300.0) -> None:
+        self.qgc.run(sequence, self.t)
+        end = self.t + limit_s
+        while not self.qgc.finished:
+            assert self.t < end, f"the sequence did not finish: {self.qgc.seen.log[-3:]}"
+            self.step()
+
+    def step(self) -> None:
+        self.t += STEP_S
+        t_us = round(self.t * 1e6)
+        self.ctrl.tick(SensorFrame(t_us, 0.0, 0.0, PositionFix(t_us, 1.0, 1.0)))
+        self.endpoint.poll(self.t)
+        self.telemetry.run(self.t, t_us // 1000)
+        while self.queue and self.queue[0][0] <= self.t:
+            _, _, direction, msg = heapq.heappop(self.queue)
+            if direction == "up":
+                self.endpoint.handle(self.wire.up(msg), self.t)
+            else:
+                self.qgc.feed(self.wire.down(msg), self.t)
+        self.qgc.poll(self.t)
+
+    def preload_mission(self, n: int) -> None:
+        items = paper_mission(n)
+        server = self.endpoint.mission
+        server.handle(self.wire.up(count(n)), 0.0)
+        for item in items:
+            server.handle(self.wire.up(item), 0.0)
+        assert server.plan is not None and server.plan.count == n
+
+
+@pytest.mark.parametrize(("loss", "seed"), [(0.0, 0), (0.1, 1), (0.2, 2), (0.2, 4)])
+def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) -> None:
+    link = Link(loss, seed)
+    link.preload_mission(20)
+    link.run(link.qgc.connect())
+    seen = link.qgc.seen
+    print(f"\nloss {loss:.0%} (dropped up/down {link.dropped}):")
+    print("\n".join(seen.log))
+    # the modes listed, named as QGC names them; the menu holds the selectable ones. QGC's
+    # StandardModes does not retry a request whose message was lost (only an unanswered
+    # command is resent): on a lossy link it may end with no list, and then shows the
+    # generic plugin's "Custom:0x…" — a QGC limitation the vehicle cannot repair.
+    listed = [(m.name, m.custom_mode) for m in seen.modes]
+    all_modes = [("Mission", 3), ("Position", 16), ("Standby", 0), ("Failsafe", 9)]
+    if loss == 0.0:
+        assert listed == all_modes
+    else:
+        failed = any("AVAILABLE_MODES" in line and "no " in line for line in seen.log)
+        assert listed == all_modes or (listed == [] and failed), seen.log
+    if listed == all_modes:
+        assert seen.menu == ["Mission", "Position"]
+        assert seen.mode_name(int(link.qgc.heartbeat.custom_mode)) == "Standby"
+    # every parameter, the mission as uploaded
+    assert seen.param_count == len(PARAMS) and len(seen.params) == len(PARAMS)
+    assert seen.mission_complete and [i.seq for i in seen.mission] == list(range(20))
+    # QGC's PROTOCOL_VERSION request is denied (no pymavlink dialect defines it), so QGC
+    # assumes MAVLink 1 and skips fence and rally, which it would load otherwise:
+    assert seen.protocol_version_result == "MAV_RESULT_DENIED"
+    assert seen.skipped == ["fence", "rally"]
+    caps = seen.capabilities or 0
+    assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+    fence: list[Any] = []
+    rally: list[Any] = []
+
+    def plans() -> Sequence:
+        fence.extend((yield from link.qgc.load_plan(C.MAV_MISSION_TYPE_FENCE)) or [])
+        rally.append((yield from link.qgc.load_plan(C.MAV_MISSION_TYPE_RALLY)))
+
+    link.run(plans())
+    assert [i.command for i in fence] == [C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION] * 4
+    assert rally == [[]]
+    # a mode change the QGC way: arm, then pick "Mission" in the menu (SET_MODE)
+    link.run(link.qgc.arm())
+    assert link.ctrl.modes.id is ModeId.HOLD
+    if listed == all_modes:
+        link.run(link.qgc.set_flight_mode("Mission"))
+        assert link.ctrl.modes.id is ModeId.AUTO
+        assert seen.log[-1].endswith("HEARTBEAT shows 'Mission'")
+    else:
+        assert link.ctrl.set_mode(ModeId.AUTO) == ""
+    # and by standard mode (DO_SET_STANDARD_MODE), as a GCS using the protocol does
+    results: list[int | None] = []
+
+    def hold() -> Sequence:
+        results.append((yield from link.qgc.command(
+            C.MAV_CMD_DO_SET_STANDARD_MODE, C.MAV_STANDARD_MODE_POSITION_HOLD
+        )))  # fmt: skip
+
+    link.run(hold())
+    assert results == [C.MAV_RESULT_ACCEPTED]
+    assert link.ctrl.modes.id is ModeId.HOLD
+    assert link.endpoint.errors == 0
+    if loss:
+        assert link.dropped["up"] and link.dropped["down"]
