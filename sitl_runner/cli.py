@@ -24,8 +24,10 @@ import tempfile
 import threading
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
+from sitl_runner.instances import instance
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
 from sitl_runner.run import RunResult, RunSpec, run_inprocess, run_processes
 from sitl_runner.sweep import parse_grid, rank, run_sweep, write_csv
@@ -80,6 +82,22 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
+def _fleet_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--zenoh-router", metavar="ENDPOINT",
+        help="both processes connect to this Zenoh router (python -m mavzenoh.router) "
+        "instead of meeting on the plant's port: several vehicles on one network",
+    )  # fmt: skip
+    p.add_argument(
+        "--zenoh-acl", action="store_true",
+        help="Zenoh access control: only this vehicle's keys cross its processes' links",
+    )  # fmt: skip
+    p.add_argument(
+        "--signing-key", type=Path, metavar="FILE",
+        help="MAVLink 2 signing key of the firmware (dolphin-gcs keygen FILE)",
+    )  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dolphin-sitl",
@@ -104,16 +122,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="lockstep instead of real time (as fast as possible)",
     )
-    launch.add_argument("--sysid", type=int, default=1, help="MAVLink system id")
+    launch.add_argument(
+        "--instance", type=int, default=0, metavar="N",
+        help="vehicle N of several (ArduPilot's -I): sysid 1+N, GCS port 14550+10N, Zenoh "
+        "port 7450+10N, run directory dolphin-sitl-N; explicit options below win",
+    )  # fmt: skip
+    launch.add_argument("--sysid", type=int, help="MAVLink system id (default 1 + N)")
     launch.add_argument(
         "--gcs",
-        default="udpout:127.0.0.1:14550",
-        help="the firmware's ground-station link (a GCS listens on udpin:127.0.0.1:14550)",
+        help="the firmware's ground-station link (default udpout:127.0.0.1:14550+10N; a GCS "
+        "listens on udpin there)",
     )
-    launch.add_argument("--zenoh-port", type=int, default=7450, help="plant's Zenoh port")
-    launch.add_argument(
-        "--run-dir", type=Path, default=Path("dolphin-sitl"), help="logs and firmware state"
-    )
+    launch.add_argument("--zenoh-port", type=int, help="plant's Zenoh port (default 7450+10N)")
+    launch.add_argument("--run-dir", type=Path, help="logs and firmware state (dolphin-sitl-N)")
+    _fleet_args(launch)
     launch.add_argument(
         "--start", default="1,1,0", metavar="X,Y,PSI", help="start pose: NED m, heading deg"
     )
@@ -133,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     run.add_argument("--plot", type=Path, metavar="FIG.png", help="plot track over path")
     run.add_argument("--run-dir", type=Path, help="keep the processes' logs here")
+    _fleet_args(run)
 
     sweep = sub.add_parser(
         "sweep",
@@ -220,15 +243,23 @@ def print_result(r: RunResult) -> None:
     )
 
 
+def _fleet_options(args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "zenoh_router": args.zenoh_router,
+        "zenoh_acl": args.zenoh_acl,
+        "signing_key": args.signing_key,
+    }
+
+
 def cmd_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     spec = spec_from_args(args, parser)
     if args.inprocess:
         result = run_inprocess(spec)
     elif args.run_dir is not None:
-        result = run_processes(spec, args.run_dir)
+        result = run_processes(spec, args.run_dir, **_fleet_options(args))
     else:
         with tempfile.TemporaryDirectory(prefix="dolphin-sitl-") as tmp:
-            result = run_processes(spec, Path(tmp))
+            result = run_processes(spec, Path(tmp), **_fleet_options(args))
     print_result(result)
     if args.json is not None:
         args.json.write_text(result.to_json() + "\n")
@@ -297,15 +328,21 @@ def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         parser.error(str(exc))
     if not (math.isfinite(args.speedup) and args.speedup > 0):
         parser.error("--speedup must be a positive number")
+    try:
+        default = instance(args.instance)
+    except ValueError as exc:
+        parser.error(str(exc))
     config = SitlConfig(
-        run_dir=args.run_dir,
-        sysid=args.sysid,
-        zenoh_port=args.zenoh_port,
-        gcs_url=args.gcs,
+        run_dir=args.run_dir if args.run_dir is not None else default.run_dir,
+        sysid=args.sysid if args.sysid is not None else default.sysid,
+        zenoh_port=args.zenoh_port if args.zenoh_port is not None else default.zenoh_port,
+        gcs_url=args.gcs if args.gcs is not None else default.gcs_url,
         realtime=not args.lockstep,
         speedup=args.speedup,
         scenario=scenario,
+        **_fleet_options(args),
     )
+    args.gcs, args.sysid, args.run_dir = config.gcs_url, config.sysid, config.run_dir
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())

@@ -35,7 +35,7 @@ from firmware_py.guidance.path import (
     PAPER_PERIODS,
 )
 from groundstation.client import VehicleClient
-from groundstation.link import UdpTransport
+from groundstation.link import UdpTransport, read_signing_key
 from groundstation.metrics import tracking_figures
 from groundstation.mission import Waypoint, mission_xy, read_wpl, sine_mission
 from sitl_plant.scenario import Scenario, Window
@@ -226,9 +226,17 @@ def run_end_s(completed_usec: int | None, plant_sim_s: float) -> float:
     return completed_usec * 1e-6 if completed_usec is not None else plant_sim_s
 
 
-def run_processes(spec: RunSpec, run_dir: Path) -> RunResult:
+def run_processes(
+    spec: RunSpec,
+    run_dir: Path,
+    *,
+    zenoh_router: str | None = None,
+    zenoh_acl: bool = False,
+    signing_key: Path | None = None,
+) -> RunResult:
     """dolphin-plant and dolphin-fw in lockstep over Zenoh; returns when the last waypoint
-    is reached or the simulated timeout has passed."""
+    is reached or the simulated timeout has passed. ``zenoh_router``: both processes meet
+    at that router; ``signing_key``: the firmware signs and the ground station too."""
     t0 = time.perf_counter()
     gcs_port = free_udp_port()
     config = SitlConfig(
@@ -239,8 +247,15 @@ def run_processes(spec: RunSpec, run_dir: Path) -> RunResult:
         fw_params=spec.firmware_params(),
         duration_s=spec.timeout_s,
         start_paused=True,
+        zenoh_router=zenoh_router,
+        zenoh_acl=zenoh_acl,
+        signing_key=signing_key,
     )
-    with UdpTransport(f"udpin:127.0.0.1:{gcs_port}") as link, SitlProcesses(config) as procs:
+    key = read_signing_key(signing_key) if signing_key is not None else None
+    with (
+        UdpTransport(f"udpin:127.0.0.1:{gcs_port}", signing_key=key) as link,
+        SitlProcesses(config) as procs,
+    ):
         client = VehicleClient(link)
         path_xy, last_seq = fly_mission(spec, client)
         procs.release()

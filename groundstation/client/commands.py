@@ -77,6 +77,42 @@ class CommandProtocol(ClientCore):
             mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom, 0
         )
 
+    def set_standard_mode(self, standard_mode: int) -> None:
+        """MAV_CMD_DO_SET_STANDARD_MODE (MAV_STANDARD_MODE: MISSION 6, POSITION_HOLD 1, …),
+        the vehicle-independent way to change mode; raises ``CommandError`` when refused."""
+        self.command_checked(mavlink.MAV_CMD_DO_SET_STANDARD_MODE, standard_mode)
+
+    def available_modes(self, timeout_s: float = 1.0, retries: int = 3) -> list[MavMessage]:
+        """Every AVAILABLE_MODES of the vehicle, by mode_index: all at once (REQUEST_MESSAGE
+        435, param2 = 0), then each missing index on its own (the spec's sequence)."""
+        modes: dict[int, MavMessage] = {}
+        total: int | None = None
+        for _attempt in range(retries + 1):
+            missing = [0] if total is None else [i for i in range(1, total + 1) if i not in modes]
+            if not missing:
+                break
+            for index in missing:
+                mark = self.received
+                self.command_checked(mavlink.MAV_CMD_REQUEST_MESSAGE,
+                                     mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES, index)  # fmt: skip
+                latest = self._since(mark, "AVAILABLE_MODES")
+                if latest is not None:
+                    modes[int(latest.mode_index)] = latest
+                    total = int(latest.number_modes)
+                while True:
+                    if total is not None and (index == 0 and len(modes) >= total):
+                        break
+                    if index != 0 and index in modes:
+                        break
+                    msg = self.wait_message("AVAILABLE_MODES", timeout_s)
+                    if msg is None:
+                        break
+                    modes[int(msg.mode_index)] = msg
+                    total = int(msg.number_modes)
+        if total is None or len(modes) < total:
+            raise VehicleTimeout(f"AVAILABLE_MODES: {len(modes)} of {total} received")
+        return [modes[i] for i in sorted(modes)]
+
     def start_mission(self) -> None:
         """MAV_CMD_MISSION_START: the mission from its first item."""
         self.command_checked(mavlink.MAV_CMD_MISSION_START, 0, 0)
