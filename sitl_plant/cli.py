@@ -4,10 +4,15 @@
 
 runs the plant as a process against a firmware over Zenoh (sitl_plant/process.py);
 
-    dolphin-plant maneuver straight|turning-circle|zigzag [--json FILE] [options]
+    dolphin-plant maneuver straight|turning-circle|zigzag [--model full|paper] [--json FILE]
 
 runs a standard maneuvering trial open loop with the paper's gait, in open water, and
-prints the measured characteristics (and writes them as JSON when asked).
+prints the measured characteristics (and writes them as JSON when asked);
+
+    dolphin-plant validate [--model full|paper] [--json FILE] [--plot DIR]
+
+measures the plant against the swimming literature (sitl_plant/validate.py,
+docs/validation.md).
 """
 
 from __future__ import annotations
@@ -25,7 +30,38 @@ from sitl_plant.gait import Gait
 from sitl_plant.maneuver import MANEUVERS, ManeuverResult, ManeuverSettings, run_maneuver
 from sitl_plant.plant import PlantConfig
 from sitl_plant.process import add_run_arguments, run_from_args
-from sitl_plant.rigid_body import RigidBodyConfig
+from sitl_plant.rigid_body import PLANT_MODELS
+from sitl_plant.validate import (
+    ValidationSettings,
+    format_report,
+    progress_to_stderr,
+    validate,
+    write_plots,
+)
+
+
+def add_model_arguments(parser: argparse.ArgumentParser) -> None:
+    """--model and --coriolis: which rigid-body model (sitl_plant/rigid_body.py)."""
+    parser.add_argument(
+        "--model",
+        choices=PLANT_MODELS,
+        default="full",
+        help="full: articulated body with recoil, reactive forces and Coriolis terms; "
+        "paper: eq. 1-5 as the paper writes them (straight-body inertia, Coriolis ignored)",
+    )
+    parser.add_argument(
+        "--coriolis",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="override the model's Coriolis-centripetal terms (default: on for full, off for "
+        "paper), to test one assumption at a time",
+    )
+
+
+def config_from_args(args: argparse.Namespace) -> PlantConfig:
+    """The default plant with --model/--coriolis applied."""
+    config = PlantConfig().with_model(args.model)
+    return replace(config, rigid_body=replace(config.rigid_body, coriolis=args.coriolis))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,10 +108,41 @@ def build_parser() -> argparse.ArgumentParser:
         default=math.pi / 2.0,
         help="gait phase lag per joint [rad] (see sitl_plant/gait.py)",
     )
-    man.add_argument(
-        "--coriolis", action="store_true", help="include C(nu) nu (the paper ignores it)"
+    add_model_arguments(man)
+    val = sub.add_parser(
+        "validate",
+        help="measure the plant against the swimming literature (docs/validation.md)",
+        description=(
+            "Open loop, open water, the paper's gait: a CPG-frequency sweep 0.4-2.0 Hz (speed, "
+            "stride length, Strouhal number, power to the water, Froude efficiency), turning "
+            "circles at the paper's and the largest yaw offset and zig-zags for both models, "
+            "momentum in vacuum, and step-size convergence; each against its literature band. "
+            "About a minute on two cores."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
+    add_model_arguments(val)
+    val.add_argument("--json", type=Path, metavar="FILE", help="write the report as JSON")
+    val.add_argument("--plot", type=Path, metavar="DIR", help="write the report's plots here")
+    val.add_argument(
+        "--frequencies",
+        type=_frequency_list,
+        default=ValidationSettings().frequencies_hz,
+        metavar="F1,F2,...",
+        help="CPG frequencies of the sweep [Hz]",
+    )
+    val.add_argument("--workers", type=int, default=2, help="processes to run the trials in")
     return parser
+
+
+def _frequency_list(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from exc
+    if len(values) < 2 or not all(0.05 <= f <= 5.0 for f in values):
+        raise argparse.ArgumentTypeError("need at least two frequencies in 0.05-5 Hz")
+    return values
 
 
 def _format(r: ManeuverResult) -> str:
@@ -116,14 +183,28 @@ def main(argv: Sequence[str] | None = None) -> int:
             yaw_offset_deg=args.offset_deg,
             zigzag_threshold_deg=args.threshold_deg,
         )
-        config = PlantConfig()
-        if args.coriolis:
-            config = replace(config, rigid_body=RigidBodyConfig(coriolis=True))
+        config = config_from_args(args)
         result = run_maneuver(args.name, settings, config)
         print(_format(result))
         if args.json is not None:
             args.json.write_text(json.dumps(dataclasses.asdict(result), indent=2) + "\n")
             print(f"wrote {args.json}")
+    if args.command == "validate":
+        if args.workers < 1:
+            parser.error("--workers must be ≥ 1")
+        v_settings = replace(ValidationSettings(), frequencies_hz=args.frequencies)
+        lo, hi = v_settings.fit_range_hz
+        if sum(lo <= f <= hi for f in v_settings.frequencies_hz) < 2:
+            parser.error(f"need at least two frequencies in the fit range {lo}-{hi} Hz")
+        report = validate(config_from_args(args), v_settings, args.workers, progress_to_stderr)
+        print(format_report(report))
+        if args.json is not None:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(report, indent=2) + "\n")
+            print(f"wrote {args.json}")
+        if args.plot is not None:
+            for path in write_plots(report, args.plot):
+                print(f"wrote {path}")
     return 0
 
 

@@ -58,6 +58,9 @@ from sitl_plant.geometry import (
 N_POINTS = 11
 N_SEGMENTS = 8  # points 0..7 carry hull drag; 8, 9, 10 are the fluke and the flippers
 N_FRAMES = 10  # [head, links 1..7, left flipper, right flipper]
+#: The reference point of each frame's rigid body (its inertia is taken about it): the hull
+#: segment centroids 0..7 for the head and links 1..7, the flippers' quarter chords 9, 10.
+FRAME_POINT = (0, 1, 2, 3, 4, 5, 6, 7, 9, 10)
 COMPLEX_STEP = 1e-30  # ε of the complex-step derivative [-]
 
 _EYE3 = np.eye(3)
@@ -201,6 +204,8 @@ class LinkKinematics(NamedTuple):
     g_l_t: np.ndarray  # (S, 3, 33) Gᵀ: link-frame forces → τ = [X, Y, N] (eq. 6)
     p_joint_b: np.ndarray  # (S, 7, 3) joint positions (for the hull outline)
     tail_b: np.ndarray  # (S, 3) tail tip position
+    omega_joint_l: np.ndarray  # (S, 10, 3) joint-caused angular velocity of each frame, own axes
+    ez_l: np.ndarray  # (S, 10, 3) the body's z axis in each frame's axes, R_kᵀ e_z (r's part)
 
 
 def link_kinematics(
@@ -228,8 +233,21 @@ def link_kinematics(
     g_flat = g.reshape(n, 3 * N_POINTS, 3)
     p_joint = p_joint_c.real
     tail = p_joint[:, 6] - km.tail_aft_m * d7[:, 6].real
+    # Angular velocity of each frame from Ṙ (complex step again): ω̂ = Rᵀ Ṙ, in the frame's axes
+    frames = frames_c.real
+    w_hat = frames.swapaxes(-1, -2) @ (frames_c.imag * (1.0 / COMPLEX_STEP))
+    omega_joint_l = np.stack((w_hat[..., 2, 1], w_hat[..., 0, 2], w_hat[..., 1, 0]), axis=-1)
     return LinkKinematics(
-        p_b, r_b, v_joint_b, v_joint_l, g_flat, g_flat.transpose(0, 2, 1).copy(), p_joint, tail
+        p_b,
+        r_b,
+        v_joint_b,
+        v_joint_l,
+        g_flat,
+        g_flat.transpose(0, 2, 1).copy(),
+        p_joint,
+        tail,
+        omega_joint_l,
+        frames[:, :, 2, :],
     )
 
 

@@ -2,24 +2,38 @@
 
     step(state, pwm_us, dt_s, config) -> state
 
-servos (PWM → θ̇) → link kinematics → link forces (τ, eq. 6) → rigid body (eq. 1–5),
-all one state vector x = [η, ν, θ] stepped by the ONE RK4 integrator; then the world
-(walls) after every substep. The PWM is held over the control period (zero-order hold).
-Sensors sit outside `step`: `SensorModel.sample(truth)` turns the new truth into a frame.
+servos (PWM → θ, θ̇) → link kinematics → momentum of the chain (M(θ), b(θ, θ̇)) and link
+forces (τ, eq. 6) → rigid body (eq. 1–5 in momentum form) → world (walls), all stepped by
+the ONE RK4 integrator. The body's integrated state is [η, P, foil states]: the generalised
+momentum P rather than ν, because P is what the equations conserve (rigid_body.py); ν is
+recovered from it, ν_r = M⁻¹(P − b). The PWM is held over the control period (zero-order
+hold). Sensors sit outside `step`: `SensorModel.sample(truth)` turns the new truth into a
+frame.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
 
-from sitl_plant.forces import HydroConfig, HydroModel, build_hydro_model, link_forces
+from sitl_plant.foils import fold_angle
+from sitl_plant.forces import (
+    HydroConfig,
+    HydroModel,
+    build_hydro_model,
+    foil_pitch_rates,
+    hull_friction_coefficient,
+    link_forces,
+    link_forces_l,
+)
 from sitl_plant.geometry import N_JOINTS, Geometry
+from sitl_plant.inertia import chain_momentum_terms
 from sitl_plant.integrator import rk4_stages, rk4_step_staged
 from sitl_plant.kinematics import (
+    N_SEGMENTS,
     KinematicModel,
     LinkKinematics,
     build_kinematic_model,
@@ -31,10 +45,10 @@ from sitl_plant.rigid_body import (
     RigidBodyModel,
     build_rigid_body_model,
     eta_dot,
-    nu_dot,
+    momentum_dot,
 )
 from sitl_plant.sensors import SensorConfig, SensorModel, SensorSample
-from sitl_plant.servos import ServoCommand, ServoConfig, pwm_to_command, servo_rate
+from sitl_plant.servos import ServoCommand, ServoConfig, pwm_to_command, servo_acceleration
 from sitl_plant.state import PlantState, TruthState, wrap_pi
 from sitl_plant.world import WorldConfig, current_b, enforce_walls, may_touch
 
@@ -49,16 +63,24 @@ class PlantConfig:
     rigid_body: RigidBodyConfig = field(default_factory=RigidBodyConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
-    # Largest integration substep [s]; chosen by tests/plant/test_convergence.py: over a
-    # 20 s straight-then-turning gait run, 20 ms vs 10 ms differ by 6.6 mm, 10 vs 5 ms by
-    # 0.45 mm, 5 vs 2.5 ms by 0.024 mm (4th order). 10 ms is the largest step that divides
-    # the 20 ms control period and keeps halving below 1 mm.
-    max_substep_s: float = 0.01
+    # Largest integration substep [s]: 3 RK4 substeps of 6.67 ms per 20 ms period; chosen by
+    # tests/plant/test_convergence.py: halving it changes a 20 s straight-then-turning run by
+    # 0.20 mm (10 ms substeps: 1.3 mm, over the 1 mm the validation asks).
+    max_substep_s: float = 0.007
     control_period_s: float = 0.02  # plant ↔ firmware frame period [s]; DESIGN.md (50 Hz)
 
     def __post_init__(self) -> None:
         if not (self.max_substep_s > 0.0 and self.control_period_s > 0.0):
             raise ValueError("max_substep_s and control_period_s must be > 0")
+
+    @property
+    def model(self) -> str:
+        """Which rigid-body model: "full" (the default) or "paper" (eq. 1–5 as written)."""
+        return self.rigid_body.model
+
+    def with_model(self, model: str) -> PlantConfig:
+        """The same plant with the other rigid-body model (`PLANT_MODELS`)."""
+        return replace(self, rigid_body=replace(self.rigid_body, model=model))
 
 
 class PlantModel(NamedTuple):
@@ -94,15 +116,41 @@ def plant_model(config: PlantConfig) -> PlantModel:
     return m
 
 
-# Layout of the body's integrator state
+# Layout of the body's integrator state: [η (3), P (3), foil states (12)]
 ETA = slice(0, 3)
-NU = slice(3, 6)
+MOMENTUM = slice(3, 6)
+FOILS = slice(6, 18)
 
 
-def servo_derivative(theta: np.ndarray, args: tuple[ServoCommand, ServoConfig]) -> np.ndarray:
-    """Stage 1 as an ODE: θ̇ = f(θ, command) (9,) [rad/s]."""
+def servo_derivative(x: np.ndarray, args: tuple[ServoCommand, ServoConfig]) -> np.ndarray:
+    """Stage 1 as an ODE: d/dt [θ, θ̇] = [θ̇, θ̈(θ, θ̇, command)] (18,)."""
     cmd, cfg = args
-    return servo_rate(theta, cmd, cfg)
+    theta_dot = x[N_JOINTS:]
+    return np.concatenate((theta_dot, servo_acceleration(x[:N_JOINTS], theta_dot, cmd, cfg)))
+
+
+class MomentumTerms(NamedTuple):
+    """P = M ν_r + b for each batched joint configuration (stage 4's joint-only part)."""
+
+    m: np.ndarray  # (S, 3, 3) M(θ) [kg, kg·m, kg·m²]
+    m_inv: np.ndarray  # (S, 3, 3) its inverse
+    b: np.ndarray  # (S, 3) momentum of the joint motion [kg·m/s, kg·m/s, kg·m²/s]
+    m_rb: np.ndarray | None  # (S, 3, 3) the rigid part of M, only where M_RB ν̇_c is needed
+
+
+def momentum_terms(kin: LinkKinematics, m: PlantModel) -> MomentumTerms:
+    """M, M⁻¹ and b of every configuration in the batch (constant for the paper model)."""
+    n = kin.p_b.shape[0]
+    rb = m.rb
+    if rb.chain is None:
+        mm = np.broadcast_to(np.diag(rb.m_diag), (n, 3, 3))
+        m_inv = np.broadcast_to(np.diag(1.0 / np.asarray(rb.m_diag)), (n, 3, 3))
+        return MomentumTerms(mm, m_inv, np.zeros((n, 3)), None)
+    mm, b = chain_momentum_terms(kin, rb.chain.inertia)
+    m_rb = None
+    if m.has_current and not rb.coriolis:
+        m_rb = chain_momentum_terms(kin, rb.chain.rigid)[0]
+    return MomentumTerms(mm, np.linalg.inv(mm), b, m_rb)
 
 
 class BodyStage(NamedTuple):
@@ -111,17 +159,52 @@ class BodyStage(NamedTuple):
     kin: LinkKinematics
     i_cfg: int  # which of the batched joint configurations
     model: PlantModel
+    terms: MomentumTerms
 
 
 def body_derivative(x: np.ndarray, stage: BodyStage) -> np.ndarray:
-    """ẋ for x = [η (3), ν (3)]: stages 5 (current), 2–3 (link forces, eq. 6), 4 (eq. 1–2)."""
+    """ẋ for x = [η (3), P (3), foil states (12)]: stages 5 (current), 3 (eq. 6), 4 (eq. 1–2)."""
     m = stage.model
-    _, _, psi, u, v, r = x.tolist()
+    i = stage.i_cfg
+    psi = float(x[2])
     uc, vc = current_b(psi, m.config.world) if m.has_current else (0.0, 0.0)
-    tau_b = link_forces(stage.kin, stage.i_cfg, np.array((u - uc, v - vc, r)), m.hm)
-    return np.array(
-        eta_dot(psi, u, v, r) + nu_dot((u, v, r), tuple(tau_b.tolist()), (uc, vc), m.rb)
+    p = x[MOMENTUM]
+    nu_r = stage.terms.m_inv[i] @ (p - stage.terms.b[i])
+    u_r, v_r, r = nu_r.tolist()
+    tau_b, foil_rates = link_forces(stage.kin, i, nu_r, x[FOILS].tolist(), m.hm)
+    m_rb_nu_c_dot = None
+    if stage.terms.m_rb is not None:
+        m_rb_nu_c_dot = tuple((stage.terms.m_rb[i] @ np.array((r * vc, -r * uc, 0.0))).tolist())
+    p_dot = momentum_dot(
+        tuple(p.tolist()),  # type: ignore[arg-type]
+        (u_r, v_r, r),
+        tuple(tau_b.tolist()),  # type: ignore[arg-type]
+        (uc, vc),
+        m.rb,
+        m_rb_nu_c_dot,  # type: ignore[arg-type]
     )
+    return np.array((*eta_dot(psi, u_r + uc, v_r + vc, r), *p_dot, *foil_rates))
+
+
+def velocity_from_momentum(
+    x: np.ndarray, terms: MomentumTerms, i_cfg: int, m: PlantModel
+) -> np.ndarray:
+    """ν over ground (3,) from the body state: ν = M⁻¹(P − b) + ν_c."""
+    nu: np.ndarray = terms.m_inv[i_cfg] @ (x[MOMENTUM] - terms.b[i_cfg])
+    if m.has_current:
+        nu = nu + np.array((*current_b(float(x[2]), m.config.world), 0.0))
+    return nu
+
+
+def momentum_from_velocity(
+    eta: np.ndarray, nu: np.ndarray, terms: MomentumTerms, i_cfg: int, m: PlantModel
+) -> np.ndarray:
+    """P (3,) from ν over ground: P = M (ν − ν_c) + b."""
+    nu_r = np.asarray(nu, dtype=float)
+    if m.has_current:
+        nu_r = nu_r - np.array((*current_b(float(eta[2]), m.config.world), 0.0))
+    p: np.ndarray = terms.m[i_cfg] @ nu_r + terms.b[i_cfg]
+    return p
 
 
 def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig) -> PlantState:
@@ -141,8 +224,9 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     The new `PlantState` (ψ wrapped to (−π, π], contacts counted).
 
     The servos do not depend on the body, so each substep integrates them first (RK4,
-    stage values recorded), computes the joint kinematics of all stages as one batch, then
-    integrates the body with those stages — exactly the coupled RK4 step of [η, ν, θ].
+    stage values recorded), computes the joint kinematics and the chain's M, b of all
+    stages as one batch, then integrates the body with those stages — exactly the coupled
+    RK4 step of [η, P, foils, θ, θ̇] (tests/plant/test_integrator.py).
     """
     if not math.isfinite(dt_s) or dt_s < 0.0:
         raise ValueError(f"dt_s must be finite and ≥ 0, got {dt_s}")
@@ -156,34 +240,37 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     world = config.world
 
     # stage 1 — servos over the whole period (they do not depend on the body)
-    theta = np.array(state.theta_rad)
+    x_servo = np.concatenate((state.theta_rad, state.theta_dot_radps))
     n_cfg = 4 * n_sub + 1
-    thetas = np.empty((n_cfg, N_JOINTS))
-    rates = np.zeros((n_cfg, N_JOINTS))
+    servo_states = np.empty((n_cfg, 2 * N_JOINTS))
     servo_args = (cmd, config.servo)
     for i in range(n_sub):
-        theta, xs, ks = rk4_stages(servo_derivative, theta, servo_args, h)
-        thetas[4 * i : 4 * i + 4] = xs
-        rates[4 * i : 4 * i + 4] = ks
-    thetas[-1] = theta  # end of the period: only its outline is used (walls)
+        x_servo, xs, _ = rk4_stages(servo_derivative, x_servo, servo_args, h)
+        servo_states[4 * i : 4 * i + 4] = xs
+    servo_states[-1] = x_servo
 
-    # stage 2 — joint-dependent kinematics of every RK4 stage, one batch
-    kin = link_kinematics(thetas, rates, m.km)
+    # stage 2 — joint-dependent kinematics of every RK4 stage, one batch; and stage 4's
+    # joint-only part, the chain's M(θ), b(θ, θ̇)
+    kin = link_kinematics(servo_states[:, :N_JOINTS], servo_states[:, N_JOINTS:], m.km)
+    terms = momentum_terms(kin, m)
 
     # stages 3–5 — forces, rigid body, walls
-    x = np.concatenate((state.eta, state.nu))
+    p0 = momentum_from_velocity(state.eta, state.nu, terms, 0, m)
+    x = np.concatenate((state.eta, p0, state.foil_states))
     contacts = state.wall_contacts
     in_contact = state.in_contact
     for i in range(n_sub):
-        stages = [BodyStage(kin, 4 * i + k, m) for k in range(4)]
+        stages = [BodyStage(kin, 4 * i + k, m, terms) for k in range(4)]
         x = rk4_step_staged(body_derivative, x, stages, h)
         if not may_touch(x[ETA], m.km.reach_m, world):
             in_contact = False
             continue
-        hit = enforce_walls(x[ETA], x[NU], hull_points_b(kin, 4 * i + 4, m.km), world)
+        j = 4 * i + 4
+        nu = velocity_from_momentum(x, terms, j, m)
+        hit = enforce_walls(x[ETA], nu, hull_points_b(kin, j, m.km), world)
         if hit.contact:
             x[ETA] = hit.eta
-            x[NU] = hit.nu
+            x[MOMENTUM] = momentum_from_velocity(hit.eta, hit.nu, terms, j, m)
             if not in_contact:
                 contacts += 1
         in_contact = hit.contact
@@ -191,10 +278,12 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     return PlantState(
         time_usec=state.time_usec + dt_us,
         eta=x[ETA],
-        nu=x[NU],
-        theta_rad=theta,
+        nu=velocity_from_momentum(x, terms, n_cfg - 1, m),
+        theta_rad=x_servo[:N_JOINTS],
         wall_contacts=contacts,
         in_contact=in_contact,
+        theta_dot_radps=x_servo[N_JOINTS:],
+        foil_states=x[FOILS],
     )
 
 
@@ -228,3 +317,39 @@ class Plant:
         """Hold `pwm_us` for one control period, then return the new frame."""
         self.state = step(self.state, pwm_us, self.config.control_period_s, self.config)
         return self.sample()
+
+
+class StepDiagnostics(NamedTuple):
+    """What the water does to the body at one instant (validation; not used by `step`)."""
+
+    power_to_water_w: float  # −Σ F·v over every hull segment and foil [W] (≥ 0 on average)
+    fluke_alpha_rad: float  # the fluke's angle of attack at its quarter chord [rad]
+    fluke_alpha_e_rad: float  # its effective (circulation-lagged) angle α_E [rad]
+    fluke_attached: float  # its attached-flow fraction x₄ [-]
+    tail_tip_b: np.ndarray  # (3,) tail tip in {b} [m]
+
+
+def step_diagnostics(state: PlantState, config: PlantConfig) -> StepDiagnostics:
+    """Forces, power and the fluke's flow at `state` (one evaluation of stages 2–3)."""
+    m = plant_model(config)
+    kin = link_kinematics(state.theta_rad[None, :], state.theta_dot_radps[None, :], m.km)
+    nu_r = np.array(state.nu, dtype=float)
+    if m.has_current:
+        nu_r = nu_r - np.array((*current_b(float(state.eta[2]), config.world), 0.0))
+    v_l = (kin.v_joint_l[0] + kin.g_l[0] @ nu_r).tolist()
+    rates = foil_pitch_rates(kin, 0, float(nu_r[2]))
+    f_l, _ = link_forces_l(
+        v_l, rates, state.foil_states.tolist(), hull_friction_coefficient(nu_r[0], m.hm), m.hm
+    )
+    base = 3 * N_SEGMENTS
+    x1, x2, _, x4 = state.foil_states[:4].tolist()
+    fc, dyn = m.hm.foils[0], m.hm.foil_dynamics
+    wx, wz = -v_l[base], -v_l[base + 2]
+    alpha_34 = fold_angle(wz - fc.half_chord_m * rates[0], wx)
+    return StepDiagnostics(
+        power_to_water_w=-float(np.dot(f_l, v_l)),
+        fluke_alpha_rad=fold_angle(wz, wx),
+        fluke_alpha_e_rad=(1.0 - dyn.wagner_a1 - dyn.wagner_a2) * alpha_34 + x1 + x2,
+        fluke_attached=x4,
+        tail_tip_b=kin.tail_b[0].copy(),
+    )

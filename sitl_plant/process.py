@@ -45,6 +45,7 @@ from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answered_time_usec, answers_frame
 from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
+from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_plant.state import TruthState
 
@@ -507,6 +508,12 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--open-water", action="store_true", help="no pool walls")
     parser.add_argument(
+        "--model",
+        choices=PLANT_MODELS,
+        default="full",
+        help="rigid-body model: full (articulated, recoil, Coriolis) or paper (eq. 1-5 as written)",
+    )
+    parser.add_argument(
         "--home", default=None, metavar="LAT,LON,ALT", help="WGS84 position of the NED origin"
     )
     parser.add_argument("--truth-log", type=Path, help="write full-precision truth as CSV")
@@ -561,6 +568,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         gps_outlier_duration_s=args.outlier_duration,
         open_water=args.open_water,
         loop_hz=args.loop_hz,
+        plant_model=args.model,
     )
 
 
@@ -601,7 +609,8 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     truth_log = TruthLog(args.truth_log)
     mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
     print(
-        f"dolphin-plant: vehicle {args.sysid}, {mode}, seed {scenario.seed}, "
+        f"dolphin-plant: vehicle {args.sysid}, {mode}, {scenario.plant_model} model, "
+        f"seed {scenario.seed}, "
         f"Zenoh {', '.join(endpoints.listen + endpoints.connect)}",
         flush=True,
     )

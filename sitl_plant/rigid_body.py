@@ -1,31 +1,43 @@
-"""Stage 4 — rigid body: the 3-DOF Fossen model of the paper (eq. 1–5).
+"""Stage 4 — rigid body: the 3-DOF Fossen model of the paper (eq. 1–5), in two forms.
 
-    η̇ = J(ψ) ν                                            eq. (1), J from eq. (3)
-    M ν̇ + C(ν_r) ν_r + D ν_r = τ + M_A ν̇_c                eq. (2), relative-velocity form
+Both are written in the body's generalised momentum P = [p_x, p_y, h_z] (linear momentum in
+{b} and angular momentum about the body origin, of the robot and the water it carries
+along), measured in the frame that moves with the (uniform, NED-constant) current — an
+inertial frame — so that ν_r = ν − ν_c, the velocity relative to the water, is what
+everything responds to:
 
-with η = [x_n, y_n, ψ], ν = [u, v, r] over ground, ν_r = ν − ν_c relative to the water and
-ν_c the (uniform, NED-constant) current in {b}, whose body-frame derivative
-ν̇_c = [r v_c, −r u_c, 0] comes from the rotation of {b} (Fossen 2021, ch. 10).
+    η̇ = J(ψ) ν                                               eq. (1), J from eq. (3)
+    P = M ν_r + b,       ν_r = M⁻¹ (P − b)
 
-M (eq. 4) = M_RB + M_A = diag(m − X_u̇, m − Y_v̇, I_zz − N_ṙ). The added mass M_A comes from
-Lamb's k-factors of the equivalent prolate spheroid (a = L/2, b = (W+H)/4):
+**full** (the default): the articulated body of inertia.py — M = M(θ) follows the bend
+(rigid links, centre of mass, I_zz, and the added mass of every strip and foil in its own
+direction), b = b(θ, θ̇) is the momentum of the joint motion — with Kirchhoff's equations
+(Lamb 1932 §124; Fossen 2021 §6.3 for the rigid-body and added-mass Coriolis–centripetal
+terms, Munk moment included; Kanso et al. 2005, J. Nonlinear Sci. 15, for articulated
+bodies with prescribed shape changes):
 
-    −X_u̇ = k₁ m_d,   −Y_v̇ = k₂ m_d,   −N_ṙ = k' I_d,
-    m_d = (4/3) π ρ a b²  (mass of the water the spheroid displaces, 7.13 kg),
-    I_d = m_d (a² + b²) / 5 (that water's moment of inertia about the minor axis).
+    ṗ_x = X + r p_y,    ṗ_y = Y − r p_x,    ḣ_z = N + v_r p_x − u_r p_y
 
-The k-factors multiply the DISPLACED WATER mass m_d, not the robot's 6 kg: added mass is
-a property of the water pushed aside by the shape (Fossen 2021, Handbook of Marine Craft
-Hydrodynamics and Motion Control, 2nd ed., Lamb's k-factors for a prolate spheroid; his
-MSS `imlay61`/REMUS models do the same).
+With a straight body (b = 0, M diagonal) these are exactly M ν̇_r + C_RB ν_r + C_A ν_r = τ;
+with joints moving, a change of b is the head's recoil; with ρ = 0 and τ = 0 the momentum of
+the chain is conserved, so its centre of mass stays put (tests/plant/test_recoil.py). The
+reactive forces of the strips are never applied explicitly: they are in M(θ) and b, which
+keeps the integration stable however large they are.
 
-D (eq. 5) = −diag(X_u, Y_v, N_r): the linear, low-speed part only. The quadratic drag of
-the hull and the fins is in τ, computed per link (stage 3), so it is not repeated here.
-C(ν) is off by default, as in the paper; `coriolis=True` adds the rigid-body and added-mass
-Coriolis–centripetal terms (CG at the origin):
+**paper** (`--model paper`): eq. (1)–(5) as the paper writes them — the straight body's
+constant M = diag(m − X_u̇, m − Y_v̇, I_zz − N_ṙ) from Lamb's k-factors of the equivalent
+prolate spheroid (eq. 4), b = 0, and the Coriolis matrix ignored (§III-A):
 
-    C_RB(ν) ν   = [−m r v,  m r u,  0]
-    C_A(ν_r) ν_r = [−A₂₂ v_r r,  A₁₁ u_r r,  (A₂₂ − A₁₁) u_r v_r]   (Munk moment)
+    M ν̇ = τ + M_A ν̇_c          (Fossen's relative-velocity form with C = 0)
+
+written here as Ṗ = τ − M_RB ν̇_c, ν̇_c = [r v_c, −r u_c, 0] (the current seen from the
+turning body). Eq. (5)'s damping D(ν)ν is the hull's drag, which both models take from the
+per-link forces of eq. (6) (stage 3) — friction is counted once, there.
+
+Lamb's k-factors (paper model; and the sway correction of the strips in the full one):
+−X_u̇ = k₁ m_d, −Y_v̇ = k₂ m_d, −N_ṙ = k′ m_d (a² + b²)/5, with m_d = (4/3)πρab² the water
+the spheroid displaces (7.13 kg) — the k-factors multiply the displaced water, not the
+robot's 6 kg (Fossen 2021; his MSS `imlay61`/REMUS models do the same).
 """
 
 from __future__ import annotations
@@ -34,82 +46,71 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 from sitl_plant.geometry import Geometry
+from sitl_plant.inertia import (
+    ChainInertia,
+    build_chain_inertia,
+    displaced_mass_kg,
+    lamb_k_factors,
+)
 
-
-class LambFactors(NamedTuple):
-    """Lamb's added-mass coefficients of a prolate spheroid [-]."""
-
-    k1: float  # axial (surge)
-    k2: float  # transverse (sway/heave)
-    k_prime: float  # rotation about a minor axis (yaw/pitch)
-
-
-def lamb_k_factors(a_m: float, b_m: float) -> LambFactors:
-    """Lamb, Hydrodynamics (1932), in Fossen's (2021) notation; requires a > b > 0 (prolate)."""
-    if not a_m > b_m > 0.0:
-        raise ValueError("Lamb's prolate-spheroid factors need a > b > 0")
-    e = math.sqrt(1.0 - (b_m / a_m) ** 2)
-    log_term = math.log((1.0 + e) / (1.0 - e))
-    alpha0 = 2.0 * (1.0 - e * e) / e**3 * (0.5 * log_term - e)
-    beta0 = 1.0 / (e * e) - (1.0 - e * e) / (2.0 * e**3) * log_term
-    k1 = alpha0 / (2.0 - alpha0)
-    k2 = beta0 / (2.0 - beta0)
-    k_prime = (
-        e**4 * (beta0 - alpha0) / ((2.0 - e * e) * (2.0 * e * e - (2.0 - e * e) * (beta0 - alpha0)))
-    )
-    return LambFactors(k1, k2, k_prime)
+PLANT_MODELS = ("full", "paper")
 
 
 @dataclass(frozen=True)
 class RigidBodyConfig:
-    """Inertia and damping of the 3-DOF body."""
+    """Which rigid-body model, and the paper model's yaw inertia."""
 
-    # Yaw moment of inertia [kg·m²]; chosen: a uniform solid spheroid of the robot's mass,
-    # I_zz = m (a² + b²)/5 = 0.178 kg·m². None → computed from the geometry.
+    model: str = "full"  # "full" (articulated, Coriolis) | "paper" (eq. 1–5 as written)
+    # Coriolis–centripetal terms; None: the model's own choice (full: on, paper: off). Set
+    # it to see one assumption at a time (e.g. the paper's straight body with Coriolis).
+    coriolis: bool | None = None
+    # The paper model's yaw moment of inertia [kg·m²]; None: a uniform solid spheroid of the
+    # robot's mass, I_zz = m (a² + b²)/5 = 0.178 kg·m².
     i_zz_kg_m2: float | None = None
-    # Linear damping (eq. 5) [N·s/m, N·s/m, N·m·s]: laminar (Blasius) skin friction
-    # C_f = 1.328/√Re linearised at 0.1 m/s over the spheroid's 0.254 m² wetted area,
-    # ½ρ C_f S U = 0.061 N·s/m, applied to surge and sway; for yaw the same per-length
-    # friction over the length, × L²/12. It only matters below ~0.05 m/s, where the
-    # quadratic link drag vanishes; at the gait speeds it is < 2 % of the drag.
-    x_u: float = -0.061
-    y_v: float = -0.061
-    n_r: float = -0.0029
-    coriolis: bool = False  # include C(ν)ν (eq. 2); the paper ignores it (§III-A)
+
+    def __post_init__(self) -> None:
+        if self.model not in PLANT_MODELS:
+            raise ValueError(f"plant model must be one of {PLANT_MODELS}, got {self.model!r}")
+
+    @property
+    def articulated(self) -> bool:
+        """True for the full model: M(θ) and b(θ, θ̇) of the chain."""
+        return self.model == "full"
+
+    @property
+    def with_coriolis(self) -> bool:
+        """Whether Kirchhoff's ω×P and v×P terms act."""
+        return self.articulated if self.coriolis is None else self.coriolis
 
 
 class RigidBodyModel(NamedTuple):
-    """Constant matrices of eq. (2), diagonal entries only (the body is symmetric)."""
+    """Constants of stage 4, derived once."""
 
-    m_kg: float  # rigid-body mass m [kg]
-    m_diag: tuple[float, float, float]  # diag M = M_RB + M_A [kg, kg, kg·m²]
-    a_diag: tuple[float, float, float]  # diag M_A = [−X_u̇, −Y_v̇, −N_ṙ]
-    d_diag: tuple[float, float, float]  # diag D = [−X_u, −Y_v, −N_r] (≥ 0)
+    articulated: bool
     coriolis: bool
-
-
-def displaced_mass_kg(geom: Geometry, rho_kg_m3: float) -> float:
-    """m_d = (4/3) π ρ a b², the water displaced by the equivalent spheroid [kg]."""
-    return 4.0 / 3.0 * math.pi * rho_kg_m3 * geom.spheroid_a_m * geom.spheroid_b_m**2
+    m_kg: float  # the robot's mass m [kg]
+    m_diag: tuple[float, float, float]  # paper model: diag M = M_RB + M_A [kg, kg, kg·m²]
+    a_diag: tuple[float, float, float]  # paper model: diag M_A = [−X_u̇, −Y_v̇, −N_ṙ]
+    chain: ChainInertia | None  # full model: the 10 bodies' inertias
 
 
 def build_rigid_body_model(
     geom: Geometry, cfg: RigidBodyConfig, rho_kg_m3: float
 ) -> RigidBodyModel:
-    """Eq. (4) and (5) from the geometry, Lamb's k-factors and the damping table."""
+    """Eq. (4) from the geometry and Lamb's k-factors; the chain for the full model."""
     a, b = geom.spheroid_a_m, geom.spheroid_b_m
-    k = lamb_k_factors(a, b)
+    k1, k2, k_prime = lamb_k_factors(a, b)
     m_d = displaced_mass_kg(geom, rho_kg_m3)
     i_d = m_d * (a * a + b * b) / 5.0
     m = geom.mass_kg
     i_zz = cfg.i_zz_kg_m2 if cfg.i_zz_kg_m2 is not None else m * (a * a + b * b) / 5.0
-    a_diag = (k.k1 * m_d, k.k2 * m_d, k.k_prime * i_d)
+    a_diag = (k1 * m_d, k2 * m_d, k_prime * i_d)
     m_diag = (m + a_diag[0], m + a_diag[1], i_zz + a_diag[2])
-    d_diag = (-cfg.x_u, -cfg.y_v, -cfg.n_r)
-    if min(d_diag) < 0.0:
-        raise ValueError("damping derivatives X_u, Y_v, N_r must be ≤ 0 (dissipative)")
-    return RigidBodyModel(m, m_diag, a_diag, d_diag, cfg.coriolis)
+    chain = build_chain_inertia(geom, rho_kg_m3) if cfg.articulated else None
+    return RigidBodyModel(cfg.articulated, cfg.with_coriolis, m, m_diag, a_diag, chain)
 
 
 def eta_dot(psi_rad: float, u: float, v: float, r: float) -> tuple[float, float, float]:
@@ -119,28 +120,48 @@ def eta_dot(psi_rad: float, u: float, v: float, r: float) -> tuple[float, float,
     return (c * u - s * v, s * u + c * v, r)
 
 
-def nu_dot(
-    nu: tuple[float, float, float],
+def momentum_dot(
+    p: tuple[float, float, float],
+    nu_r: tuple[float, float, float],
     tau_b: tuple[float, float, float],
     v_current_b: tuple[float, float],
     rb: RigidBodyModel,
+    m_rb_nu_c_dot: tuple[float, float, float] | None = None,
 ) -> tuple[float, float, float]:
-    """Eq. (2) solved for ν̇ (M is diagonal) → (u̇ m/s², v̇ m/s², ṙ rad/s²).
+    """Ṗ = (ṗ_x N, ṗ_y N, ḣ_z N·m) from P, ν_r = (u_r, v_r, r), τ (eq. 6) and the current.
 
-    nu = (u, v, r) over ground; tau_b = (X, Y, N) from eq. (6); v_current_b = (u_c, v_c).
+    With Coriolis: Kirchhoff's equations. Without: Ṗ = τ − M_RB ν̇_c, where M_RB ν̇_c is
+    `m_rb_nu_c_dot` if given (the articulated body's rigid mass matrix times ν̇_c), else
+    the straight body's m ν̇_c.
     """
-    u, v, r = nu
-    uc, vc = v_current_b
-    ur, vr = u - uc, v - vc
-    d0, d1, d2 = rb.d_diag
-    a11, a22 = rb.a_diag[0], rb.a_diag[1]
-    fx = tau_b[0] - d0 * ur + a11 * (r * vc)  # + M_A ν̇_c, ν̇_c = [r v_c, −r u_c, 0]
-    fy = tau_b[1] - d1 * vr - a22 * (r * uc)
-    fn = tau_b[2] - d2 * r
+    x, y, n = tau_b
     if rb.coriolis:
+        u_r, v_r, r = nu_r
+        return (x + r * p[1], y - r * p[0], n + v_r * p[0] - u_r * p[1])
+    uc, vc = v_current_b
+    if uc == 0.0 and vc == 0.0:
+        return (x, y, n)
+    if m_rb_nu_c_dot is None:
+        r = nu_r[2]
         m = rb.m_kg
-        fx -= -m * r * v - a22 * vr * r
-        fy -= m * r * u + a11 * ur * r
-        fn -= (a22 - a11) * ur * vr
-    m0, m1, m2 = rb.m_diag
-    return (fx / m0, fy / m1, fn / m2)
+        m_rb_nu_c_dot = (m * r * vc, -m * r * uc, 0.0)
+    return (x - m_rb_nu_c_dot[0], y - m_rb_nu_c_dot[1], n - m_rb_nu_c_dot[2])
+
+
+def straight_body_terms(rb: RigidBodyModel) -> tuple[np.ndarray, np.ndarray]:
+    """The paper model's M⁻¹ (3, 3) and M (3, 3): constant, diagonal (eq. 4)."""
+    m = np.diag(rb.m_diag)
+    return np.diag(1.0 / np.asarray(rb.m_diag)), m
+
+
+__all__ = [
+    "PLANT_MODELS",
+    "RigidBodyConfig",
+    "RigidBodyModel",
+    "build_rigid_body_model",
+    "displaced_mass_kg",
+    "eta_dot",
+    "lamb_k_factors",
+    "momentum_dot",
+    "straight_body_terms",
+]

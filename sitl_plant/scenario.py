@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, replace
 
 from sitl_plant.plant import PlantConfig
+from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.sensors import SensorConfig
 from sitl_plant.state import PlantState
 
@@ -33,8 +34,11 @@ class Scenario:
     gps_outlier_duration_s: float = 0.1  # … each this long (0.1 s: one fix at 5 Hz)
     open_water: bool = False  # no pool walls
     loop_hz: int = 50  # frames per second = the firmware's SCHED_LOOP_HZ (they must agree)
+    plant_model: str = "full"  # rigid-body model: "full" | "paper" (sitl_plant/rigid_body.py)
 
     def __post_init__(self) -> None:
+        if self.plant_model not in PLANT_MODELS:
+            raise ValueError(f"plant model must be one of {PLANT_MODELS}, got {self.plant_model!r}")
         values = (self.x_m, self.y_m, self.psi_deg, *self.current_n_mps, self.gps_sigma_m)
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"scenario values must be finite, got {values}")
@@ -60,7 +64,7 @@ class Scenario:
         if self.ideal_sensors:
             sensors = ideal(sensors, base.control_period_s)
         world = replace(base.world, walls=not self.open_water, current_n_mps=self.current_n_mps)
-        return replace(base, sensors=sensors, world=world)
+        return replace(base, sensors=sensors, world=world).with_model(self.plant_model)
 
     def initial_state(self) -> PlantState:
         return PlantState.initial(self.x_m, self.y_m, math.radians(self.psi_deg))
@@ -77,6 +81,7 @@ class Scenario:
             "--outlier-rate", repr(self.gps_outlier_rate_hz),
             "--outlier-duration", repr(self.gps_outlier_duration_s),
             "--loop-hz", str(self.loop_hz),
+            "--model", self.plant_model,
         ]  # fmt: skip
         for start, end in self.gps_dropouts_s:
             args += ["--gps-dropout", f"{start!r}:{end!r}"]

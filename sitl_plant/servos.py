@@ -1,16 +1,23 @@
-"""Stage 1 — servos: PWM pulse width [µs] → commanded joint angle → joint angle.
+"""Stage 1 — servos: PWM pulse width [µs] → commanded joint angle → joint motion.
 
 Each channel has its OWN characteristic (the plant's, independent of the firmware's
 calibration, docs/interface.md "Pulse widths"):
 
-    θ_c = (pwm − centre_us) · deg_per_us · π/180          [rad]
-    θ̇   = sat((θ_c − θ) / τ, ±ω_max)                     [rad/s]
+    θ_c = (pwm − centre_us) · deg_per_us · π/180                       [rad]
+    θ̇_d = sat(ω_n/(2ζ) · (θ_c − θ), ±ω_max)                            [rad/s]
+    θ̈   = 2 ζ ω_n (θ̇_d − θ̇)                                           [rad/s²]
 
-a first-order lag with time constant τ whose rate saturates at ω_max. A pulse of 0 µs
-(channel not driven) holds the servo where it is (θ̇ = 0). Pulses outside 600–2400 µs
-are clamped to that range (the servo's mechanical ±90°). A non-finite pulse (NaN, ±inf)
-cannot come over the wire (MAVLink servo outputs are uint16), so in-process it is a bug
-in the caller and raises ValueError.
+a proportional position loop commanding a speed that saturates at ω_max, and the motor
+following that speed with the lag 1/(2ζω_n) of its inertia: unsaturated, exactly the
+second-order loop θ̈ = ω_n²(θ_c − θ) − 2ζω_n θ̇, critically damped. Second order because the
+joints' rates θ̇ enter the body's momentum (recoil, reactive forces): with a first-order
+lag they would jump at every new pulse, 50 times a second, and kick the body; here θ̇ is
+continuous and θ̈ bounded. The saturation acts on the commanded speed, so the right-hand
+side stays continuous and the integrator converges through it. A pulse of 0 µs (channel
+not driven) lets the servo brake to a stop where it is (θ̈ = −2ζω_n θ̇). Pulses outside
+600–2400 µs are clamped to that range (the servo's mechanical ±90°). A non-finite pulse
+(NaN, ±inf) cannot come over the wire (MAVLink servo outputs are uint16), so in-process it
+is a bug in the caller and raises ValueError.
 """
 
 from __future__ import annotations
@@ -34,20 +41,26 @@ class ServoConfig:
 
     centre_us: tuple[float, ...] = (1500.0,) * N_JOINTS  # pulse at 0° [µs]; interface.md
     deg_per_us: tuple[float, ...] = (0.1,) * N_JOINTS  # gain [°/µs]; interface.md (10 µs/°)
-    # Time constant of the position loop [s]; chosen: a standard-size waterproof hobby servo
-    # settles a small step in ~0.15 s (≈ 3 τ), i.e. a ~3 Hz corner. At the 0.6 Hz gait this
-    # is a 0.98 amplitude ratio and an 11° phase lag.
-    tau_s: float = 0.05
+    # Natural frequency of the position loop [rad/s]; chosen: a standard-size waterproof
+    # hobby servo settles a small step in ~0.15 s; critically damped, the 2 % settling time
+    # is 5.83/ω_n, so ω_n = 38.9 rad/s (6.2 Hz; checked in tests/plant/test_servos.py). At
+    # the 0.6 Hz gait: amplitude ratio 0.99, phase lag 11°; at 1.5 Hz 0.94 and 27°.
+    natural_frequency_radps: float = 38.9
+    damping_ratio: float = 1.0  # ζ [-]; chosen: critically damped (no overshoot)
     # Slew limit [°/s]; chosen: the 0.15–0.20 s/60° no-load speed class of such servos
     # (0.18 s/60° ≈ 333 °/s). The paper gait's fastest joint (J7, 60° at 0.6 Hz) needs
-    # 226 °/s, so the limit acts only on steps (offset changes), not on the steady gait.
+    # 226 °/s; above ~0.9 Hz J7's 60° amplitude saturates it.
     rate_limit_deg_s: float = 333.0
 
     def __post_init__(self) -> None:
         if len(self.centre_us) != N_JOINTS or len(self.deg_per_us) != N_JOINTS:
             raise ValueError(f"servo characteristic needs {N_JOINTS} channels")
-        if not (self.tau_s > 0.0 and self.rate_limit_deg_s > 0.0):
-            raise ValueError("servo tau_s and rate_limit_deg_s must be > 0")
+        if not (
+            self.natural_frequency_radps > 0.0
+            and self.damping_ratio > 0.0
+            and self.rate_limit_deg_s > 0.0
+        ):
+            raise ValueError("servo natural frequency, damping and rate limit must be > 0")
 
 
 class ServoCommand(NamedTuple):
@@ -82,10 +95,15 @@ def pwm_to_command(pwm_us: np.ndarray, cfg: ServoConfig) -> ServoCommand:
     return ServoCommand(theta_c, held, np.where(held, 0.0, 1.0))
 
 
-def servo_rate(theta_rad: np.ndarray, cmd: ServoCommand, cfg: ServoConfig) -> np.ndarray:
-    """Joint rates θ̇ [rad/s] (9,): rate-limited first-order lag; 0 on held channels."""
+def servo_acceleration(
+    theta_rad: np.ndarray, theta_dot_radps: np.ndarray, cmd: ServoCommand, cfg: ServoConfig
+) -> np.ndarray:
+    """Joint accelerations θ̈ [rad/s²] (9,) of the speed-limited second-order servo."""
+    wn = cfg.natural_frequency_radps
+    two_zeta_wn = 2.0 * cfg.damping_ratio * wn
     w_max = cfg.rate_limit_deg_s * (math.pi / 180.0)
+    speed_cmd = (cmd.theta_c_rad - theta_rad) * (wn * wn / two_zeta_wn) * cmd.drive
     # np.clip's own definition, minimum(maximum(x, lo), hi), without its dispatch overhead
-    rate = np.minimum(np.maximum((cmd.theta_c_rad - theta_rad) * (1.0 / cfg.tau_s), -w_max), w_max)
-    out: np.ndarray = rate * cmd.drive
+    speed_cmd = np.minimum(np.maximum(speed_cmd, -w_max), w_max)
+    out: np.ndarray = two_zeta_wn * (speed_cmd - theta_dot_radps)
     return out

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from sitl_plant.geometry import N_JOINTS
+
+N_FOIL_STATE_VALUES = 12  # 4 unsteady-foil states (foils.py) × fluke, left, right flipper
+_FOILS_AT_REST = (0.0, 0.0, 0.0, 1.0) * 3  # no circulation, attached flow
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -33,9 +36,19 @@ class PlantState:
     theta_rad: np.ndarray  # (9,) joint angles J1..J9 [rad] (J8/J9 left/right flipper)
     wall_contacts: int = 0  # wall contact events so far (rising edges) [-]
     in_contact: bool = False  # touching a wall at the end of the last step
+    # (9,) joint rates [rad/s] (the servos' second state)
+    theta_dot_radps: np.ndarray = field(default_factory=lambda: np.zeros(N_JOINTS))
+    # (12,) unsteady-foil states (foils.py), 4 per foil
+    foil_states: np.ndarray = field(default_factory=lambda: np.array(_FOILS_AT_REST))
 
     def __post_init__(self) -> None:
-        for name, shape in (("eta", (3,)), ("nu", (3,)), ("theta_rad", (N_JOINTS,))):
+        for name, shape in (
+            ("eta", (3,)),
+            ("nu", (3,)),
+            ("theta_rad", (N_JOINTS,)),
+            ("theta_dot_radps", (N_JOINTS,)),
+            ("foil_states", (N_FOIL_STATE_VALUES,)),
+        ):
             value = getattr(self, name)
             if not (
                 isinstance(value, np.ndarray) and value.shape == shape and not value.flags.writeable
@@ -54,7 +67,7 @@ class PlantState:
         """A robot at rest (or gliding at u_mps) at (x_m, y_m) heading psi_rad, t = 0.
 
         The default pose is 1 m into the pool from its south-west corner, heading north
-        along its length.
+        along its length. The joints are still and the foils carry no circulation.
         """
         theta = np.zeros(N_JOINTS) if theta_rad is None else np.asarray(theta_rad, float)
         return cls(

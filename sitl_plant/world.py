@@ -28,7 +28,7 @@ import numpy as np
 class WorldConfig:
     """Water and pool."""
 
-    rho_kg_m3: float = 1000.0  # water density [kg/m³]; paper §II-B
+    rho_kg_m3: float = 1000.0  # water density [kg/m³]; paper §II-B (0: vacuum, for tests)
     walls: bool = True  # False = open water (maneuvering trials)
     x_min_m: float = 0.0  # pool wall, south [m] NED; paper §IV-A / interface.md
     x_max_m: float = 15.0  # pool wall, north [m]; paper §IV-A (15 m long)
@@ -40,8 +40,8 @@ class WorldConfig:
     def __post_init__(self) -> None:
         if self.walls and not (self.x_min_m < self.x_max_m and self.y_min_m < self.y_max_m):
             raise ValueError("pool bounds must satisfy min < max")
-        if self.rho_kg_m3 <= 0.0:
-            raise ValueError("water density must be > 0")
+        if not self.rho_kg_m3 >= 0.0:  # 0: vacuum, for the momentum-conservation tests
+            raise ValueError("water density must be ≥ 0")
 
     @classmethod
     def open_water(cls, current_n_mps: tuple[float, float] = (0.0, 0.0)) -> WorldConfig:

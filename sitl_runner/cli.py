@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_runner.instances import instance
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
@@ -53,6 +54,13 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
         "--gps-outliers", action="append", default=[], metavar="START:END",
         help="sensor fault: GPS outlier burst from START to END [s] (repeatable)",
     )  # fmt: skip
+    p.add_argument(
+        "--model",
+        choices=PLANT_MODELS,
+        default="full",
+        help="the plant's rigid-body model: full (articulated body: recoil, reactive forces, "
+        "Coriolis) or paper (eq. 1-5 as the paper writes them)",
+    )
 
 
 def _run_args(p: argparse.ArgumentParser) -> None:
@@ -195,6 +203,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", metavar="tcp://HOST:PORT", help="run the grid on this Dask cluster"
     )
     p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed per run")
+    p.add_argument(
+        "--model",
+        choices=PLANT_MODELS,
+        default="full",
+        help="the plant's rigid-body model: full (articulated body: recoil, reactive forces, "
+        "Coriolis) or paper (eq. 1-5 as the paper writes them)",
+    )
     return parser
 
 
@@ -213,6 +228,7 @@ def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             mission_file=args.mission,
             timeout_s=args.timeout,
             params=params,
+            plant_model=args.model,
         )
     except ValueError as exc:
         parser.error(str(exc))
@@ -302,6 +318,7 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
         jobs=args.jobs,
         scheduler=args.scheduler,
         timeout_s=args.timeout,
+        plant_model=args.model,
     )
     done = sum(r.completed for r in results)
     print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
@@ -323,6 +340,7 @@ def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
             current_n_mps=parse_pair(args.current, "--current"),
             gps_dropouts_s=tuple(parse_window(w) for w in args.gps_dropout),
             gps_outliers_s=tuple(parse_window(w) for w in args.gps_outliers),
+            plant_model=args.model,
         )
     except ValueError as exc:
         parser.error(str(exc))

@@ -47,7 +47,8 @@ ROW_NAMES = {
     ("alos", True): "Adaptive LOS with Amplitude Control",
 }
 CSV_FIELDS = (
-    "lookahead_L", "guidance", "amplitude_control", "feedback", "seed", "rmse_m", "mae_m",
+    "lookahead_L", "guidance", "amplitude_control", "feedback", "plant_model", "seed",
+    "rmse_m", "mae_m",
     "max_error_m", "est_rmse_m", "rmse_first_period_m", "rmse_after_first_period_m",
     "completed", "mission_s", "sim_s", "wall_s",
 )  # fmt: skip
@@ -67,7 +68,9 @@ def split_by_first_period(r: RunResult) -> tuple[float, float]:
     return rmse[0], rmse[1]
 
 
-def grid_specs(feedback: str = "ekf", seeds: int = 1, timeout_s: float = 200.0) -> list[RunSpec]:
+def grid_specs(
+    feedback: str = "ekf", seeds: int = 1, timeout_s: float = 200.0, plant_model: str = "full"
+) -> list[RunSpec]:
     return [
         RunSpec(
             guidance=guidance,
@@ -76,6 +79,7 @@ def grid_specs(feedback: str = "ekf", seeds: int = 1, timeout_s: float = 200.0) 
             feedback=feedback,
             seed=seed,
             timeout_s=timeout_s,
+            plant_model=plant_model,
         )
         for lookahead in LOOKAHEADS_L
         for guidance in GUIDANCE
@@ -133,6 +137,7 @@ def write_csv(results: Sequence[RunResult], path: Path) -> None:
                     "guidance": r.spec.guidance,
                     "amplitude_control": r.spec.amp_control,
                     "feedback": r.spec.feedback,
+                    "plant_model": r.spec.plant_model,
                     "seed": r.spec.seed,
                     "rmse_m": f"{r.rmse_m:.6f}",
                     "mae_m": f"{r.mae_m:.6f}",
@@ -152,8 +157,8 @@ def table2_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) ->
     lines = [
         "# Table II — tracking error at Δ = 1.75 L",
         "",
-        f"Ours: {feedback.upper()} feedback, {seeds}; tracking error of the true position "
-        "(DESIGN.md). Paper: Webots, Table II.",
+        f"Ours: {feedback.upper()} feedback, {_model_name(grid)}, {seeds}; tracking error of "
+        "the true position (DESIGN.md). Paper: Webots, Table II.",
         "",
         "| Items | paper RMSE [m] | paper MAE [m] | our RMSE [m] | our MAE [m] | completed |",
         "|---|---|---|---|---|---|",
@@ -181,6 +186,11 @@ def table2_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) ->
             f"| {'yes' if c.completed else 'NO'} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _model_name(grid: dict[tuple[float, str, bool], Cell]) -> str:
+    models = sorted({r.spec.plant_model for c in grid.values() for r in c.runs})
+    return " and ".join(f"{m} plant model" for m in models)
 
 
 def _verdict(ok: bool) -> str:
@@ -224,7 +234,8 @@ def summary_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) -
     lines = [
         "# What our results say about the paper's",
         "",
-        f"{feedback.upper()} feedback; numbers in table2.md, runs in table2.csv.",
+        f"{feedback.upper()} feedback, {_model_name(grid)}; numbers in table2.md, runs in "
+        "table2.csv.",
         "",
         "1. *A look-ahead of 1.75 L is the best of the three.* Best look-ahead per "
         "configuration: "
@@ -262,7 +273,8 @@ def summary_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) -
         "",
         "Differences in kind, not only in numbers: the paper's robot swims in Webots with "
         "its joints' drag and damping identified on the real machine; ours is the "
-        "quasi-steady per-link model of docs/plant.md, with a 3-DOF rigid body, so "
+        "per-link model of docs/plant.md (unsteady foils, strip added mass; the articulated "
+        "full model or the paper's straight-body eq. 1-5), with a 3-DOF rigid body, so "
         "absolute errors are not expected to match — the orderings above are the "
         "comparison that carries over.",
     ]
@@ -276,9 +288,10 @@ def run_experiment(
     jobs: int = 0,
     scheduler: str | None = None,
     timeout_s: float = 200.0,
+    plant_model: str = "full",
 ) -> list[RunResult]:
     out_dir.mkdir(parents=True, exist_ok=True)
-    specs = grid_specs(feedback, seeds, timeout_s)
+    specs = grid_specs(feedback, seeds, timeout_s, plant_model)
     results = run_many(specs, jobs, scheduler, what=f"experiment ({len(specs)} runs)")
     write_csv(results, out_dir / "table2.csv")
     grid = cells(results)

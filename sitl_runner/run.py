@@ -66,6 +66,7 @@ class RunSpec:
     length_m: float = PAPER_LENGTH_M
     n_points: int = DEFAULT_POINTS
     params: tuple[tuple[str, float], ...] = ()  # further firmware parameters, NAME → value
+    plant_model: str = "full"  # the plant's rigid-body model: "full" | "paper" (issue 12)
 
     def __post_init__(self) -> None:
         if self.guidance not in ("los", "alos"):
@@ -94,11 +95,15 @@ class RunSpec:
             ideal_sensors=self.feedback == "truth",
             gps_dropouts_s=self.gps_dropouts_s,
             gps_outliers_s=self.gps_outliers_s,
+            plant_model=self.plant_model,
         )
 
     def label(self) -> str:
         amp = "amp-control" if self.amp_control else "max-amplitude"
-        return f"{self.guidance.upper()} {amp} Δ={self.lookahead_L:g}L {self.feedback}"
+        return (
+            f"{self.guidance.upper()} {amp} Δ={self.lookahead_L:g}L {self.feedback}"
+            f" {self.plant_model} plant"
+        )
 
 
 @dataclass

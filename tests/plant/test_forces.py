@@ -1,4 +1,4 @@
-"""Stage 3 — link forces: no force at rest, dissipative drag, foil laws, eq. (6)."""
+"""Stage 3 — link forces: no force at rest, dissipative drag, the one friction, eq. (6)."""
 
 import math
 
@@ -7,13 +7,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sitl_plant.forces import (
-    HydroConfig,
     dropped_wrench,
-    foil_coefficients,
     helmbold_lift_slope,
+    hoerner_form_factor,
+    hull_friction_coefficient,
+    initial_foil_states,
     ittc57_friction,
     link_forces,
     point_forces_b,
+    settled_foil_states,
 )
 from sitl_plant.kinematics import link_kinematics, point_velocity_b
 from sitl_plant.plant import PlantConfig, plant_model
@@ -27,10 +29,19 @@ def _kin(theta, rate=None):
     return link_kinematics(np.asarray(theta)[None, :], rate[None, :], M.km)
 
 
+def _tau(kin, nu_r):
+    """τ with the foils' states settled for this flow (quasi-steady limit)."""
+    v_l = (kin.v_joint_l[0] + kin.g_l[0] @ nu_r).tolist()
+    rates = tuple(
+        float(kin.omega_joint_l[0, k, 1] + kin.ez_l[0, k, 1] * nu_r[2]) for k in (7, 8, 9)
+    )
+    return link_forces(kin, 0, nu_r, settled_foil_states(v_l, rates, M.hm), M.hm)[0]
+
+
 @given(angles)
 def test_still_body_and_still_joints_feel_no_force(theta) -> None:
-    tau = link_forces(_kin(theta), 0, np.zeros(3), M.hm)
-    assert np.all(tau == 0.0)
+    tau, rates = link_forces(_kin(theta), 0, np.zeros(3), initial_foil_states(), M.hm)
+    assert np.all(tau == 0.0) and np.all(np.asarray(rates) == 0.0)
 
 
 @settings(max_examples=200, deadline=None)
@@ -44,7 +55,7 @@ def test_drag_never_adds_energy_with_still_joints(theta, u, v, r) -> None:
     """Power of the hydrodynamic forces on a body moving with no joint motion is ≤ 0."""
     nu_r = np.array([u, v, r])
     kin = _kin(theta)
-    tau = link_forces(kin, 0, nu_r, M.hm)
+    tau = _tau(kin, nu_r)
     power = float(tau @ nu_r)
     # the same power from the per-point forces and velocities (all 3 components)
     p_points = float(np.sum(point_forces_b(kin, 0, nu_r, M.hm) * point_velocity_b(kin, 0, nu_r)))
@@ -60,7 +71,7 @@ def test_eq6_sums_forces_with_their_moment_arms() -> None:
     f = point_forces_b(kin, 0, nu_r, M.hm)
     p = kin.p_b[0]
     expected = [f[:, 0].sum(), f[:, 1].sum(), float(np.sum(p[:, 0] * f[:, 1] - p[:, 1] * f[:, 0]))]
-    np.testing.assert_allclose(link_forces(kin, 0, nu_r, M.hm), expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(_tau(kin, nu_r), expected, rtol=1e-12, atol=1e-15)
     z, k, m = dropped_wrench(kin, 0, nu_r, M.hm)
     assert abs(z) > 1e-4  # pitching tail makes heave force, which the 3-DOF model drops
     assert math.isfinite(k) and math.isfinite(m)
@@ -69,7 +80,7 @@ def test_eq6_sums_forces_with_their_moment_arms() -> None:
 def test_surge_drag_of_the_straight_body() -> None:
     """Gliding straight: only drag, X ≈ −c u², with C_D on frontal area ≈ 0.1–0.2."""
     kin = _kin(np.zeros(9))
-    x = link_forces(kin, 0, np.array([0.5, 0.0, 0.0]), M.hm)
+    x = _tau(kin, np.array([0.5, 0.0, 0.0]))
     frontal = math.pi * 0.066 * 0.068
     cd = -x[0] / (0.5 * 1000 * 0.25 * frontal)
     assert 0.08 < cd < 0.25 and abs(x[1]) < 1e-12 and abs(x[2]) < 1e-12
@@ -81,27 +92,28 @@ def test_helmbold_limits() -> None:
     assert 3.0 < helmbold_lift_slope(3.2) < 3.8
 
 
-def test_tangential_coefficient_matches_its_derivation() -> None:
-    d_over_l = 0.134 / 0.758
-    form = 1 + 1.5 * d_over_l**1.5 + 7 * d_over_l**3
-    derived = ittc57_friction(0.3 * 0.758 / 1e-6) * form
-    assert math.isclose(HydroConfig().c_t, derived, rel_tol=0.02)
+def test_friction_is_ittc57_on_the_hull_reynolds_number_with_hoerners_form_factor() -> None:
+    """The one friction model: C_f(Re_L) × (1 + k) on the wetted area, nothing else."""
+    assert math.isclose(hoerner_form_factor(0.134 / 0.758), 1.15, abs_tol=0.001)  # docs/plant.md
+    for u in (0.2, 0.5, 1.0):
+        re = u * 0.758 / 1.0034e-6
+        assert math.isclose(hull_friction_coefficient(u, M.hm), ittc57_friction(re), rel_tol=1e-12)
+    # nearly at rest the turbulent line is held at Re = 1e5 instead of growing without bound
+    assert hull_friction_coefficient(0.01, M.hm) == ittc57_friction(1e5)
+    # gliding straight, the tangential force is exactly ½ρ C_f (1+k) S_wet u²
+    kin = _kin(np.zeros(9))
+    u = 0.4
+    f = point_forces_b(kin, 0, np.array([u, 0.0, 0.0]), M.hm)
+    wet = sum(M.hm.k_t)  # ½ρ(1+k)S_wet summed over the hull
+    hull_x = float(f[:8, 0].sum())
+    assert math.isclose(hull_x, -hull_friction_coefficient(u, M.hm) * wet * u * u, rel_tol=1e-9)
 
 
-def test_foil_coefficients_are_odd_lift_positive_drag_and_stall() -> None:
-    hm = M.hm
-    a, ind = hm.lift_slope[0], hm.induced[0]
-    for deg in (3, 10, 25, 60, 120, 170):
-        cl_p, cd_p = foil_coefficients(math.radians(deg), a, ind, hm)
-        cl_m, cd_m = foil_coefficients(math.radians(-deg), a, ind, hm)
-        assert math.isclose(cl_p, -cl_m) and math.isclose(cd_p, cd_m) and cd_p > 0
-    cl_10 = foil_coefficients(math.radians(10), a, ind, hm)[0]
-    assert math.isclose(cl_10, a * math.radians(10), rel_tol=0.02)  # attached: slope a
-    cl_18 = foil_coefficients(math.radians(18), a, ind, hm)[0]
-    cl_30 = foil_coefficients(math.radians(30), a, ind, hm)[0]
-    assert cl_30 < 0.7 * cl_18  # stall
-    cd_90 = foil_coefficients(math.radians(90), a, ind, hm)[1]
-    assert math.isclose(cd_90, hm.cd0 + hm.cn90, rel_tol=1e-6)  # flat plate broadside
+def test_no_linear_damping_is_left_in_the_rigid_body() -> None:
+    """Friction was counted twice (issue 12): the rigid body has no damping of its own."""
+    from sitl_plant.rigid_body import RigidBodyModel
+
+    assert not any("damp" in f or f.startswith("d_") for f in RigidBodyModel._fields)
 
 
 def test_heaving_fluke_makes_thrust() -> None:

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from sitl_plant.integrator import rk4_stages, rk4_step
 from sitl_plant.kinematics import link_kinematics
@@ -10,9 +11,12 @@ from sitl_plant.plant import (
     BodyStage,
     PlantConfig,
     body_derivative,
+    momentum_from_velocity,
+    momentum_terms,
     plant_model,
     servo_derivative,
     step,
+    velocity_from_momentum,
 )
 from sitl_plant.servos import pwm_to_command
 from sitl_plant.state import PlantState
@@ -31,27 +35,39 @@ def test_rk4_is_fourth_order() -> None:
     assert 14.0 < errors[0] / errors[1] < 18.0
 
 
-def test_cascade_equals_coupled_rk4() -> None:
-    """plant.step (servo stages first, then body) = RK4 of the coupled [η, ν, θ]."""
-    cfg = PlantConfig()
+@pytest.mark.parametrize("model", ["full", "paper"])
+def test_cascade_equals_coupled_rk4(model) -> None:
+    """plant.step (servo stages first, then body) = RK4 of the coupled [η, P, foils, θ, θ̇]."""
+    cfg = PlantConfig().with_model(model)
     m = plant_model(cfg)
     pwm = np.array([1700, 1450, 1650, 1600, 1900, 1100, 2100, 1550, 1450], float)
     cmd = pwm_to_command(pwm, cfg.servo)
     s0 = PlantState.initial(u_mps=0.2, theta_rad=tuple(np.radians([5, 0, 3, 2, 10, -5, 8, 0, 0])))
+    s0 = step(s0, pwm, 0.02, cfg)  # joints moving, foils carrying circulation
+
+    def terms_at(x):
+        servo = x[18:]
+        kin = link_kinematics(servo[None, :9], servo[None, 9:], m.km)
+        return kin, momentum_terms(kin, m)
 
     def coupled(x, _):
-        theta = x[6:]
-        rate = servo_derivative(theta, (cmd, cfg.servo))
-        kin = link_kinematics(theta[None, :], rate[None, :], m.km)
-        body = body_derivative(x[:6], BodyStage(kin, 0, m))
-        return np.concatenate((body, rate))
+        kin, terms = terms_at(x)
+        body = body_derivative(x[:18], BodyStage(kin, 0, m, terms))
+        return np.concatenate((body, servo_derivative(x[18:], (cmd, cfg.servo))))
 
-    x_ref = np.concatenate((s0.eta, s0.nu, s0.theta_rad))
-    n_sub = round(0.02 / cfg.max_substep_s)
+    servo0 = np.concatenate((s0.theta_rad, s0.theta_dot_radps))
+    x_ref = np.concatenate((s0.eta, np.zeros(3), s0.foil_states, servo0))
+    x_ref[3:6] = momentum_from_velocity(s0.eta, s0.nu, terms_at(x_ref)[1], 0, m)
+    n_sub = math.ceil(0.02 / cfg.max_substep_s)
     for _ in range(n_sub):
         x_ref = rk4_step(coupled, x_ref, None, 0.02 / n_sub)
     s1 = step(s0, pwm, 0.02, cfg)
-    np.testing.assert_allclose(np.concatenate((s1.eta, s1.nu, s1.theta_rad)), x_ref, atol=1e-14)
+    nu_ref = velocity_from_momentum(x_ref, terms_at(x_ref)[1], 0, m)
+    np.testing.assert_allclose(s1.eta, x_ref[:3], atol=1e-14)
+    np.testing.assert_allclose(s1.nu, nu_ref, atol=1e-13)
+    np.testing.assert_allclose(s1.foil_states, x_ref[6:18], atol=1e-13)
+    np.testing.assert_allclose(s1.theta_rad, x_ref[18:27], atol=1e-14)
+    np.testing.assert_allclose(s1.theta_dot_radps, x_ref[27:], atol=1e-12)
 
 
 def test_rk4_stages_matches_rk4_step() -> None:

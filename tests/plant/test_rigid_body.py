@@ -1,4 +1,4 @@
-"""Stage 4 — rigid body: Lamb's k-factors, M, D, Coriolis, eq. (1)–(3)."""
+"""Stage 4 — rigid body: Lamb's k-factors, eq. (4), Kirchhoff's equations, the two models."""
 
 import math
 
@@ -7,14 +7,21 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sitl_plant.geometry import Geometry
+from sitl_plant.plant import PlantConfig
 from sitl_plant.rigid_body import (
     RigidBodyConfig,
     build_rigid_body_model,
     displaced_mass_kg,
     eta_dot,
     lamb_k_factors,
-    nu_dot,
+    momentum_dot,
 )
+
+G = Geometry()
+PAPER = build_rigid_body_model(G, RigidBodyConfig(model="paper"), 1000.0)
+PAPER_CORIOLIS = build_rigid_body_model(G, RigidBodyConfig(model="paper", coriolis=True), 1000.0)
+FULL = build_rigid_body_model(G, RigidBodyConfig(), 1000.0)
+speeds = st.floats(-1.0, 1.0)
 
 
 def test_lamb_k_factors_of_the_equivalent_spheroid() -> None:
@@ -31,14 +38,25 @@ def test_sphere_limit() -> None:
     assert k.k_prime < 1e-3
 
 
-def test_mass_matrix_uses_the_displaced_water_mass() -> None:
-    g = Geometry()
-    rb = build_rigid_body_model(g, RigidBodyConfig(), 1000.0)
-    m_d = displaced_mass_kg(g, 1000.0)
+def test_paper_mass_matrix_is_eq4_with_the_displaced_water_mass() -> None:
+    m_d = displaced_mass_kg(G, 1000.0)
     assert math.isclose(m_d, 7.127, abs_tol=0.01)
-    k = lamb_k_factors(g.spheroid_a_m, g.spheroid_b_m)
-    assert math.isclose(rb.m_diag[0], 6.0 + k.k1 * m_d)
-    assert math.isclose(rb.m_diag[1], 6.0 + k.k2 * m_d)
+    k = lamb_k_factors(G.spheroid_a_m, G.spheroid_b_m)
+    assert math.isclose(PAPER.m_diag[0], 6.0 + k.k1 * m_d)
+    assert math.isclose(PAPER.m_diag[1], 6.0 + k.k2 * m_d)
+    assert PAPER.chain is None and not PAPER.coriolis and not PAPER.articulated
+
+
+def test_the_models_and_their_switches() -> None:
+    assert FULL.articulated and FULL.coriolis and FULL.chain is not None
+    assert PAPER_CORIOLIS.coriolis and not PAPER_CORIOLIS.articulated
+    assert PlantConfig().model == "full" and PlantConfig().with_model("paper").model == "paper"
+    try:
+        RigidBodyConfig(model="webots")
+    except ValueError as exc:
+        assert "full" in str(exc)
+    else:
+        raise AssertionError("an unknown model must be refused")
 
 
 def test_eta_dot_rotates_body_velocity_into_ned() -> None:
@@ -46,16 +64,35 @@ def test_eta_dot_rotates_body_velocity_into_ned() -> None:
     assert math.isclose(xd, 0.0, abs_tol=1e-15) and math.isclose(yd, 1.0) and psid == 0.2
 
 
-@given(st.floats(-1, 1), st.floats(-1, 1), st.floats(-2, 2))
-def test_coriolis_does_no_work(u, v, r) -> None:
-    g = Geometry()
-    on = build_rigid_body_model(g, RigidBodyConfig(coriolis=True, x_u=0, y_v=0, n_r=0), 1000.0)
-    acc = np.array(nu_dot((u, v, r), (0.0, 0.0, 0.0), (0.0, 0.0), on))
-    kinetic_rate = float(np.dot(np.array(on.m_diag) * acc, [u, v, r]))
-    assert abs(kinetic_rate) < 1e-12
+@given(speeds, speeds, st.floats(-2.0, 2.0))
+def test_kirchhoff_for_the_straight_body_is_fossens_coriolis_with_the_munk_moment(u, v, r):
+    """b = 0, M diagonal: Ṗ = τ + [r p_y, −r p_x, v p_x − u p_y] is exactly
+    M ν̇ + C_RB(ν)ν + C_A(ν)ν = τ, C_A ν = [−A22 v r, A11 u r, (A22 − A11) u v] (Fossen 2021)."""
+    m11, m22, _ = PAPER.m_diag
+    a11, a22, _ = PAPER.a_diag
+    m = PAPER.m_kg
+    p = (m11 * u, m22 * v, PAPER.m_diag[2] * r)
+    pdot = momentum_dot(p, (u, v, r), (0.0, 0.0, 0.0), (0.0, 0.0), PAPER_CORIOLIS)
+    c_rb = (-m * r * v, m * r * u, 0.0)
+    c_a = (-a22 * v * r, a11 * u * r, (a22 - a11) * u * v)
+    for k in range(3):
+        assert math.isclose(pdot[k], -(c_rb[k] + c_a[k]), rel_tol=1e-12, abs_tol=1e-14)
 
 
-def test_linear_damping_decelerates() -> None:
-    rb = build_rigid_body_model(Geometry(), RigidBodyConfig(), 1000.0)
-    du, dv, dr = nu_dot((0.1, -0.1, 0.2), (0.0, 0.0, 0.0), (0.0, 0.0), rb)
-    assert du < 0 < dv and dr < 0
+@given(speeds, speeds, st.floats(-2.0, 2.0), speeds, speeds, st.floats(-1.0, 1.0))
+def test_coriolis_terms_do_no_work(u, v, r, px, py, hz) -> None:
+    """ν_r · (Kirchhoff's terms) = 0 for any momentum: they turn it, never feed it."""
+    pdot = momentum_dot((px, py, hz), (u, v, r), (0.0, 0.0, 0.0), (0.0, 0.0), FULL)
+    assert abs(u * pdot[0] + v * pdot[1] + r * pdot[2]) < 1e-12
+
+
+def test_without_coriolis_the_paper_model_is_fossens_relative_velocity_form() -> None:
+    """C = 0 with a current: M ν̇ = τ + M_A ν̇_c, ν̇_c = [r v_c, −r u_c, 0] (old eq. 2)."""
+    tau = (0.3, -0.2, 0.05)
+    uc, vc, r = 0.04, -0.03, 0.5
+    pdot = momentum_dot((1.0, 2.0, 0.1), (0.2, 0.1, r), tau, (uc, vc), PAPER)
+    nu_c_dot = (r * vc, -r * uc, 0.0)
+    # ν̇_r = M⁻¹ Ṗ, ν̇ = ν̇_r + ν̇_c  ⇒  M ν̇ = Ṗ + M ν̇_c
+    lhs = [PAPER.m_diag[k] * (pdot[k] / PAPER.m_diag[k] + nu_c_dot[k]) for k in range(3)]
+    rhs = [tau[k] + PAPER.a_diag[k] * nu_c_dot[k] for k in range(3)]
+    np.testing.assert_allclose(lhs, rhs, rtol=1e-12, atol=1e-15)

@@ -1,4 +1,4 @@
-"""Stage 1 — servos: the plant's own PWM characteristic, clamping, hold, lag, rate limit."""
+"""Stage 1 — servos: the plant's own PWM characteristic, clamping, hold, 2nd-order loop, speed."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sitl_plant.integrator import rk4_step
-from sitl_plant.servos import ServoConfig, pwm_to_command, servo_rate
+from sitl_plant.servos import ServoConfig, pwm_to_command, servo_acceleration
 
 CFG = ServoConfig()
 
@@ -25,14 +25,34 @@ def test_out_of_range_is_clamped() -> None:
     np.testing.assert_allclose(deg[:6], [90.0, -90.0, 90.0, -90.0, -90.0, 90.0], atol=1e-12)
 
 
+def _run(pwm: np.ndarray, t_s: float, h: float = 0.001, theta_dot: float = 0.0):
+    """Integrate the servo ODE from θ = 0.3 rad, θ̇ = theta_dot, for t_s."""
+    cmd = pwm_to_command(pwm, CFG)
+    x = np.concatenate((np.full(9, 0.3), np.full(9, theta_dot)))
+
+    def f(x, c):
+        return np.concatenate((x[9:], servo_acceleration(x[:9], x[9:], c, CFG)))
+
+    for _ in range(round(t_s / h)):
+        x = rk4_step(f, x, cmd, h)
+    return x[:9], x[9:]
+
+
 def test_zero_pulse_holds_position() -> None:
     pwm = np.full(9, 2000.0)
     pwm[3] = 0.0
-    cmd = pwm_to_command(pwm, CFG)
-    theta = np.full(9, 0.3)
-    rate = servo_rate(theta, cmd, CFG)
-    assert cmd.held[3] and rate[3] == 0.0
-    assert np.all(rate[np.arange(9) != 3] != 0.0)
+    theta, rate = _run(pwm, 0.5)
+    assert pwm_to_command(pwm, CFG).held[3]
+    assert theta[3] == 0.3 and rate[3] == 0.0
+    assert np.all(theta[np.arange(9) != 3] > 0.8)
+
+
+def test_zero_pulse_brakes_a_moving_servo_to_a_stop_nearby() -> None:
+    pwm = np.zeros(9)
+    theta, rate = _run(pwm, 0.5, theta_dot=1.0)
+    np.testing.assert_allclose(rate, 0.0, atol=1e-6)
+    # the motor's lag lets it coast 1/(2ζω_n) · θ̇ before it stops
+    np.testing.assert_allclose(theta, 0.3 + 1.0 / (2.0 * CFG.natural_frequency_radps), rtol=1e-3)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
@@ -48,17 +68,32 @@ def test_wrong_shape_raises() -> None:
         pwm_to_command(np.full(8, 1500.0), CFG)
 
 
-def test_small_step_is_first_order_lag() -> None:
-    """A 2° step (below the rate limit) follows 1 − exp(−t/τ)."""
-    cmd = pwm_to_command(np.full(9, 1520.0), CFG)
+def test_small_step_is_critically_damped_and_settles_in_0_15_s() -> None:
+    """A 2° step (below the speed limit) follows 1 − (1 + ω_n t) e^(−ω_n t): no overshoot, 2 %
+    settling at 5.83/ω_n = 0.15 s (the servo class of ServoConfig's comment)."""
+    wn = CFG.natural_frequency_radps
+    target = math.radians(2.0) + 0.3  # _run starts at 0.3 rad
+    pwm = np.full(9, 1500.0 + 10.0 * math.degrees(target))
+    for t in (0.05, 0.15):
+        theta, _ = _run(pwm, t)
+        expected = 0.3 + (target - 0.3) * (1.0 - (1.0 + wn * t) * math.exp(-wn * t))
+        np.testing.assert_allclose(theta, expected, rtol=1e-6)
+    theta, _ = _run(pwm, 0.15)
+    assert np.all(np.abs(theta - target) <= 0.02 * math.radians(2.0) + 1e-9)
+    assert np.all(_run(pwm, 0.5)[0] <= target + 1e-12)  # never overshoots
+
+
+def test_large_step_runs_at_the_speed_limit() -> None:
+    _, rate = _run(np.full(9, 2400.0), 0.1)
+    # the motor approaches the limit with its lag 1/(2ζω_n) = 13 ms: within 0.05 % after 0.1 s
+    np.testing.assert_allclose(np.degrees(rate), CFG.rate_limit_deg_s, rtol=5e-4)
+    assert np.all(np.degrees(rate) <= CFG.rate_limit_deg_s)
+
+
+def test_the_joint_rate_is_continuous_across_a_new_pulse() -> None:
+    """The reason for second order: a new command changes θ̈, never θ̇ at once."""
     theta = np.zeros(9)
-    h = 0.001
-    for _ in range(round(CFG.tau_s / h)):
-        theta = rk4_step(lambda x, c: servo_rate(x, c, CFG), theta, cmd, h)
-    np.testing.assert_allclose(theta, math.radians(2.0) * (1 - math.exp(-1.0)), rtol=1e-6)
-
-
-def test_large_step_is_rate_limited() -> None:
-    cmd = pwm_to_command(np.full(9, 2400.0), CFG)
-    rate = servo_rate(np.zeros(9), cmd, CFG)
-    np.testing.assert_allclose(np.degrees(rate), CFG.rate_limit_deg_s)
+    theta_dot = np.full(9, 0.5)
+    a = servo_acceleration(theta, theta_dot, pwm_to_command(np.full(9, 1500.0), CFG), CFG)
+    b = servo_acceleration(theta, theta_dot, pwm_to_command(np.full(9, 1600.0), CFG), CFG)
+    assert np.all(np.isfinite(a)) and np.all(b > a)

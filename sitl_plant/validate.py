@@ -1,0 +1,567 @@
+"""`dolphin-plant validate`: the plant measured against the swimming literature.
+
+What a reviewer of a bio-robotics paper asks of a swimmer model (FIELD-NOTES, "Swimming
+physics"), measured open loop with the paper's gait in open water:
+
+* frequency sweep (0.4–2.0 Hz at the paper's amplitudes): steady speed, stride length
+  U/(fL), Strouhal number St = f·A/U (A: the fluke tip's peak-to-peak heave, measured from
+  the servos' actual motion), the power delivered to the water P = −Σ F·v (mean over whole
+  beats; the reactive forces' mean work is zero at a periodic state), the Froude efficiency
+  η = D(U)·U/P with D(U) the drag of the straight body towed at U (the towed-drag estimate
+  of thrust, Schultz & Webb 2002), the fluke's reduced frequency k = πfc/U and its largest
+  angle of attack; a least-squares line of speed on frequency over `fit_range_hz`;
+* turning: steady turning diameter at the paper's yaw offset (30°) and at the parameter
+  table's largest (60°), for the full and the paper model; zig-zag overshoots;
+* momentum in vacuum (ρ = 0) with the gait and moving yaw offsets: the centre of mass must
+  stay put and the chain's angular momentum, computed independently from the bodies' motion
+  (finite differences of their positions and orientations), must stay zero;
+* step-size convergence: a 20 s straight-then-turning run with the substep halved.
+
+Each target is from the literature (the issue's bands); where the model lands outside one,
+the report says so — no coefficient is tuned to reach it.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sitl_plant.forces import link_forces, settled_foil_states
+from sitl_plant.gait import Gait, gait_pwm_us
+from sitl_plant.inertia import centre_of_mass_b
+from sitl_plant.kinematics import FRAME_POINT, link_kinematics
+from sitl_plant.maneuver import ManeuverSettings, open_water, run_turning_circle, run_zigzag
+from sitl_plant.plant import PlantConfig, plant_model, step, step_diagnostics
+from sitl_plant.rigid_body import PLANT_MODELS
+from sitl_plant.state import PlantState
+from sitl_plant.world import WorldConfig
+
+
+@dataclass(frozen=True)
+class ValidationSettings:
+    """What `validate` runs. Defaults: the report of docs/validation.md."""
+
+    frequencies_hz: tuple[float, ...] = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.5, 1.6, 1.8, 2.0)
+    fit_range_hz: tuple[float, float] = (0.4, 1.6)  # the issue's linearity range
+    settle_s: float = 40.0  # from rest to steady swimming (> 4 surge time constants) [s]
+    window_beats: int = 10  # speed and means over this many whole beats [-]
+    paper_offset_deg: float = 30.0  # the paper's yaw offset (§III-C)
+    full_offset_deg: float = 60.0  # the parameter table's largest (MAP_X1/3/4 ≤ 60°)
+    max_turns: int = 40  # turning circles: at most this many revolutions
+    vacuum_s: float = 10.0  # momentum test length [s]
+    convergence_s: float = 20.0  # dt test length: half straight, half turning [s]
+    models: tuple[str, ...] = PLANT_MODELS  # turning and zig-zag for each
+
+
+@dataclass(frozen=True)
+class Targets:
+    """The literature's bands, as issue 12 states them (FIELD-NOTES, "Swimming physics")."""
+
+    speed_linear_r2_min: float = 0.98  # speed linear in frequency over fit_range_hz
+    stride_L: tuple[float, float] = (0.3, 0.7)  # stride length per beat, every frequency
+    strouhal_at_1_5_hz: tuple[float, float] = (0.25, 0.6)
+    # a 0.56 m robotic dolphin turns with a radius near 0.4 L at full offset
+    turning_diameter_full_offset_L_max: float = 1.5
+    com_drift_vacuum_m_max: float = 1e-3  # in 10 s of gait in vacuum
+    dt_halving_change_m_max: float = 1e-3  # a 20 s run, substep halved
+
+
+TARGETS = Targets()
+
+
+@dataclass
+class SweepRow:
+    """One frequency of the sweep (units in the names)."""
+
+    frequency_hz: float
+    speed_mps: float
+    speed_L_s: float
+    stride_L: float
+    strouhal: float
+    tail_amplitude_m: float  # peak-to-peak heave of the fluke tip [m]
+    power_w: float  # mean power delivered to the water [W]
+    towed_drag_n: float  # drag of the straight body towed at the same speed [N]
+    froude_efficiency: float
+    reduced_frequency: float  # k = π f c / U of the fluke
+    fluke_alpha_max_deg: float  # largest |α| at the fluke's quarter chord [deg]
+    fluke_attached_min: float  # least attached-flow fraction x₄ over a beat [-]
+
+
+def towed_drag_n(config: PlantConfig, speed_mps: float) -> float:
+    """Drag [N] of the straight, still body towed at `speed_mps` (open water, settled foils)."""
+    m = plant_model(open_water(config))
+    kin = link_kinematics(np.zeros((1, 9)), np.zeros((1, 9)), m.km)
+    nu_r = np.array((speed_mps, 0.0, 0.0))
+    v_l = (kin.v_joint_l[0] + kin.g_l[0] @ nu_r).tolist()
+    foils = settled_foil_states(v_l, (0.0, 0.0, 0.0), m.hm)
+    return -float(link_forces(kin, 0, nu_r, foils, m.hm)[0][0])
+
+
+def sweep_one(config: PlantConfig, frequency_hz: float, s: ValidationSettings) -> SweepRow:
+    """Swim straight from rest at `frequency_hz`; measure over the last whole beats."""
+    cfg = open_water(config)
+    dt = cfg.control_period_s
+    gait = Gait(frequency_hz=frequency_hz)
+    period = 1.0 / frequency_hz
+    n_window = round(s.window_beats * period / dt)
+    n_total = max(round(s.settle_s / dt), 0) + n_window
+    state = PlantState.initial(x_m=0.0, y_m=0.0)
+    x0 = 0.0
+    power = []
+    tip_z = []
+    alpha = []
+    attached = []
+    for k in range(n_total):
+        if k == n_total - n_window:
+            x0 = float(state.eta[0])
+        state = step(state, gait_pwm_us(gait, k * dt), dt, cfg)
+        if k >= n_total - n_window:
+            d = step_diagnostics(state, cfg)
+            power.append(d.power_to_water_w)
+            tip_z.append(float(d.tail_tip_b[2]))
+            alpha.append(abs(d.fluke_alpha_rad))
+            attached.append(d.fluke_attached)
+    speed = (float(state.eta[0]) - x0) / (n_window * dt)
+    length = cfg.geometry.length_m
+    amplitude = float(np.ptp(tip_z))
+    p_mean = float(np.mean(power))
+    drag = towed_drag_n(cfg, speed)
+    return SweepRow(
+        frequency_hz=frequency_hz,
+        speed_mps=speed,
+        speed_L_s=speed / length,
+        stride_L=speed / (frequency_hz * length),
+        strouhal=frequency_hz * amplitude / speed,
+        tail_amplitude_m=amplitude,
+        power_w=p_mean,
+        towed_drag_n=drag,
+        froude_efficiency=drag * speed / p_mean,
+        reduced_frequency=math.pi * frequency_hz * cfg.geometry.fluke_chord_m / speed,
+        fluke_alpha_max_deg=math.degrees(max(alpha)),
+        fluke_attached_min=min(attached),
+    )
+
+
+def linear_fit(x: Sequence[float], y: Sequence[float]) -> dict[str, float]:
+    """Least-squares y = slope·x + intercept, with R²."""
+    xa, ya = np.asarray(x, float), np.asarray(y, float)
+    slope, intercept = np.polyfit(xa, ya, 1)
+    resid = ya - (slope * xa + intercept)
+    r2 = 1.0 - float(np.sum(resid**2)) / float(np.sum((ya - ya.mean()) ** 2))
+    return {"slope": float(slope), "intercept": float(intercept), "r2": r2}
+
+
+def turning_one(config: PlantConfig, offset_deg: float, s: ValidationSettings) -> dict[str, Any]:
+    """Steady turning circle at a yaw offset (J1, J3, J4)."""
+    r = run_turning_circle(
+        ManeuverSettings(yaw_offset_deg=offset_deg, max_turns=s.max_turns), config
+    )
+    length = config.geometry.length_m
+    d = r.turning_diameter_m
+    return {
+        "model": config.model,
+        "yaw_offset_deg": offset_deg,
+        "diameter_m": d,
+        "diameter_L": None if d is None else d / length,
+        "steady": r.turn_steady,
+        "revolutions": len(r.diameters_per_turn_m or []),
+        "yaw_rate_deg_s": r.steady_yaw_rate_deg_s,
+        "turn_speed_mps": r.steady_turn_speed_mps,
+        "approach_speed_mps": r.speed_mps,
+        "advance_m": r.advance_m,
+        "transfer_m": r.transfer_m,
+        "tactical_diameter_m": r.tactical_diameter_m,
+    }
+
+
+def zigzag_one(config: PlantConfig, offset_deg: float) -> dict[str, Any]:
+    """Zig-zag 20°/offset overshoot angles."""
+    r = run_zigzag(ManeuverSettings(yaw_offset_deg=offset_deg), config)
+    return {"model": config.model, "yaw_offset_deg": offset_deg, "overshoot_deg": r.overshoot_deg}
+
+
+def _body_poses(state: PlantState, config: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Each body's centre of mass (10, 2) and orientation (10, 3, 3), in NED."""
+    m = plant_model(config)
+    assert m.rb.chain is not None
+    kin = link_kinematics(state.theta_rad[None, :], state.theta_dot_radps[None, :], m.km)
+    pts = np.asarray(FRAME_POINT)
+    r_b = kin.r_b[0, pts]
+    com_b = kin.p_b[0, pts] + m.rb.chain.com_x_m[:, None] * r_b[:, :, 0]
+    c, s = math.cos(float(state.eta[2])), math.sin(float(state.eta[2]))
+    r_n = np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
+    com_n = (r_n @ com_b.T).T[:, :2] + state.eta[:2]
+    return com_n, r_n @ r_b
+
+
+def vacuum_momentum(config: PlantConfig, s: ValidationSettings) -> dict[str, float]:
+    """In vacuum with the gait running and the yaw offsets swinging: CoM drift and h_z.
+
+    The angular momentum about the initial centre of mass is computed from the bodies'
+    motion alone — central differences of their centres of mass and orientations, with
+    their rigid inertias — not from the plant's own momentum state.
+    """
+    cfg = replace(config, world=replace(WorldConfig.open_water(), rho_kg_m3=0.0))
+    m = plant_model(cfg)
+    assert m.rb.chain is not None, "the momentum test needs the articulated (full) model"
+    chain = m.rb.chain
+    dt = cfg.control_period_s
+    state = PlantState.initial(x_m=0.0, y_m=0.0)
+    states = [state]
+    for k in range(round(s.vacuum_s / dt)):
+        t = k * dt
+        gait = Gait(yaw_offset_deg=20.0 * math.sin(2.0 * math.pi * 0.3 * t))
+        state = step(state, gait_pwm_us(gait, t), dt, cfg)
+        states.append(state)
+    kin0 = link_kinematics(states[0].theta_rad[None, :], states[0].theta_dot_radps[None, :], m.km)
+    c0 = centre_of_mass_b(kin0, chain)[0, :2] + states[0].eta[:2]
+    drift = 0.0
+    poses = [_body_poses(st, cfg) for st in states]
+    mass = chain.mass_kg
+    # rotational inertia of each body about its own centre of mass, in its axes
+    i_c = chain.rigid[:, 3:, 3:].copy()
+    for k in range(len(mass)):
+        x = chain.com_x_m[k]
+        i_c[k, 1, 1] -= mass[k] * x * x
+        i_c[k, 2, 2] -= mass[k] * x * x
+    h_max = 0.0
+    h_scale = 0.0
+    for k in range(1, len(states) - 1):
+        com, rot = poses[k]
+        com_total = np.einsum("k,ka->a", mass, com) / mass.sum()
+        drift = max(drift, float(np.hypot(*(com_total - c0))))
+        v = (poses[k + 1][0] - poses[k - 1][0]) / (2.0 * dt)
+        r_dot = (poses[k + 1][1] - poses[k - 1][1]) / (2.0 * dt)
+        rel = com - c0
+        h_orbit = mass * (rel[:, 0] * v[:, 1] - rel[:, 1] * v[:, 0])
+        h_spin = np.array(
+            [(rot[j] @ i_c[j] @ _vee(rot[j].T @ r_dot[j]))[2] for j in range(len(mass))]
+        )
+        h_max = max(h_max, abs(float(np.sum(h_orbit) + np.sum(h_spin))))
+        h_scale = max(h_scale, float(np.sum(np.abs(h_orbit) + np.abs(h_spin))))
+    return {
+        "duration_s": s.vacuum_s,
+        "com_drift_m": drift,
+        "angular_momentum_max_kg_m2_s": h_max,
+        "angular_momentum_scale_kg_m2_s": h_scale,  # Σ |each body's share|, for comparison
+        "head_yaw_range_deg": math.degrees(float(np.ptp([st.eta[2] for st in states]))),
+    }
+
+
+def _vee(w_hat: np.ndarray) -> np.ndarray:
+    return np.array((w_hat[2, 1], w_hat[0, 2], w_hat[1, 0]))
+
+
+def dt_convergence(config: PlantConfig, s: ValidationSettings) -> dict[str, float]:
+    """Largest position difference of a 20 s run when the substep is halved [m]."""
+
+    def track(substep_s: float) -> np.ndarray:
+        cfg = replace(open_water(config), max_substep_s=substep_s)
+        dt = cfg.control_period_s
+        n = round(s.convergence_s / dt)
+        state = PlantState.initial(x_m=0.0, y_m=0.0)
+        xy = []
+        for k in range(n):
+            gait = Gait(yaw_offset_deg=0.0 if k < n // 2 else s.paper_offset_deg)
+            state = step(state, gait_pwm_us(gait, k * dt), dt, cfg)
+            xy.append(state.eta[:2].copy())
+        return np.array(xy)
+
+    h = config.max_substep_s
+    coarse, fine, finer = track(h), track(h / 2), track(h / 4)
+    return {
+        "substep_s": h,
+        "halving_change_m": float(np.max(np.hypot(*(coarse - fine).T))),
+        "second_halving_change_m": float(np.max(np.hypot(*(fine - finer).T))),
+        "distance_m": float(np.hypot(*coarse[-1])),
+    }
+
+
+def _targets(report: dict[str, Any]) -> list[dict[str, Any]]:
+    rows = report["frequency_sweep"]["rows"]
+    fit = report["frequency_sweep"]["fit"]
+    strides = [r["stride_L"] for r in rows]
+    lo, hi = TARGETS.stride_L
+    at_15 = min(rows, key=lambda r: abs(r["frequency_hz"] - 1.5))
+    st_lo, st_hi = TARGETS.strouhal_at_1_5_hz
+    full_turn = [
+        t
+        for t in report["turning"]
+        if t["model"] == "full" and t["yaw_offset_deg"] == report["settings"]["full_offset_deg"]
+    ]
+    d_full = full_turn[0]["diameter_L"] if full_turn else None
+    sts = [r["strouhal"] for r in rows]
+    out = [
+        {
+            "target": "speed linear in frequency, R² over the fit range",
+            "value": fit["r2"],
+            "band": f"≥ {TARGETS.speed_linear_r2_min}",
+            "met": fit["r2"] >= TARGETS.speed_linear_r2_min,
+        },
+        {
+            "target": "stride length at every frequency [L per beat]",
+            "value": [min(strides), max(strides)],
+            "band": f"{lo}–{hi}",
+            "met": all(lo <= x <= hi for x in strides),
+        },
+        {
+            "target": f"Strouhal number at {at_15['frequency_hz']} Hz",
+            "value": at_15["strouhal"],
+            "band": f"{st_lo}–{st_hi}",
+            "met": st_lo <= at_15["strouhal"] <= st_hi,
+        },
+        {
+            "target": "Strouhal number falls with frequency",
+            "value": [sts[0], sts[-1]],
+            "band": "first > last",
+            "met": sts[0] > sts[-1],
+        },
+        {
+            "target": "steady turning diameter at full yaw offset, full model [L]",
+            "value": d_full,
+            "band": f"≤ {TARGETS.turning_diameter_full_offset_L_max}",
+            "met": d_full is not None and d_full <= TARGETS.turning_diameter_full_offset_L_max,
+        },
+    ]
+    if "momentum" in report:
+        out.append(
+            {
+                "target": "centre of mass drift in vacuum [m]",
+                "value": report["momentum"]["com_drift_m"],
+                "band": f"< {TARGETS.com_drift_vacuum_m_max}",
+                "met": report["momentum"]["com_drift_m"] < TARGETS.com_drift_vacuum_m_max,
+            }
+        )
+    out.append(
+        {
+            "target": "halving the substep changes a 20 s run by [m]",
+            "value": report["dt_convergence"]["halving_change_m"],
+            "band": f"< {TARGETS.dt_halving_change_m_max}",
+            "met": report["dt_convergence"]["halving_change_m"] < TARGETS.dt_halving_change_m_max,
+        }
+    )
+    return out
+
+
+def _call(job: tuple[Callable[..., Any], tuple[Any, ...]]) -> Any:
+    fn, args = job
+    return fn(*args)
+
+
+def validate(
+    config: PlantConfig,
+    settings: ValidationSettings | None = None,
+    workers: int = 2,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Run the whole report for `config`'s model (turning and zig-zag for every model)."""
+    s = settings if settings is not None else ValidationSettings()
+    say = progress if progress is not None else (lambda _msg: None)
+    jobs: list[tuple[str, tuple[Callable[..., Any], tuple[Any, ...]]]] = []
+    for f in s.frequencies_hz:
+        jobs.append((f"sweep {f:.1f} Hz", (sweep_one, (config, f, s))))
+    for model in s.models:
+        mc = config.with_model(model)
+        for off in (s.paper_offset_deg, s.full_offset_deg):
+            jobs.append((f"turning {model} {off:.0f}°", (turning_one, (mc, off, s))))
+        jobs.append((f"zig-zag {model}", (zigzag_one, (mc, s.paper_offset_deg))))
+    jobs.append(("step-size convergence", (dt_convergence, (config, s))))
+    if config.rigid_body.articulated:
+        jobs.append(("momentum in vacuum", (vacuum_momentum, (config, s))))
+    results: list[Any] = []
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for i, result in enumerate(pool.map(_call, [j for _, j in jobs])):
+                say(f"[{i + 1}/{len(jobs)}] {jobs[i][0]}")
+                results.append(result)
+    else:
+        for i, (name, job) in enumerate(jobs):
+            say(f"[{i + 1}/{len(jobs)}] {name}")
+            results.append(_call(job))
+    named = dict(zip([n for n, _ in jobs], results, strict=True))
+    rows = [asdict(r) for r in results[: len(s.frequencies_hz)]]
+    lo, hi = s.fit_range_hz
+    in_range = [r for r in rows if lo - 1e-9 <= r["frequency_hz"] <= hi + 1e-9]
+    report: dict[str, Any] = {
+        "model": config.model,
+        "settings": asdict(s),
+        "frequency_sweep": {
+            "rows": rows,
+            "fit": {
+                **linear_fit(
+                    [r["frequency_hz"] for r in in_range], [r["speed_mps"] for r in in_range]
+                ),
+                "range_hz": [lo, hi],
+            },
+        },
+        "turning": [v for k, v in named.items() if k.startswith("turning")],
+        "zigzag": [v for k, v in named.items() if k.startswith("zig-zag")],
+        "dt_convergence": named["step-size convergence"],
+    }
+    if "momentum in vacuum" in named:
+        report["momentum"] = named["momentum in vacuum"]
+    report["targets"] = _targets(report)
+    return report
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """The report as a few readable tables."""
+    lines = [f"plant model: {report['model']}", "", "frequency sweep (open water, paper gait):"]
+    lines.append("  f [Hz]  U [m/s]  U [L/s]  stride [L]   St    k    P [W]  η_F   α_max [°]")
+    for r in report["frequency_sweep"]["rows"]:
+        lines.append(
+            f"  {r['frequency_hz']:5.2f}  {r['speed_mps']:7.3f}  {r['speed_L_s']:7.3f}"
+            f"  {r['stride_L']:9.3f}  {r['strouhal']:5.2f} {r['reduced_frequency']:5.2f}"
+            f"  {r['power_w']:6.3f} {r['froude_efficiency']:5.2f}"
+            f"  {r['fluke_alpha_max_deg']:7.1f}"
+        )
+    fit = report["frequency_sweep"]["fit"]
+    lines.append(
+        f"  fit {fit['range_hz'][0]}–{fit['range_hz'][1]} Hz: U = {fit['slope']:.4f} f"
+        f" {fit['intercept']:+.4f} m/s, R² = {fit['r2']:.4f}"
+    )
+    lines += ["", "turning (steady diameter):"]
+    for t in report["turning"]:
+        d = (
+            "n/a"
+            if t["diameter_m"] is None
+            else f"{t['diameter_m']:.3f} m = {t['diameter_L']:.2f} L"
+        )
+        lines.append(
+            f"  {t['model']:5s} offset {t['yaw_offset_deg']:4.0f}°: {d}, yaw rate"
+            f" {t['yaw_rate_deg_s']:.1f}°/s, speed {t['turn_speed_mps']:.3f} m/s"
+        )
+    lines += ["", "zig-zag overshoots:"]
+    for z in report["zigzag"]:
+        shoots = ", ".join(f"{o:.1f}°" for o in z["overshoot_deg"])
+        lines.append(f"  {z['model']:5s} 20°/{z['yaw_offset_deg']:.0f}°: {shoots}")
+    if "momentum" in report:
+        mo = report["momentum"]
+        lines += [
+            "",
+            f"vacuum, {mo['duration_s']:.0f} s of gait: centre of mass drift"
+            f" {mo['com_drift_m'] * 1e3:.4f} mm, |h_z| ≤ {mo['angular_momentum_max_kg_m2_s']:.2e}"
+            f" kg·m²/s (bodies' shares up to {mo['angular_momentum_scale_kg_m2_s']:.2e}),"
+            f" head yaw range {mo['head_yaw_range_deg']:.1f}°",
+        ]
+    dc = report["dt_convergence"]
+    lines.append(
+        f"substep {dc['substep_s'] * 1e3:.1f} ms → half: a {dc['distance_m']:.1f} m run"
+        f" changes by {dc['halving_change_m'] * 1e3:.3f} mm"
+        f" (next halving {dc['second_halving_change_m'] * 1e3:.4f} mm)"
+    )
+    lines += ["", "targets:"]
+    for t in report["targets"]:
+        v = t["value"]
+        shown = (
+            "n/a"
+            if v is None
+            else ", ".join(f"{x:.4g}" for x in v)
+            if isinstance(v, list)
+            else f"{v:.4g}"
+        )
+        lines.append(f"  [{'met' if t['met'] else 'NOT MET'}] {t['target']}: {shown} ({t['band']})")
+    return "\n".join(lines)
+
+
+def write_plots(report: dict[str, Any], out_dir: Path) -> list[Path]:
+    """speed/stride/Strouhal against frequency and the turning results, as PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = report["frequency_sweep"]["rows"]
+    f = np.array([r["frequency_hz"] for r in rows])
+    fit = report["frequency_sweep"]["fit"]
+    written = []
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax = axes[0]
+    ax.plot(f, [r["speed_L_s"] for r in rows], "o-", label="plant")
+    length = rows[0]["speed_mps"] / rows[0]["speed_L_s"]
+    lo, hi = fit["range_hz"]
+    ff = np.linspace(lo, hi, 20)
+    fitted = (fit["slope"] * ff + fit["intercept"]) / length
+    ax.plot(ff, fitted, "--", label=f"fit, R²={fit['r2']:.3f}")
+    ax.set_xlabel("CPG frequency [Hz]")
+    ax.set_ylabel("speed [L/s]")
+    ax.legend()
+    ax = axes[1]
+    ax.plot(f, [r["stride_L"] for r in rows], "o-")
+    ax.axhspan(*TARGETS.stride_L, color="g", alpha=0.12, label="target band")
+    ax.set_xlabel("CPG frequency [Hz]")
+    ax.set_ylabel("stride length [L per beat]")
+    ax.legend()
+    ax = axes[2]
+    ax.plot(f, [r["strouhal"] for r in rows], "o-", label="St")
+    ax.axhspan(0.2, 0.4, color="g", alpha=0.12, label="efficient swimmers 0.2–0.4")
+    ax.plot([1.5, 1.5], TARGETS.strouhal_at_1_5_hz, "k-", lw=3, label="target at 1.5 Hz")
+    ax.set_xlabel("CPG frequency [Hz]")
+    ax.set_ylabel("Strouhal number")
+    ax.legend(fontsize=8)
+    fig.suptitle(f"Frequency sweep, {report['model']} model (open water, paper amplitudes)")
+    fig.tight_layout()
+    path = out_dir / "frequency_sweep.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    ax.plot(f, [r["power_w"] for r in rows], "o-", label="power to the water [W]")
+    ax2 = ax.twinx()
+    ax2.plot(f, [r["froude_efficiency"] for r in rows], "s--", color="C1", label="Froude η")
+    ax.set_xlabel("CPG frequency [Hz]")
+    ax.set_ylabel("power [W]")
+    ax2.set_ylabel("Froude efficiency (towed-drag estimate)")
+    fig.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    path = out_dir / "power_efficiency.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+    fig, ax = plt.subplots(figsize=(6, 3.8))
+    labels = [f"{t['model']}\n{t['yaw_offset_deg']:.0f}°" for t in report["turning"]]
+    values = [t["diameter_L"] or 0.0 for t in report["turning"]]
+    colours = ["C0" if t["model"] == "full" else "C1" for t in report["turning"]]
+    ax.bar(labels, values, color=colours)
+    ax.axhline(TARGETS.turning_diameter_full_offset_L_max, color="k", ls="--", label="target")
+    ax.set_ylabel("steady turning diameter [L]")
+    ax.legend()
+    fig.tight_layout()
+    path = out_dir / "turning.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+    return written
+
+
+def progress_to_stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+__all__ = [
+    "TARGETS",
+    "SweepRow",
+    "ValidationSettings",
+    "dt_convergence",
+    "format_report",
+    "linear_fit",
+    "progress_to_stderr",
+    "sweep_one",
+    "towed_drag_n",
+    "turning_one",
+    "vacuum_momentum",
+    "validate",
+    "write_plots",
+    "zigzag_one",
+]
