@@ -57,7 +57,9 @@ class ValidationSettings:
     max_turns: int = 40  # turning circles: at most this many revolutions
     vacuum_s: float = 10.0  # momentum test length [s]
     convergence_s: float = 20.0  # dt test length: half straight, half turning [s]
-    models: tuple[str, ...] = PLANT_MODELS  # turning and zig-zag for each
+    # turning and zig-zag for each: a model, or a model with Coriolis switched ("+coriolis",
+    # "-coriolis") to see one assumption at a time
+    models: tuple[str, ...] = (*PLANT_MODELS, "paper+coriolis")
 
 
 @dataclass(frozen=True)
@@ -166,7 +168,7 @@ def turning_one(config: PlantConfig, offset_deg: float, s: ValidationSettings) -
     length = config.geometry.length_m
     d = r.turning_diameter_m
     return {
-        "model": config.model,
+        "model": model_label(config),
         "yaw_offset_deg": offset_deg,
         "diameter_m": d,
         "diameter_L": None if d is None else d / length,
@@ -184,7 +186,11 @@ def turning_one(config: PlantConfig, offset_deg: float, s: ValidationSettings) -
 def zigzag_one(config: PlantConfig, offset_deg: float) -> dict[str, Any]:
     """Zig-zag 20°/offset overshoot angles."""
     r = run_zigzag(ManeuverSettings(yaw_offset_deg=offset_deg), config)
-    return {"model": config.model, "yaw_offset_deg": offset_deg, "overshoot_deg": r.overshoot_deg}
+    return {
+        "model": model_label(config),
+        "yaw_offset_deg": offset_deg,
+        "overshoot_deg": r.overshoot_deg,
+    }
 
 
 def _body_poses(state: PlantState, config: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -350,6 +356,25 @@ def _targets(report: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
+def model_variant(config: PlantConfig, name: str) -> PlantConfig:
+    """`config` with the model "full" | "paper", optionally "+coriolis" or "-coriolis"."""
+    base, sign, switch = name.partition("+") if "+" in name else name.partition("-")
+    if sign and switch != "coriolis":
+        raise ValueError(f"unknown model variant {name!r}")
+    cfg = config.with_model(base)
+    if sign:
+        cfg = replace(cfg, rigid_body=replace(cfg.rigid_body, coriolis=sign == "+"))
+    return cfg
+
+
+def model_label(config: PlantConfig) -> str:
+    """ "full", "paper", or the model with its Coriolis switch when it differs from the model's."""
+    rb = config.rigid_body
+    if rb.coriolis is None or rb.coriolis == rb.articulated:
+        return config.model
+    return f"{config.model}{'+' if rb.coriolis else '-'}coriolis"
+
+
 def _call(job: tuple[Callable[..., Any], tuple[Any, ...]]) -> Any:
     fn, args = job
     return fn(*args)
@@ -368,7 +393,7 @@ def validate(
     for f in s.frequencies_hz:
         jobs.append((f"sweep {f:.1f} Hz", (sweep_one, (config, f, s))))
     for model in s.models:
-        mc = config.with_model(model)
+        mc = model_variant(config, model)
         for off in (s.paper_offset_deg, s.full_offset_deg):
             jobs.append((f"turning {model} {off:.0f}°", (turning_one, (mc, off, s))))
         jobs.append((f"zig-zag {model}", (zigzag_one, (mc, s.paper_offset_deg))))
@@ -390,7 +415,7 @@ def validate(
     lo, hi = s.fit_range_hz
     in_range = [r for r in rows if lo - 1e-9 <= r["frequency_hz"] <= hi + 1e-9]
     report: dict[str, Any] = {
-        "model": config.model,
+        "model": model_label(config),
         "settings": asdict(s),
         "frequency_sweep": {
             "rows": rows,
@@ -435,13 +460,13 @@ def format_report(report: dict[str, Any]) -> str:
             else f"{t['diameter_m']:.3f} m = {t['diameter_L']:.2f} L"
         )
         lines.append(
-            f"  {t['model']:5s} offset {t['yaw_offset_deg']:4.0f}°: {d}, yaw rate"
+            f"  {t['model']:14s} offset {t['yaw_offset_deg']:4.0f}°: {d}, yaw rate"
             f" {t['yaw_rate_deg_s']:.1f}°/s, speed {t['turn_speed_mps']:.3f} m/s"
         )
     lines += ["", "zig-zag overshoots:"]
     for z in report["zigzag"]:
         shoots = ", ".join(f"{o:.1f}°" for o in z["overshoot_deg"])
-        lines.append(f"  {z['model']:5s} 20°/{z['yaw_offset_deg']:.0f}°: {shoots}")
+        lines.append(f"  {z['model']:14s} 20°/{z['yaw_offset_deg']:.0f}°: {shoots}")
     if "momentum" in report:
         mo = report["momentum"]
         lines += [
@@ -530,11 +555,20 @@ def write_plots(report: dict[str, Any], out_dir: Path) -> list[Path]:
     written.append(path)
 
     fig, ax = plt.subplots(figsize=(6, 3.8))
-    labels = [f"{t['model']}\n{t['yaw_offset_deg']:.0f}°" for t in report["turning"]]
+    labels = [
+        f"{t['model'].replace('+', chr(10) + '+')}\n{t['yaw_offset_deg']:.0f}°"
+        for t in report["turning"]
+    ]
     values = [t["diameter_L"] or 0.0 for t in report["turning"]]
-    colours = ["C0" if t["model"] == "full" else "C1" for t in report["turning"]]
+    palette = {"full": "C0", "paper": "C1"}
+    colours = [palette.get(t["model"], "C2") for t in report["turning"]]
     ax.bar(labels, values, color=colours)
-    ax.axhline(TARGETS.turning_diameter_full_offset_L_max, color="k", ls="--", label="target")
+    ax.axhline(
+        TARGETS.turning_diameter_full_offset_L_max,
+        color="k",
+        ls="--",
+        label="target (full model, 60°)",
+    )
     ax.set_ylabel("steady turning diameter [L]")
     ax.legend()
     fig.tight_layout()

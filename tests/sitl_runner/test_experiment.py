@@ -60,7 +60,7 @@ def test_table2_shows_the_paper_beside_ours_with_spread() -> None:
     md = experiment.table2_markdown(experiment.cells(results), "truth")
     row = next(line for line in md.splitlines() if line.startswith("| Adaptive LOS with"))
     assert "| 0.0893 | 0.0712 |" in row and " ± " in row
-    assert md.count("\n| 1.5 |") == 4 and "TRUTH feedback, 2 seeds" in md
+    assert md.count("\n| 1.5 |") == 4 and "TRUTH feedback, full plant model, 2 seeds" in md
 
 
 def test_a_short_real_grid_writes_every_file(tmp_path: Path) -> None:
