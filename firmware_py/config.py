@@ -17,6 +17,7 @@ from firmware_py.mapping import MappingConfig
 from firmware_py.param_table import PARAMS
 from firmware_py.params import ParamStore, Value
 from firmware_py.servo import ServoChannel, ServoConfig
+from firmware_py.steering import AmplitudeMode, Feedback, SteeringConfig
 
 
 class EstimatorType(IntEnum):
@@ -30,6 +31,7 @@ class ControllerConfig:
     estimator: EstimatorType
     body_length_m: float
     guidance: GuidanceConfig
+    steering: SteeringConfig
     mapping: MappingConfig
     cpg: CpgConfig
     servo: ServoConfig
@@ -50,6 +52,12 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
         beta_max_rad=rad(p["LOS_BETA_MAX"]),
         switching=Switching(int(p["WP_SWITCH"])),
         switch_radius_m=float(p["WP_RADIUS"]),
+    )
+    steering = SteeringConfig(
+        feedback=Feedback(int(p["LOS_FEEDBACK"])),
+        course_min_speed_mps=float(p["LOS_CRS_MINSPD"]),
+        amplitude_mode=AmplitudeMode(int(p["MAP_AMP_MODE"])),
+        preview_tau_s=float(p["MAP_PREV_TAU"]),
     )
     mapping = MappingConfig(
         k_per_rad=float(p["MAP_K"]),
@@ -84,6 +92,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
         estimator=EstimatorType(int(p["EST_TYPE"])),
         body_length_m=body_length,
         guidance=guidance,
+        steering=steering,
         mapping=mapping,
         cpg=cpg,
         servo=servo,

@@ -26,7 +26,6 @@ import numpy as np
 import numpy.typing as npt
 
 from firmware_py import cpg
-from firmware_py.angles import wrap_pi
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
@@ -39,6 +38,7 @@ from firmware_py.messages import NavState, SensorFrame, ServoFrame
 from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
 from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
+from firmware_py.steering import steering_errors
 
 FloatArray = npt.NDArray[np.float64]
 EVENT_QUEUE_LEN = 32
@@ -71,8 +71,9 @@ class Steering:
     """What steering decided this tick: the gait's targets and why."""
 
     guidance: GuidanceOutput | None  # None when not following
-    heading_error_rad: float  # wrap(χ_d − ψ) [rad]; NaN when the body is stilled
+    heading_error_rad: float  # wrap(χ_d − ψ or χ) [rad]; NaN when the body is stilled
     command: cpg.CpgCommand  # the CPG's amplitude and offset targets, joints 1–7 [rad]
+    on_course: bool = False  # the course over ground, not the heading, was fed back
 
     @property
     def course_rad(self) -> float:
@@ -88,9 +89,10 @@ class TickReport:
     mode: ModeId
     nav: NavState
     guidance: GuidanceOutput | None  # None when not following
-    heading_error_rad: float  # wrap(χ_d − ψ); NaN when not following
+    heading_error_rad: float  # wrap(χ_d − ψ or χ, LOS_FEEDBACK); NaN when not following
     joint_angles_rad: FloatArray  # commanded θ for joints 1–9 before servo limits
     pwm_us: tuple[int, ...]
+    on_course: bool = False  # steered on the course over ground (LOS_FEEDBACK = course)
 
 
 class Controller:
@@ -335,6 +337,7 @@ class Controller:
             heading_error_rad=steering.heading_error_rad,
             joint_angles_rad=angles,
             pwm_us=pwm,
+            on_course=steering.on_course,
         )
         return ServoFrame(time_usec=frame.time_usec, pwm_us=pwm)
 
@@ -388,13 +391,15 @@ class Controller:
             self._guidance = replace(self._guidance, finished=True)
             self._last_waypoint = None
         self.reached.extend(guidance.reached)
-        heading_error = wrap_pi(guidance.course_rad - nav.psi_rad)
-        command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping))
+        errors = steering_errors(guidance, self.mission, nav, cfg.steering)
+        command = cpg.CpgCommand(
+            *cpg_targets(errors.heading_error_rad, cfg.mapping, errors.amplitude_error_rad)
+        )
         if guidance.finished:
             self.mission_completed_usec = time_usec
             self.say(Severity.INFO, "mission complete")
             self._request(ModeId.HOLD)
-        return Steering(guidance, heading_error, command)
+        return Steering(guidance, errors.heading_error_rad, command, errors.on_course)
 
     def _gait(
         self, behaviour: Behaviour, command: cpg.CpgCommand, dt: float, cfg: ControllerConfig

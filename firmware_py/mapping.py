@@ -61,17 +61,23 @@ def fluke_gain(heading_error_rad: float, cfg: MappingConfig) -> float:
     return math.exp(-0.5 * z * z)
 
 
-def cpg_targets(heading_error_rad: float, cfg: MappingConfig) -> tuple[FloatArray, FloatArray]:
+def cpg_targets(
+    heading_error_rad: float, cfg: MappingConfig, amplitude_error_rad: float | None = None
+) -> tuple[FloatArray, FloatArray]:
     """Targets of the body CPG for one heading error: (R̄, X̄), each shape (7,) [rad].
 
     Amplitudes of the fluke joints J5–J7 follow eq. (15) and the other joints keep their
     configured amplitude; offsets of the yaw joints J1, J3, J4 follow eq. (14), the pitch
-    joints are centred.
+    joints are centred. Eq. 15 takes ``amplitude_error_rad`` when it is given (the bend
+    ahead, firmware_py/steering.py), else the heading error as the paper does.
     """
     if not math.isfinite(heading_error_rad):
         raise ValueError(f"heading error must be finite, got {heading_error_rad}")
+    amp_input = heading_error_rad if amplitude_error_rad is None else amplitude_error_rad
+    if not math.isfinite(amp_input):
+        raise ValueError(f"amplitude input must be finite, got {amp_input}")
     amplitude = np.array(cfg.amp_max_rad, dtype=np.float64)
-    gain = fluke_gain(heading_error_rad, cfg)
+    gain = fluke_gain(amp_input, cfg)
     for joint in FLUKE_JOINTS:
         amplitude[index(joint)] *= gain
     offset = np.zeros(N_BODY_JOINTS)

@@ -8,9 +8,13 @@ dolphin-sitl run [--guidance los|alos] [--lookahead 1.75] [--amp-control] ...
 dolphin-sitl sweep --param NAME=V1,V2,... [run options] [--seeds K] [--out FILE.csv]
     the same run over a grid of firmware parameters, ranked by RMSE: the tuning
     procedure the repository keeps (README, "Tuning").
-dolphin-sitl experiment --out DIR [--feedback ekf|truth] [--seeds K] [--scheduler URL]
-    the paper's study (Table II, Fig. 8) over the 12-configuration grid; ``make run``.
-    (``dolphin-gcs experiment``, its first name, hands over to this command.)
+dolphin-sitl tune [run options] --trials N [--json FILE] [--storage FILE]
+    the controller's gains tuned by Optuna (TPE, Wilcoxon pruning) on the run's scenario,
+    trials in parallel, the study stored so it resumes, judged on held-out seeds.
+dolphin-sitl experiment --out DIR [--seeds K] [--models paper,full] [--currents 0,0.05] ...
+    the paper's study (Table II, Fig. 8) over the 12-configuration grid, on both plant
+    models, in still water and a cross current, every claim tested over paired seeds;
+    ``make run``. (``dolphin-gcs experiment``, its first name, hands over to this command.)
 """
 
 from __future__ import annotations
@@ -28,16 +32,19 @@ from typing import Any
 
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
+from sitl_runner.experiment import ExperimentSettings
 from sitl_runner.instances import instance
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
-from sitl_runner.run import RunResult, RunSpec, run_inprocess, run_processes
+from sitl_runner.run import AMP_MODES, RunResult, RunSpec, run_inprocess, run_processes
 from sitl_runner.sweep import parse_grid, rank, run_sweep, write_csv
 
-SUBCOMMANDS = ("launch", "run", "sweep", "experiment")
+SUBCOMMANDS = ("launch", "run", "sweep", "experiment", "tune")
 EXPERIMENT_HELP = (
     "Reproduce the paper's study: look-ahead 1.5/1.75/2.0 L x LOS/ALOS x maximum "
-    "amplitude/amplitude control, simulated in parallel; writes Table II (Markdown, CSV), "
-    "the Fig. 8 plots and a summary of where the results agree with the paper."
+    "amplitude/amplitude control, on both plant models, in still water and a cross current, "
+    "K seeds each, simulated in parallel; writes Table II (Markdown, CSV), the Fig. 8 plots, "
+    "a forest plot and a summary that tests each of the paper's claims over paired seeds "
+    "(bootstrap 95 %% intervals; a verdict only where the interval excludes 0)."
 )
 
 
@@ -63,6 +70,62 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _steering_args(p: argparse.ArgumentParser) -> None:
+    """The steering choices of docs/tuning.md, the paper's one switch away."""
+    steer = p.add_mutually_exclusive_group()
+    steer.add_argument(
+        "--course",
+        dest="steer_on",
+        action="store_const",
+        const="course",
+        help="compare the desired course with the course over ground (LOS_FEEDBACK = 1)",
+    )
+    steer.add_argument(
+        "--heading",
+        dest="steer_on",
+        action="store_const",
+        const="heading",
+        help="compare it with the heading, as the paper does (LOS_FEEDBACK = 0)",
+    )
+    p.set_defaults(steer_on="heading")
+    p.add_argument(
+        "--amp-mode",
+        choices=AMP_MODES,
+        default="paper",
+        help="what amplitude control (eq. 15) takes: the heading error now (paper) or the "
+        "bend ahead (preview, MAP_AMP_MODE = 1)",
+    )
+    p.add_argument(
+        "--run-up",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="seconds of straight swimming before the sine path's origin (0: start from "
+        "rest at the origin, as the paper)",
+    )
+
+
+def _choice_list(choices: Sequence[str]) -> Any:
+    def parse(text: str) -> tuple[str, ...]:
+        values = tuple(v.strip() for v in text.split(",") if v.strip())
+        bad = [v for v in values if v not in choices]
+        if not values or bad:
+            raise argparse.ArgumentTypeError(f"expected some of {', '.join(choices)}, got {text!r}")
+        return values
+
+    return parse
+
+
+def _float_list(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from exc
+    if not values or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return values
+
+
 def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--guidance", choices=("los", "alos"), default="alos", help="guidance law")
     p.add_argument("--lookahead", type=float, default=1.75, help="look-ahead Δ in body lengths")
@@ -79,6 +142,7 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         help="ekf: steer on the EKF over noisy sensors; truth: ideal sensors, no filter",
     )
     _scenario_args(p)
+    _steering_args(p)
     p.add_argument("--mission", type=Path, metavar="FILE", help="QGC WPL 110 mission file")
     p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed")
     p.add_argument(
@@ -185,32 +249,105 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "experiment",
-        help="the paper's study: Table II and Fig. 8",
+        help="the paper's study: Table II and Fig. 8, every claim tested",
         description=EXPERIMENT_HELP,
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
     p.add_argument(
         "--feedback",
         choices=("ekf", "truth"),
         default="ekf",
-        help="steer on the EKF over noisy sensors (default) or on ideal sensors",
+        help="steer on the EKF over noisy sensors or on ideal sensors",
     )
     p.add_argument(
-        "--seeds", type=int, default=3, help="runs per configuration, seeds 0…K−1 (mean ± sd)"
+        "--seeds", type=int, default=5, help="runs per configuration, seeds 0…K−1 (paired)"
     )
+    p.add_argument(
+        "--models",
+        type=_choice_list(PLANT_MODELS),
+        default=",".join(ExperimentSettings().plant_models),
+        metavar="M1,M2",
+        help=f"plant models to run, of {', '.join(PLANT_MODELS)}",
+    )
+    p.add_argument(
+        "--currents",
+        type=_float_list,
+        default=",".join(f"{c:g}" for c in ExperimentSettings().cross_currents_mps),
+        metavar="C1,C2",
+        help="cross-current speeds across the path [m/s]",
+    )
+    _steering_args(p)
     p.add_argument("--jobs", type=int, default=0, help="local worker processes; 0 = all cores")
     p.add_argument(
         "--scheduler", metavar="tcp://HOST:PORT", help="run the grid on this Dask cluster"
     )
     p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed per run")
     p.add_argument(
-        "--model",
-        choices=PLANT_MODELS,
-        default="full",
-        help="the plant's rigid-body model: full (articulated body: recoil, reactive forces, "
-        "Coriolis) or paper (eq. 1-5 as the paper writes them)",
+        "--param", action="append", default=[], metavar="NAME=VALUE",
+        help="further firmware parameter for every run (repeatable)",
+    )  # fmt: skip
+
+    tune = sub.add_parser(
+        "tune",
+        help="tune the controller's gains with Optuna, judged on held-out seeds",
+        description=(
+            "Tune firmware parameters (look-ahead LOS_DELTA_L, MAP_K, WP_RADIUS, the yaw "
+            "offsets MAP_X1/3/4, and LOS_GAMMA, MAP_GAUSS_B, MAP_PREV_TAU where the scenario "
+            "uses them) for the run the options describe: Optuna's TPE sampler, trials pruned "
+            "seed by seed (Wilcoxon), in parallel, stored in --storage so that running the "
+            "same command again resumes the study. The best point and the defaults are then "
+            "flown on held-out seeds and compared pair by pair."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    _run_args(tune)
+    tune.add_argument("--trials", type=int, default=60, help="trials to run now")
+    tune.add_argument("--json", type=Path, metavar="FILE", help="write the report as JSON")
+    tune.add_argument(
+        "--storage",
+        type=Path,
+        default=Path("tune/study.journal"),
+        metavar="FILE",
+        help="the study's file: an Optuna journal, or SQLite if it ends in .db",
+    )
+    tune.add_argument("--study", default="robodolphin", help="the study's name in the file")
+    tune.add_argument(
+        "--train-seeds",
+        type=_int_list,
+        default="0,1,2,3",
+        metavar="S1,S2",
+        help="seeds of the study",
+    )
+    tune.add_argument(
+        "--test-seeds",
+        type=_int_list,
+        default="100,101,102,103,104",
+        metavar="S1,S2",
+        help="held-out seeds the result is judged on",
+    )
+    tune.add_argument(
+        "--space", type=_name_list, default="", metavar="NAME,NAME", help="tune only these"
+    )
+    tune.add_argument("--jobs", type=int, default=2, help="parallel trial workers")
+    tune.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler")
+    tune.add_argument(
+        "--scheduler", metavar="tcp://HOST:PORT", help="run the workers on this Dask cluster"
     )
     return parser
+
+
+def _int_list(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from exc
+
+
+def _name_list(text: str) -> tuple[str, ...]:
+    return tuple(v.strip().upper() for v in text.split(",") if v.strip())
 
 
 def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunSpec:
@@ -229,6 +366,9 @@ def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             timeout_s=args.timeout,
             params=params,
             plant_model=args.model,
+            steer_on=args.steer_on,
+            amp_mode=args.amp_mode,
+            run_up_s=args.run_up,
         )
     except ValueError as exc:
         parser.error(str(exc))
@@ -307,26 +447,69 @@ def cmd_sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from sitl_runner.experiment import run_experiment
 
-    if args.seeds < 1:
-        parser.error("--seeds must be at least 1")
     if args.timeout <= 0:
         parser.error("--timeout must be positive")
-    results = run_experiment(
-        args.out,
-        feedback=args.feedback,
-        seeds=args.seeds,
-        jobs=args.jobs,
-        scheduler=args.scheduler,
-        timeout_s=args.timeout,
-        plant_model=args.model,
-    )
+    try:
+        settings = ExperimentSettings(
+            seeds=args.seeds,
+            feedback=args.feedback,
+            plant_models=args.models,
+            cross_currents_mps=args.currents,
+            steer_on=args.steer_on,
+            amp_mode=args.amp_mode,
+            run_up_s=args.run_up,
+            timeout_s=args.timeout,
+            params=tuple(_param(item) for item in args.param),
+        )
+        RunSpec(run_up_s=settings.run_up_s, params=settings.params)  # the same checks as a run
+    except ValueError as exc:
+        parser.error(str(exc))
+    results = run_experiment(args.out, settings, jobs=args.jobs, scheduler=args.scheduler)
     done = sum(r.completed for r in results)
     print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
-    for name in ("table2.md", "table2.csv", "summary.md", "fig8_1.5L.png", "fig8_1.75L.png",
-                 "fig8_2.0L.png"):  # fmt: skip
+    for name in ("table2.md", "table2.csv", "summary.md", "forest.png", "fig8_1.75L.png"):
         print(f"  {args.out / name}")
     print((args.out / "table2.md").read_text().split("## The whole grid")[0].strip())
     return 0 if done == len(results) else 1
+
+
+def cmd_tune(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from sitl_runner.tune import (
+        TuneSettings,
+        format_report,
+        judge,
+        run_study,
+        space_for,
+        write_json,
+    )
+
+    base = spec_from_args(args, parser)  # trials always run in-process (batch.run_many)
+    try:
+        settings = TuneSettings(
+            base=base,
+            storage=args.storage,
+            study_name=args.study,
+            trials=args.trials,
+            train_seeds=args.train_seeds,
+            test_seeds=args.test_seeds,
+            space=tuple(space_for(base, args.space)),
+            sampler_seed=args.sampler_seed,
+            workers=args.jobs,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    print(
+        f"tuning {', '.join(settings.space)} for {base.label()}: {settings.trials} trials on "
+        f"seeds {list(settings.train_seeds)}, {settings.workers} workers, study {args.storage}",
+        flush=True,
+    )
+    study = run_study(settings, args.scheduler)
+    report = judge(study, settings, jobs=args.jobs)
+    print(format_report(report))
+    if args.json is not None:
+        write_json(report, args.json)
+        print(f"wrote {args.json}")
+    return 0
 
 
 def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -404,6 +587,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "run": cmd_run,
         "sweep": cmd_sweep,
         "experiment": cmd_experiment,
+        "tune": cmd_tune,
     }[args.command]
     return handler(args, parser)
 

@@ -1,38 +1,51 @@
-"""The paper's experiment: Table II and Fig. 8, reproduced and extended.
+"""The paper's experiment, v2: Table II and Fig. 8 reproduced, and every claim tested.
 
-The grid is Δ ∈ {1.5, 1.75, 2.0}·L × {LOS, ALOS} × {maximum amplitude, amplitude control},
-EKF feedback by default (truth feedback on request), K seeds per configuration. Runs are
-in-process (shown identical to the two processes over Zenoh lockstep by
-tests/integration/test_transport_identity.py) and run in parallel on local worker processes
-or on a Dask cluster.
+The paper's 12 configurations — Δ ∈ {1.5, 1.75, 2.0}·L × {LOS, ALOS} × {maximum amplitude,
+amplitude control} — run on both plant models (``paper``: eq. 1–5 as written; ``full``:
+the articulated body, docs/plant.md) and in still water and a cross current (0.05 m/s across
+the path's base course, the disturbance ALOS is for), K seeds each (5 by default). EKF
+feedback by default; the steering choices of docs/tuning.md (``--course``/``--heading``,
+``--amp-mode``, ``--run-up``) are options that apply to every run and are written beside
+the numbers. Runs are in-process (identical to two processes over Zenoh,
+tests/integration/test_transport_identity.py), in parallel on local workers or a Dask
+cluster.
+
+Each of the paper's claims becomes paired comparisons over the seeds (``comparisons``):
+"ALOS vs LOS at 1.75 L: −18 % [−24, −11]" and a verdict only when the 95 % interval
+excludes 0.
 
 Writes, in the output directory:
-    table2.csv    one row per run
-    table2.md     the paper's Table II (Δ = 1.75 L) with our numbers beside it, and the grid
-    fig8_1.5L.png, fig8_1.75L.png, fig8_2.0L.png   the four configurations per look-ahead
-    error_1.5L.png, error_1.75L.png, error_2.0L.png  their tracking error over time
-    summary.md    what our results agree and disagree with in the paper
+    table2.csv            one row per run
+    table2.md             Table II (Δ = 1.75 L) per plant model and current, the paper's
+                          numbers beside ours, and the whole grid
+    summary.md            every claim of the paper, tested
+    fig8_<model>_<Δ>L.png the four configurations per look-ahead and model (still water);
+                          fig8_<Δ>L.png is the full model's (the paper's figure names)
+    error_<model>_<Δ>L.png their tracking error over time
+    forest.png            the paired differences with their intervals
 """
 
 from __future__ import annotations
 
 import csv
+import math
 import statistics
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from groundstation.metrics import distance_to_polyline
 from sitl_runner.batch import run_many
-from sitl_runner.figures import plot_errors, plot_fig8
+from sitl_runner.comparisons import PairedDifference, paired_difference
+from sitl_runner.figures import plot_errors, plot_fig8, plot_forest
 from sitl_runner.run import RunResult, RunSpec
 
 LOOKAHEADS_L = (1.5, 1.75, 2.0)
 GUIDANCE = ("los", "alos")
 AMPLITUDE_CONTROL = (False, True)
+PLANT_MODELS = ("paper", "full")
+CROSS_CURRENTS_MPS = (0.0, 0.05)  # across the path's base course (east, the pool's width)
 PAPER_LOOKAHEAD_L = 1.75
+PAPER_BEST_RMSE_M = 0.0893  # Table II: ALOS with amplitude control at 1.75 L
 # Table II of the paper (Δ = 1.75 L): (guidance, amplitude control) → (RMSE, MAE) [m]
 PAPER_TABLE2: dict[tuple[str, bool], tuple[float, float]] = {
     ("los", False): (0.1351, 0.1122),
@@ -47,80 +60,112 @@ ROW_NAMES = {
     ("alos", True): "Adaptive LOS with Amplitude Control",
 }
 CSV_FIELDS = (
-    "lookahead_L", "guidance", "amplitude_control", "feedback", "plant_model", "seed",
-    "rmse_m", "mae_m",
-    "max_error_m", "est_rmse_m", "rmse_first_period_m", "rmse_after_first_period_m",
-    "completed", "mission_s", "sim_s", "wall_s",
+    "lookahead_L", "guidance", "amplitude_control", "feedback", "plant_model", "current_mps",
+    "seed", "rmse_m", "mae_m", "max_error_m", "est_rmse_m", "rmse_first_period_m",
+    "rmse_after_first_period_m", "completed", "mission_s", "sim_s", "wall_s", "steer_on",
+    "amp_mode", "run_up_s",
 )  # fmt: skip
 
 
-def split_by_first_period(r: RunResult) -> tuple[float, float]:
-    """RMSE [m] over the first sine period of the path (the vehicle starts there from rest)
-    and over the rest: where the error of a run comes from."""
-    if len(r.track_xy) == 0:
-        return float("nan"), float("nan")
-    error = distance_to_polyline(r.path_xy, r.track_xy)
-    base = r.path_xy[-1] - r.path_xy[0]
-    along = (r.track_xy - r.path_xy[0]) @ (base / np.linalg.norm(base))
-    first = along < np.linalg.norm(base) / r.spec.periods
-    parts = [error[first], error[~first]]
-    rmse = [float(np.sqrt(np.mean(p**2))) if p.size else float("nan") for p in parts]
-    return rmse[0], rmse[1]
+@dataclass(frozen=True)
+class ExperimentSettings:
+    """What the experiment runs. Defaults: `make run`."""
+
+    seeds: int = 5
+    feedback: str = "ekf"
+    plant_models: tuple[str, ...] = PLANT_MODELS
+    cross_currents_mps: tuple[float, ...] = CROSS_CURRENTS_MPS
+    steer_on: str = "heading"  # applies to every run (docs/tuning.md)
+    amp_mode: str = "paper"  # how "amplitude control" runs: eq. 15 now, or preview
+    run_up_s: float = 0.0
+    timeout_s: float = 200.0
+    params: tuple[tuple[str, float], ...] = field(default=())  # further firmware parameters
+
+    def __post_init__(self) -> None:
+        if self.seeds < 1:
+            raise ValueError("the experiment needs at least one seed")
+        if not self.plant_models or not self.cross_currents_mps:
+            raise ValueError("the experiment needs at least one plant model and one current")
 
 
-def grid_specs(
-    feedback: str = "ekf", seeds: int = 1, timeout_s: float = 200.0, plant_model: str = "full"
-) -> list[RunSpec]:
+def grid_specs(s: ExperimentSettings) -> list[RunSpec]:
+    """Every run of the experiment, in a fixed order."""
     return [
         RunSpec(
             guidance=guidance,
             lookahead_L=lookahead,
             amp_control=amp,
-            feedback=feedback,
+            feedback=s.feedback,
             seed=seed,
-            timeout_s=timeout_s,
-            plant_model=plant_model,
+            timeout_s=s.timeout_s,
+            plant_model=model,
+            current_n_mps=(0.0, current),
+            steer_on=s.steer_on,
+            amp_mode=s.amp_mode,
+            run_up_s=s.run_up_s,
+            params=s.params,
         )
+        for model in s.plant_models
+        for current in s.cross_currents_mps
         for lookahead in LOOKAHEADS_L
         for guidance in GUIDANCE
         for amp in AMPLITUDE_CONTROL
-        for seed in range(seeds)
+        for seed in range(s.seeds)
     ]
+
+
+def cross_current(r: RunResult) -> float:
+    return r.spec.current_n_mps[1]
+
+
+CellKey = tuple[str, float, float, str, bool]  # model, current, look-ahead, guidance, amp
+
+
+def cell_key(r: RunResult) -> CellKey:
+    s = r.spec
+    return (s.plant_model, cross_current(r), s.lookahead_L, s.guidance, s.amp_control)
 
 
 @dataclass(frozen=True)
 class Cell:
     """The runs of one configuration (one per seed)."""
 
-    lookahead_L: float
-    guidance: str
-    amp_control: bool
+    key: CellKey
     runs: tuple[RunResult, ...]
 
+    def _values(self, attr: str) -> list[float]:
+        return [v for r in self.runs if math.isfinite(v := float(getattr(r, attr)))]
+
     def mean(self, attr: str) -> float:
-        return statistics.fmean(getattr(r, attr) for r in self.runs)
+        values = self._values(attr)
+        return statistics.fmean(values) if values else math.nan
 
     def spread(self, attr: str) -> float:
-        values = [getattr(r, attr) for r in self.runs]
+        values = self._values(attr)
         return statistics.stdev(values) if len(values) > 1 else 0.0
 
     def shown(self, attr: str) -> str:
+        values = self._values(attr)
+        if not values:
+            return "n/a"
         text = f"{self.mean(attr):.4f}"
-        if len(self.runs) > 1:
+        if len(values) > 1:
             text += f" ± {self.spread(attr):.4f}"
         return text
+
+    def by_seed(self, attr: str = "rmse_m") -> dict[int, float]:
+        return {r.spec.seed: float(getattr(r, attr)) for r in self.runs}
 
     @property
     def completed(self) -> bool:
         return all(r.completed for r in self.runs)
 
 
-def cells(results: Sequence[RunResult]) -> dict[tuple[float, str, bool], Cell]:
-    groups: dict[tuple[float, str, bool], list[RunResult]] = {}
+def cells(results: Sequence[RunResult]) -> dict[CellKey, Cell]:
+    groups: dict[CellKey, list[RunResult]] = {}
     for r in results:
-        key = (r.spec.lookahead_L, r.spec.guidance, r.spec.amp_control)
-        groups.setdefault(key, []).append(r)
-    return {k: Cell(*k, tuple(v)) for k, v in groups.items()}
+        groups.setdefault(cell_key(r), []).append(r)
+    return {k: Cell(k, tuple(v)) for k, v in groups.items()}
 
 
 def write_csv(results: Sequence[RunResult], path: Path) -> None:
@@ -128,182 +173,238 @@ def write_csv(results: Sequence[RunResult], path: Path) -> None:
         writer = csv.DictWriter(handle, fieldnames=CSV_FIELDS)
         writer.writeheader()
         for r in results:
-            first, rest = split_by_first_period(r)
             writer.writerow(
                 {
-                    "rmse_first_period_m": f"{first:.6f}",
-                    "rmse_after_first_period_m": f"{rest:.6f}",
                     "lookahead_L": r.spec.lookahead_L,
                     "guidance": r.spec.guidance,
                     "amplitude_control": r.spec.amp_control,
                     "feedback": r.spec.feedback,
                     "plant_model": r.spec.plant_model,
+                    "current_mps": cross_current(r),
                     "seed": r.spec.seed,
                     "rmse_m": f"{r.rmse_m:.6f}",
                     "mae_m": f"{r.mae_m:.6f}",
                     "max_error_m": f"{r.max_error_m:.6f}",
                     "est_rmse_m": f"{r.est_rmse_m:.6f}",
+                    "rmse_first_period_m": f"{r.rmse_first_period_m:.6f}",
+                    "rmse_after_first_period_m": f"{r.rmse_after_first_period_m:.6f}",
                     "completed": r.completed,
                     "mission_s": f"{r.mission_s:.2f}",
                     "sim_s": f"{r.sim_s:.2f}",
                     "wall_s": f"{r.wall_s:.2f}",
+                    "steer_on": r.spec.steer_on,
+                    "amp_mode": r.spec.amp_mode,
+                    "run_up_s": r.spec.run_up_s,
                 }
             )
 
 
-def table2_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) -> str:
-    n = len(next(iter(grid.values())).runs)
-    seeds = f"{n} seed{'s' if n > 1 else ''}, mean ± standard deviation" if n > 1 else "1 seed"
+def _water(current: float) -> str:
+    return "still water" if current == 0.0 else f"{current:g} m/s cross current"
+
+
+def _setting_line(s: ExperimentSettings) -> str:
+    amp = "eq. 15 on the bend ahead (preview)" if s.amp_mode == "preview" else "eq. 15"
+    run_up = f"{s.run_up_s:g} s run-up" if s.run_up_s > 0 else "start from rest"
+    return (
+        f"{s.feedback.upper()} feedback, steering on the {s.steer_on}, amplitude control by "
+        f"{amp}, {run_up}; {s.seeds} seed{'s' if s.seeds > 1 else ''} per configuration "
+        "(mean ± standard deviation); tracking error of the true position (DESIGN.md)."
+    )
+
+
+def table2_markdown(grid: dict[CellKey, Cell], s: ExperimentSettings) -> str:
     lines = [
         "# Table II — tracking error at Δ = 1.75 L",
         "",
-        f"Ours: {feedback.upper()} feedback, {_model_name(grid)}, {seeds}; tracking error of "
-        "the true position (DESIGN.md). Paper: Webots, Table II.",
+        f"Ours: {_setting_line(s)} Paper: Webots, Table II.",
         "",
-        "| Items | paper RMSE [m] | paper MAE [m] | our RMSE [m] | our MAE [m] | completed |",
-        "|---|---|---|---|---|---|",
     ]
-    for key, (p_rmse, p_mae) in PAPER_TABLE2.items():
-        cell = grid[(PAPER_LOOKAHEAD_L, *key)]
-        lines.append(
-            f"| {ROW_NAMES[key]} | {p_rmse:.4f} | {p_mae:.4f} | {cell.shown('rmse_m')} "
-            f"| {cell.shown('mae_m')} | {'yes' if cell.completed else 'NO'} |"
-        )
+    for model in s.plant_models:
+        for current in s.cross_currents_mps:
+            lines += [
+                f"## {model} plant model, {_water(current)}",
+                "",
+                "| Items | paper RMSE [m] | paper MAE [m] | our RMSE [m] | our MAE [m] "
+                "| after the 1st period [m] | completed |",
+                "|---|---|---|---|---|---|---|",
+            ]
+            for key, (p_rmse, p_mae) in PAPER_TABLE2.items():
+                cell = grid[(model, current, PAPER_LOOKAHEAD_L, *key)]
+                lines.append(
+                    f"| {ROW_NAMES[key]} | {p_rmse:.4f} | {p_mae:.4f} | {cell.shown('rmse_m')} "
+                    f"| {cell.shown('mae_m')} | {cell.shown('rmse_after_first_period_m')} "
+                    f"| {'yes' if cell.completed else 'NO'} |"
+                )
+            lines.append("")
     lines += [
-        "",
         "## The whole grid",
         "",
-        "| Δ [L] | guidance | amplitude | RMSE [m] | MAE [m] | estimate RMSE [m] | mission [s] "
-        "| completed |",
-        "|---|---|---|---|---|---|---|---|",
+        "| model | current [m/s] | Δ [L] | guidance | amplitude | RMSE [m] | MAE [m] "
+        "| after 1st period [m] | estimate RMSE [m] | mission [s] | completed |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for grid_key in sorted(grid):
-        c = grid[grid_key]
+    for cell_id in sorted(grid):
+        c = grid[cell_id]
+        model, current, lookahead, guidance, amp = cell_id
         lines.append(
-            f"| {c.lookahead_L:g} | {c.guidance.upper()} "
-            f"| {'control' if c.amp_control else 'maximum'} | {c.shown('rmse_m')} "
-            f"| {c.shown('mae_m')} | {c.shown('est_rmse_m')} | {c.mean('mission_s'):.1f} "
-            f"| {'yes' if c.completed else 'NO'} |"
+            f"| {model} | {current:g} | {lookahead:g} | {guidance.upper()} "
+            f"| {'control' if amp else 'maximum'} | {c.shown('rmse_m')} | {c.shown('mae_m')} "
+            f"| {c.shown('rmse_after_first_period_m')} | {c.shown('est_rmse_m')} "
+            f"| {c.mean('mission_s'):.1f} | {'yes' if c.completed else 'NO'} |"
         )
     return "\n".join(lines) + "\n"
 
 
-def _model_name(grid: dict[tuple[float, str, bool], Cell]) -> str:
-    models = sorted({r.spec.plant_model for c in grid.values() for r in c.runs})
-    return " and ".join(f"{m} plant model" for m in models)
+def claim_comparisons(grid: dict[CellKey, Cell], s: ExperimentSettings) -> list[PairedDifference]:
+    """The paper's claims as paired differences (a vs b: a − b relative to b)."""
+    out: list[PairedDifference] = []
+    amp_name = {False: "max amplitude", True: "amp control"}
+
+    def rmse(model: str, current: float, la: float, g: str, amp: bool) -> dict[int, float]:
+        return grid[(model, current, la, g, amp)].by_seed()
+
+    for model in s.plant_models:
+        for current in s.cross_currents_mps:
+            where = f"({model}, {_water(current)})"
+            for amp in AMPLITUDE_CONTROL:
+                for la in LOOKAHEADS_L:
+                    out.append(
+                        paired_difference(
+                            f"ALOS vs LOS at {la:g} L, {amp_name[amp]} {where}",
+                            rmse(model, current, la, "alos", amp),
+                            rmse(model, current, la, "los", amp),
+                        )
+                    )
+            for g in GUIDANCE:
+                for la in LOOKAHEADS_L:
+                    out.append(
+                        paired_difference(
+                            f"amp control vs max amplitude, {g.upper()} at {la:g} L {where}",
+                            rmse(model, current, la, g, True),
+                            rmse(model, current, la, g, False),
+                        )
+                    )
+                for amp in AMPLITUDE_CONTROL:
+                    for other in (1.5, 2.0):
+                        out.append(
+                            paired_difference(
+                                f"1.75 L vs {other:g} L, {g.upper()} {amp_name[amp]} {where}",
+                                rmse(model, current, PAPER_LOOKAHEAD_L, g, amp),
+                                rmse(model, current, other, g, amp),
+                            )
+                        )
+    return out
 
 
-def _verdict(ok: bool) -> str:
-    return "**agrees**" if ok else "**disagrees**"
+def _find(items: Sequence[PairedDifference], prefix: str) -> list[PairedDifference]:
+    return [d for d in items if d.label.startswith(prefix)]
 
 
-def summary_markdown(grid: dict[tuple[float, str, bool], Cell], feedback: str) -> str:
-    """Each of the paper's claims, checked against our numbers (nothing here is fixed
-    text: every verdict is computed)."""
+def _tally(items: Sequence[PairedDifference]) -> str:
+    smaller = sum(d.verdict == "a smaller" for d in items)
+    larger = sum(d.verdict == "a larger" for d in items)
+    unclear = len(items) - smaller - larger
+    return f"smaller in {smaller}, larger in {larger}, no difference shown in {unclear}"
 
-    def rmse(lookahead: float, guidance: str, amp: bool) -> float:
-        return grid[(lookahead, guidance, amp)].mean("rmse_m")
 
-    best_per_config: dict[tuple[str, bool], float] = {}
-    for g in GUIDANCE:
-        for a in AMPLITUDE_CONTROL:
-            errors = {la: rmse(la, g, a) for la in LOOKAHEADS_L}
-            best_per_config[(g, a)] = min(errors, key=errors.__getitem__)
-    alos_better = [
-        (la, a) for la in LOOKAHEADS_L for a in AMPLITUDE_CONTROL
-        if rmse(la, "alos", a) < rmse(la, "los", a)
-    ]  # fmt: skip
-    amp_better = [
-        (la, g) for la in LOOKAHEADS_L for g in GUIDANCE
-        if rmse(la, g, True) < rmse(la, g, False)
-    ]  # fmt: skip
-    ours = {k: rmse(PAPER_LOOKAHEAD_L, *k) for k in PAPER_TABLE2}
-    best_key = min(ours, key=lambda k: ours[k])
-    aim = ours[("alos", True)]
-    n_cfg = len(LOOKAHEADS_L) * len(AMPLITUDE_CONTROL)
-    all_done = all(c.completed for c in grid.values())
-    aim_runs = grid[(PAPER_LOOKAHEAD_L, "alos", True)].runs
-    first, rest = (
-        statistics.fmean(v) for v in zip(*map(split_by_first_period, aim_runs), strict=True)
-    )
-    at_paper = [grid[(PAPER_LOOKAHEAD_L, *k)] for k in PAPER_TABLE2]
-    spread_of_means = max(c.mean("rmse_m") for c in at_paper) - min(
-        c.mean("rmse_m") for c in at_paper
-    )
-    seed_sd = statistics.fmean(c.spread("rmse_m") for c in at_paper)
+def summary_markdown(
+    grid: dict[CellKey, Cell], comparisons: Sequence[PairedDifference], s: ExperimentSettings
+) -> str:
+    """Each of the paper's claims, tested (every verdict here is computed)."""
     lines = [
         "# What our results say about the paper's",
         "",
-        f"{feedback.upper()} feedback, {_model_name(grid)}; numbers in table2.md, runs in "
-        "table2.csv.",
+        f"{_setting_line(s)} Numbers in table2.md, runs in table2.csv, the intervals in "
+        'forest.png. A comparison reads "a vs b: mean of (a − b)/b over paired seeds '
+        '[95 % bootstrap interval]"; a verdict is given only when the interval excludes 0.',
         "",
-        "1. *A look-ahead of 1.75 L is the best of the three.* Best look-ahead per "
-        "configuration: "
-        + ", ".join(f"{ROW_NAMES[k]} {la} L" for k, la in best_per_config.items())
-        + f" — {_verdict(all(la == PAPER_LOOKAHEAD_L for la in best_per_config.values()))}"
-        f" ({sum(la == PAPER_LOOKAHEAD_L for la in best_per_config.values())} of 4).",
-        f"2. *ALOS has smaller errors than LOS at all look-aheads.* ALOS beats LOS in "
-        f"{len(alos_better)} of {n_cfg} cases — {_verdict(len(alos_better) == n_cfg)}.",
-        f"3. *Amplitude control lowers the error.* It does in {len(amp_better)} of {n_cfg} "
-        f"cases — {_verdict(len(amp_better) == n_cfg)}.",
-        f"4. *ALOS with amplitude control has the smallest error at 1.75 L.* Our smallest: "
-        f"{ROW_NAMES[best_key]} ({ours[best_key]:.4f} m) — "
-        f"{_verdict(best_key == ('alos', True))}.",
-        f"5. *The paper's 0.0893 m RMSE for ALOS with amplitude control at 1.75 L.* Ours: "
-        f"{aim:.4f} m — {'at or below' if aim <= 0.0893 else 'above'} it "
-        f"({(aim - 0.0893) / 0.0893:+.0%}).",
-        f"6. Every run reached its last waypoint: {'yes' if all_done else 'NO'}.",
-        f"7. *Where the error comes from* (ALOS with amplitude control, 1.75 L): "
-        f"RMSE {first:.4f} m over the first sine period, where the robot starts from rest "
-        f"at the path's origin and meets the first bend before it is up to speed, and "
-        f"{rest:.4f} m over the rest of the path ({'below' if rest <= 0.0893 else 'above'} "
-        f"the paper's 0.0893 m). error_1.75L.png shows it over time.",
-        f"8. *Are the configurations different at all?* At 1.75 L the four mean RMSEs span "
-        f"{spread_of_means:.4f} m; "
-        + (
-            f"the seed-to-seed standard deviation is {seed_sd:.4f} m, so "
-            + (
-                "the differences are within the noise of the runs."
-                if spread_of_means <= seed_sd
-                else "the differences are larger than the noise of the runs."
+    ]
+    for model in s.plant_models:
+        for current in s.cross_currents_mps:
+            where = f"({model}, {_water(current)})"
+            here = [d for d in comparisons if d.label.endswith(where)]
+            best = grid[(model, current, PAPER_LOOKAHEAD_L, "alos", True)]
+            aim = best.mean("rmse_m")
+            at_paper = [grid[(model, current, PAPER_LOOKAHEAD_L, *k)] for k in PAPER_TABLE2]
+            smallest = min(at_paper, key=lambda c: c.mean("rmse_m"))
+            lines += [f"## {model} plant model, {_water(current)}", ""]
+            for title, prefix in (
+                ("*ALOS has smaller errors than LOS at all look-aheads.*", "ALOS vs LOS"),
+                ("*Amplitude control lowers the error.*", "amp control vs"),
+                ("*A look-ahead of 1.75 L is the best of the three.*", "1.75 L vs"),
+            ):
+                found = _find(here, prefix)
+                lines.append(f"* {title} The first named is {_tally(found)}:")
+                lines += [f"  * {d.label.removesuffix(' ' + where)}: {d.shown()} — "
+                          f"{d.verdict}" for d in found]  # fmt: skip
+            lines.append(
+                f"* *ALOS with amplitude control has the smallest error at 1.75 L.* Smallest "
+                f"mean: {ROW_NAMES[(smallest.key[3], smallest.key[4])]} "
+                f"({smallest.mean('rmse_m'):.4f} m)."
             )
-            if seed_sd > 0
-            else "with one seed per configuration the noise of a run is not known (use --seeds K)."
-        ),
-        "",
-        "Differences in kind, not only in numbers: the paper's robot swims in Webots with "
-        "its joints' drag and damping identified on the real machine; ours is the "
-        "per-link model of docs/plant.md (unsteady foils, strip added mass; the articulated "
-        "full model or the paper's straight-body eq. 1-5), with a 3-DOF rigid body, so "
-        "absolute errors are not expected to match — the orderings above are the "
-        "comparison that carries over.",
+            lines.append(
+                f"* *The paper's {PAPER_BEST_RMSE_M} m RMSE for ALOS with amplitude control at "
+                f"1.75 L.* Ours: {best.shown('rmse_m')} m, "
+                f"{'at or below' if aim <= PAPER_BEST_RMSE_M else 'above'} it; after the "
+                f"first sine period {best.shown('rmse_after_first_period_m')} m."
+            )
+            done = sum(c.completed for k, c in grid.items() if k[:2] == (model, current))
+            total = sum(1 for k in grid if k[:2] == (model, current))
+            lines += [f"* Configurations whose every run reached the last waypoint: {done} of "
+                      f"{total}.", ""]  # fmt: skip
+    lines += [
+        "Differences in kind, not only in numbers: the paper's robot swims in Webots with its "
+        "joints' drag and damping identified on the real machine; ours is the per-link model "
+        "of docs/plant.md (unsteady foils, strip added mass; the articulated full model or the "
+        "paper's straight-body eq. 1–5) with a 3-DOF rigid body, so absolute errors are not "
+        "expected to match — the comparisons above are what carries over.",
     ]
     return "\n".join(lines) + "\n"
 
 
 def run_experiment(
     out_dir: Path,
-    feedback: str = "ekf",
-    seeds: int = 1,
+    settings: ExperimentSettings | None = None,
     jobs: int = 0,
     scheduler: str | None = None,
-    timeout_s: float = 200.0,
-    plant_model: str = "full",
 ) -> list[RunResult]:
+    s = settings if settings is not None else ExperimentSettings()
     out_dir.mkdir(parents=True, exist_ok=True)
-    specs = grid_specs(feedback, seeds, timeout_s, plant_model)
+    specs = grid_specs(s)
     results = run_many(specs, jobs, scheduler, what=f"experiment ({len(specs)} runs)")
-    write_csv(results, out_dir / "table2.csv")
-    grid = cells(results)
-    (out_dir / "table2.md").write_text(table2_markdown(grid, feedback))
-    (out_dir / "summary.md").write_text(summary_markdown(grid, feedback))
-    for lookahead in LOOKAHEADS_L:
-        first_seed = [r for r in results if r.spec.lookahead_L == lookahead and r.spec.seed == 0]
-        plot_fig8(first_seed, lookahead, out_dir / fig8_name(lookahead))
-        plot_errors(first_seed, lookahead, out_dir / f"error_{lookahead}L.png")
+    write_results(results, out_dir, s)
     return results
 
 
-def fig8_name(lookahead_L: float) -> str:
-    """fig8_1.5L.png, fig8_1.75L.png, fig8_2.0L.png (str keeps the ".0")."""
-    return f"fig8_{lookahead_L}L.png"
+def write_results(results: Sequence[RunResult], out_dir: Path, s: ExperimentSettings) -> None:
+    """table2.csv, table2.md, summary.md and the figures (module docstring)."""
+    write_csv(results, out_dir / "table2.csv")
+    grid = cells(results)
+    comparisons = claim_comparisons(grid, s)
+    (out_dir / "table2.md").write_text(table2_markdown(grid, s))
+    (out_dir / "summary.md").write_text(summary_markdown(grid, comparisons, s))
+    still = min(s.cross_currents_mps, key=abs)
+    for model in s.plant_models:
+        for lookahead in LOOKAHEADS_L:
+            first_seed = [
+                r
+                for r in results
+                if r.spec.plant_model == model
+                and cross_current(r) == still
+                and r.spec.lookahead_L == lookahead
+                and r.spec.seed == 0
+            ]
+            plot_fig8(first_seed, lookahead, out_dir / fig8_name(lookahead, model))
+            plot_errors(first_seed, lookahead, out_dir / f"error_{model}_{lookahead}L.png")
+            if model == "full" or len(s.plant_models) == 1:
+                plot_fig8(first_seed, lookahead, out_dir / fig8_name(lookahead))
+    plot_forest(
+        [d for d in comparisons if math.isfinite(d.mean_rel) and "1.75 L" in d.label],
+        out_dir / "forest.png",
+    )
+
+
+def fig8_name(lookahead_L: float, model: str | None = None) -> str:
+    """fig8_1.75L.png, or fig8_full_1.75L.png per model (str keeps the ".0" of 2.0)."""
+    return f"fig8_{lookahead_L}L.png" if model is None else f"fig8_{model}_{lookahead_L}L.png"

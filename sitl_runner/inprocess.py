@@ -57,6 +57,7 @@ class InProcessSim:
         self.link_clock_s = 0.0  # the vehicle's wall clock, advanced by the ground station
         self.truth: list[tuple[int, float, float, float]] = []  # (t_us, x, y, psi) per frame
         self.estimate: list[tuple[int, float, float]] = []  # (t_us, x̂, ŷ) per tick
+        self.segment: list[tuple[int, int]] = []  # (t_us, active segment) while following
         self._pwm: np.ndarray | None = None
         self._payload = b""  # the current frame's bytes, offered again while the plant waits
         self._offered_s = 0.0  # link clock when it was last offered
@@ -98,6 +99,8 @@ class InProcessSim:
         report = self.vehicle.controller.last
         if report is not None:
             self.estimate.append((report.time_usec, report.nav.x_m, report.nav.y_m))
+            if report.guidance is not None:
+                self.segment.append((report.time_usec, report.guidance.segment))
 
     def advance(self) -> None:
         """Step the plant one control period with the last answer, then exchange again."""
@@ -116,7 +119,10 @@ class InProcessSim:
         truth = np.array(self.truth) if self.truth else np.empty((0, 4))
         est = np.array(self.estimate) if self.estimate else np.empty((0, 3))
         est = est[np.isfinite(est[:, 1])] if len(est) else est
+        segment = np.array(self.segment, dtype=np.int64).reshape(-1, 2)
         return {
+            "segment_t_usec": segment[:, 0],
+            "segment": segment[:, 1],
             "truth_t_usec": truth[:, 0].astype(np.int64),
             "truth_xy": truth[:, 1:3],
             "est_t_usec": est[:, 0].astype(np.int64),

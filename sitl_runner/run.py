@@ -12,7 +12,12 @@ read the vehicle's position and heading, generate the paper's sinusoidal mission
   (tests/integration/test_transport_identity.py), no process start-up.
 
 The tracking error follows DESIGN.md: true position to the desired polyline at every
-control tick from mission start until the last waypoint (see ``metrics``).
+control tick from mission start until the last waypoint (see ``metrics``). With a run-up
+(``--run-up S``) the mission begins with a straight lead-in of about S seconds of swimming
+along the vehicle's heading, and the sine path starts where it ends: the error is then
+measured on the sine path from the moment the vehicle reaches its origin, so that the robot
+meets the first bend at speed. Every run reports its RMSE over the whole (scored) mission
+and after the path's first sine period, where a start from rest dominates.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ from firmware_py.guidance.path import (
 )
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key
-from groundstation.metrics import tracking_figures
+from groundstation.metrics import distance_to_polyline, tracking_figures
 from groundstation.mission import Waypoint, mission_xy, read_wpl, sine_mission
 from sitl_plant.scenario import Scenario, Window
 from sitl_runner.inprocess import InMemoryTransport, InProcessSim
@@ -44,6 +49,11 @@ from sitl_runner.launcher import SitlConfig, SitlProcesses, free_udp_port
 
 FloatArray = npt.NDArray[np.float64]
 CONNECT_TIMEOUT_S = 30.0
+# The lead-in is this long per second of run-up [m/s]: the full plant's straight speed at the
+# paper's gait (docs/validation.md), so that S seconds of run-up are about S seconds.
+RUN_UP_SPEED_MPS = 0.23
+STEER_ON = ("heading", "course")  # LOS_FEEDBACK 0 (the paper), 1
+AMP_MODES = ("paper", "preview")  # MAP_AMP_MODE 0 (the paper), 1
 
 
 @dataclass(frozen=True)
@@ -67,6 +77,9 @@ class RunSpec:
     n_points: int = DEFAULT_POINTS
     params: tuple[tuple[str, float], ...] = ()  # further firmware parameters, NAME → value
     plant_model: str = "full"  # the plant's rigid-body model: "full" | "paper" (issue 12)
+    steer_on: str = "heading"  # LOS_FEEDBACK: "heading" ψ (the paper) | "course" χ
+    amp_mode: str = "paper"  # MAP_AMP_MODE: eq. 15 on the heading error (the paper) | "preview"
+    run_up_s: float = 0.0  # seconds of straight swimming before the sine path's origin
 
     def __post_init__(self) -> None:
         if self.guidance not in ("los", "alos"):
@@ -77,6 +90,14 @@ class RunSpec:
             raise ValueError(f"look-ahead must be positive, got {self.lookahead_L}")
         if not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
             raise ValueError(f"timeout must be positive, got {self.timeout_s}")
+        if self.steer_on not in STEER_ON:
+            raise ValueError(f"steer on must be one of {STEER_ON}, got {self.steer_on!r}")
+        if self.amp_mode not in AMP_MODES:
+            raise ValueError(f"amplitude mode must be one of {AMP_MODES}, got {self.amp_mode!r}")
+        if not (math.isfinite(self.run_up_s) and 0.0 <= self.run_up_s <= 30.0):
+            raise ValueError(f"run-up must be 0–30 s (the pool is 15 m), got {self.run_up_s}")
+        if self.run_up_s > 0.0 and self.mission_file is not None:
+            raise ValueError("a run-up leads into the generated sine path, not a mission file")
 
     def firmware_params(self) -> dict[str, float]:
         return {
@@ -84,6 +105,8 @@ class RunSpec:
             "LOS_DELTA_L": self.lookahead_L,
             "MAP_AMP_CTRL": 1.0 if self.amp_control else 0.0,
             "EST_TYPE": 1.0 if self.feedback == "ekf" else 0.0,
+            "LOS_FEEDBACK": float(STEER_ON.index(self.steer_on)),
+            "MAP_AMP_MODE": float(AMP_MODES.index(self.amp_mode)),
             **dict(self.params),
         }
 
@@ -99,10 +122,16 @@ class RunSpec:
         )
 
     def label(self) -> str:
-        amp = "amp-control" if self.amp_control else "max-amplitude"
+        amp = f"amp-control ({self.amp_mode})" if self.amp_control else "max-amplitude"
+        extra = f" run-up {self.run_up_s:g} s" if self.run_up_s > 0 else ""
+        current = (
+            f" current {self.current_n_mps[0]:g},{self.current_n_mps[1]:g} m/s"
+            if self.current_n_mps != (0.0, 0.0)
+            else ""
+        )
         return (
             f"{self.guidance.upper()} {amp} Δ={self.lookahead_L:g}L {self.feedback}"
-            f" {self.plant_model} plant"
+            f" on {self.steer_on}, {self.plant_model} plant{current}{extra}"
         )
 
 
@@ -123,7 +152,9 @@ class RunResult:
     frames_dropped: int
     wall_contacts: int
     samples: int
-    path_xy: FloatArray = field(repr=False)  # the desired path, NED [m]
+    rmse_first_period_m: float  # over the path's first sine period (the start from rest)
+    rmse_after_first_period_m: float  # over the rest of the path
+    path_xy: FloatArray = field(repr=False)  # the desired (scored) path, NED [m]
     track_xy: FloatArray = field(repr=False)  # true positions over the mission, NED [m]
 
     def summary(self) -> dict[str, Any]:
@@ -136,27 +167,70 @@ class RunResult:
         return json.dumps(self.summary(), indent=1, default=float)
 
 
-def mission_items(spec: RunSpec, client: VehicleClient, home: Home) -> list[Waypoint]:
+@dataclass(frozen=True)
+class Mission:
+    """What is uploaded, and what of it is scored."""
+
+    items: list[Waypoint]
+    path_xy: FloatArray  # the scored path, NED [m]: the sine (or the whole file's path)
+    lead_segments: int  # segments before the scored path (the run-up's lead-in): 0 or 1
+
+    @property
+    def last_seq(self) -> int:
+        return len(self.items) - 1
+
+
+def mission_items(spec: RunSpec, client: VehicleClient, home: Home) -> Mission:
     # Whatever the mission's source, wait for the firmware's estimate: arming needs it, and
     # in two processes the first sensor frame may come after the first heartbeat (item 12).
     x0, y0, heading = client.wait_pose(home, timeout_s=CONNECT_TIMEOUT_S)
     if spec.mission_file is not None:
-        return read_wpl(spec.mission_file)
-    return sine_mission(
-        x0, y0, heading, home, spec.amplitude_m, spec.periods, spec.length_m, spec.n_points
+        items = read_wpl(spec.mission_file)
+        return Mission(items, mission_xy(items, home), 0)
+    lead_m = spec.run_up_s * RUN_UP_SPEED_MPS
+    xs, ys = x0 + lead_m * math.cos(heading), y0 + lead_m * math.sin(heading)
+    sine = sine_mission(
+        xs, ys, heading, home, spec.amplitude_m, spec.periods, spec.length_m, spec.n_points
     )
+    if lead_m <= 0.0:
+        return Mission(sine, mission_xy(sine, home), 0)
+    start = sine_mission(x0, y0, heading, home, 0.0, 1.0, lead_m, 2)[:1]
+    return Mission(start + sine, mission_xy(sine, home), 1)
 
 
-def fly_mission(spec: RunSpec, client: VehicleClient) -> tuple[FloatArray, int]:
-    """Upload the mission and start it; the desired path (NED about the vehicle's home) and
-    the seq of its last item."""
+def fly_mission(spec: RunSpec, client: VehicleClient) -> Mission:
+    """Upload the mission and start it."""
     client.wait_heartbeat(CONNECT_TIMEOUT_S)
     home = client.home_position(timeout_s=5.0)
-    items = mission_items(spec, client, home)
-    client.upload_mission(items)
+    mission = mission_items(spec, client, home)
+    client.upload_mission(mission.items)
     client.arm()
     client.start_mission()
-    return mission_xy(items, home), len(items) - 1
+    return mission
+
+
+def scored_start_usec(
+    mission: Mission, segment_t_usec: npt.NDArray[np.int64], segment: npt.NDArray[np.int64]
+) -> int | None:
+    """When the vehicle entered the scored path: the first tick on its first segment."""
+    on_path = np.nonzero(segment >= mission.lead_segments)[0]
+    return int(segment_t_usec[on_path[0]]) if on_path.size else None
+
+
+def split_by_first_period(
+    path_xy: FloatArray, track_xy: FloatArray, periods: float
+) -> tuple[float, float]:
+    """RMSE [m] over the path's first sine period and over the rest (by the along-path
+    position of the true track)."""
+    if len(track_xy) == 0 or len(path_xy) < 2:
+        return math.nan, math.nan
+    error = distance_to_polyline(path_xy, track_xy)
+    base = path_xy[-1] - path_xy[0]
+    along = (track_xy - path_xy[0]) @ (base / np.linalg.norm(base))
+    first = along < np.linalg.norm(base) / max(periods, 1.0)
+    parts = [error[first], error[~first]]
+    rmse = [float(np.sqrt(np.mean(p**2))) if p.size else math.nan for p in parts]
+    return rmse[0], rmse[1]
 
 
 def _result(
@@ -179,6 +253,7 @@ def _result(
     figures = tracking_figures(path_xy, truth_t, truth_xy, start, completed_usec, est_t, est_xy)
     end = completed_usec if completed_usec is not None else int(truth_t[-1])
     window = (truth_t >= start) & (truth_t <= end)
+    first, rest = split_by_first_period(path_xy, truth_xy[window], spec.periods)
     return RunResult(
         spec=spec,
         transport=transport,
@@ -195,6 +270,8 @@ def _result(
         frames_dropped=frames_dropped,
         wall_contacts=wall_contacts,
         samples=figures.samples,
+        rmse_first_period_m=first,
+        rmse_after_first_period_m=rest,
         path_xy=path_xy,
         track_xy=truth_xy[window],
     )
@@ -205,7 +282,7 @@ def run_inprocess(spec: RunSpec) -> RunResult:
     sim = InProcessSim(spec.scenario(), spec.firmware_params())
     sim.exchange()  # frame 0: the firmware sees the vehicle before the mission is made
     client = VehicleClient(InMemoryTransport(sim))
-    path_xy, _ = fly_mission(spec, client)
+    mission = fly_mission(spec, client)
     controller = sim.vehicle.controller
     period_s = sim.plant.config.control_period_s
     # As the plant process does with --duration: frames for t < timeout, none at it.
@@ -215,10 +292,13 @@ def run_inprocess(spec: RunSpec) -> RunResult:
         sim.advance()
     wall_s = time.perf_counter() - t0
     arrays = sim.arrays()
+    started = controller.mission_started_usec
+    if mission.lead_segments:
+        started = scored_start_usec(mission, arrays["segment_t_usec"], arrays["segment"])
     return _result(
-        spec, "inprocess", path_xy,
+        spec, "inprocess", mission.path_xy,
         arrays["truth_t_usec"], arrays["truth_xy"], arrays["est_t_usec"], arrays["est_xy"],
-        controller.mission_started_usec, controller.mission_completed_usec,
+        started, controller.mission_completed_usec,
         sim.sim_s, wall_s, sim.vehicle.control.report().overruns,
         sim.vehicle.frames.dropped, sim.plant.state.wall_contacts,
     )  # fmt: skip
@@ -262,7 +342,8 @@ def run_processes(
         SitlProcesses(config) as procs,
     ):
         client = VehicleClient(link)
-        path_xy, last_seq = fly_mission(spec, client)
+        mission = fly_mission(spec, client)
+        last_seq = mission.last_seq
         procs.release()
         done = False
         while not done and not procs.plant_finished():
@@ -278,12 +359,17 @@ def run_processes(
     truth = np.loadtxt(config.truth_log, delimiter=",", skiprows=1, ndmin=2)
     flight = np.genfromtxt(config.flight_log, delimiter=",", names=True)
     valid = flight["valid"] == 1
+    started = fw["mission_started_usec"]
+    if mission.lead_segments:
+        started = scored_start_usec(
+            mission, flight["time_usec"].astype(np.int64), flight["segment"].astype(np.int64)
+        )
     return _result(
-        spec, "zenoh-lockstep", path_xy,
+        spec, "zenoh-lockstep", mission.path_xy,
         truth[:, 0].astype(np.int64), truth[:, 1:3],
         flight["time_usec"][valid].astype(np.int64),
         np.column_stack((flight["x_m"][valid], flight["y_m"][valid])),
-        fw["mission_started_usec"], fw["mission_completed_usec"],
+        started, fw["mission_completed_usec"],
         run_end_s(fw["mission_completed_usec"], float(plant["sim_s"])), wall_s,
         int(fw["control_loop"]["overruns"]),
         int(plant["frames_dropped"]) + int(fw["frames_dropped"]), int(plant["wall_contacts"]),

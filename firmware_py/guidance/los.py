@@ -17,6 +17,9 @@ from firmware_py.angles import wrap_pi
 from firmware_py.guidance.path import WaypointPath
 
 ALONG_TRACK_MAX_FRACTION = 0.9  # along-track switching: R is capped at this × segment length
+# Width of the smooth projection's boundary layer: it starts to act at |β̂| = β_max/√(1 + ε)
+# (0.91 β_max) and stops the estimate at β_max (Lavretsky & Gibson 2011); chosen.
+PROJECTION_EPS = 0.2
 
 
 class Switching(IntEnum):
@@ -33,8 +36,10 @@ class GuidanceConfig:
     lookahead_m : Δ > 0 [m]; the paper uses 1.5–2.0 L (1.14–1.52 m).
     adaptive : False for LOS (eq. 8), True for ALOS (eq. 11–12).
     gamma : γ > 0, ALOS adaptation gain [rad/(m·s)]; 0.01–0.1 for this robot (FIELD-NOTES).
-    beta_max_rad : |β̂| is held within this bound [rad] so that the integrator cannot wind up
-        while the vehicle cannot yet follow (e.g. turning onto the path).
+    beta_max_rad : |β̂| is kept within this bound [rad] by a smooth projection of eq. (12)
+        (``projected_rate``, as Fossen & Aguiar 2024 bound their ALOS estimate), so that
+        the estimate cannot wind up while the vehicle cannot yet follow (turning onto the
+        path, a bend it cannot make).
     switching, switch_radius_m : waypoint switching rule and its default radius R [m].
     """
 
@@ -118,6 +123,28 @@ def beta_hat_rate(cross_track_m: float, lookahead_m: float, gamma: float) -> flo
     return gamma * lookahead_m / math.hypot(lookahead_m, cross_track_m) * cross_track_m
 
 
+def projected_rate(beta_hat: float, rate: float, beta_max: float) -> float:
+    """Smooth projection of an adaptation rate that keeps |β̂| ≤ β_max [rad/s].
+
+    Fossen (2023) and Fossen & Aguiar (2024) write ALOS as dβ̂/dt = γ Δ/√(Δ²+y_e²)·Proj(β̂, y_e);
+    here the projection is the smooth (Lipschitz) one of Lavretsky & Gibson (2011):
+
+        f(β̂) = ((1 + ε) β̂² − β_max²) / (ε β_max²)
+        Proj = rate · (1 − f)   if f > 0 and β̂ · rate > 0,   else rate
+
+    f reaches 1 at |β̂| = β_max, where an outward rate is stopped; an inward one always acts.
+    Unlike a hard clamp it neither jumps nor sticks at the bound. β_max = 0 holds β̂ at 0.
+    """
+    if beta_max <= 0.0:
+        return 0.0
+    f = ((1.0 + PROJECTION_EPS) * beta_hat * beta_hat - beta_max * beta_max) / (
+        PROJECTION_EPS * beta_max * beta_max
+    )
+    if f > 0.0 and beta_hat * rate > 0.0:
+        return rate * max(0.0, 1.0 - f)
+    return rate
+
+
 def _switch_radius(path: WaypointPath, waypoint: int, cfg: GuidanceConfig) -> float:
     radius = float(path.acceptance_m[waypoint])
     return radius if math.isfinite(radius) and radius > 0.0 else cfg.switch_radius_m
@@ -150,7 +177,8 @@ def los_step(
 
     Switches waypoints (several in one update if the vehicle passed them), computes the
     errors on the active segment, the desired course by LOS or ALOS, and integrates β̂ by
-    one forward-Euler step of eq. (12) over ``dt_s`` [s] (dt = 0 leaves β̂ unchanged).
+    one forward-Euler step of the projected eq. (12) over ``dt_s`` [s] (dt = 0 leaves β̂
+    unchanged).
     After the last waypoint the state is ``finished`` and the output keeps steering along
     the last segment's line (the mode decides what to do then).
     """
@@ -173,8 +201,8 @@ def los_step(
     beta_hat = state.beta_hat_rad if cfg.adaptive else 0.0
     course = los_course(pi_p, cross, cfg.lookahead_m, beta_hat)
     if cfg.adaptive and not finished:
-        beta_hat += dt_s * beta_hat_rate(cross, cfg.lookahead_m, cfg.gamma)
-        beta_hat = min(max(beta_hat, -cfg.beta_max_rad), cfg.beta_max_rad)
+        rate = beta_hat_rate(cross, cfg.lookahead_m, cfg.gamma)
+        beta_hat += dt_s * projected_rate(beta_hat, rate, cfg.beta_max_rad)
     new_state = replace(state, segment=segment, beta_hat_rad=beta_hat, finished=finished)
     output = GuidanceOutput(
         course_rad=course,

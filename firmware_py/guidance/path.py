@@ -117,3 +117,22 @@ class WaypointPath:
     @property
     def n_segments(self) -> int:
         return int(self.points.shape[0]) - 1
+
+
+def course_ahead(path: WaypointPath, segment: int, along_m: float, distance_m: float) -> float:
+    """The path's course π_p [rad] at ``distance_m`` [m] further along it than the point
+    ``along_m`` [m] into ``segment``; past the last waypoint, the last segment's course.
+
+    What the vehicle will have to be steering by then: the difference from the present
+    segment's course is the bend ahead.
+    """
+    if not (math.isfinite(along_m) and math.isfinite(distance_m) and distance_m >= 0.0):
+        raise ValueError(
+            f"need a finite along-track position and distance ≥ 0, got {along_m}, {distance_m}"
+        )
+    k = min(max(segment, 0), path.n_segments - 1)
+    remaining = distance_m + max(along_m, 0.0)
+    while k < path.n_segments - 1 and remaining > float(path.length_m[k]):
+        remaining -= float(path.length_m[k])
+        k += 1
+    return float(path.course_rad[k])
