@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 
 from bench.common import Figures
 from sitl_runner.batch import run_many
-from sitl_runner.experiment import grid_specs
+from sitl_runner.experiment import ExperimentSettings, grid_specs
 from sitl_runner.run import RunSpec
 
 SCALING_RUNS = (12, 48, 192)
@@ -33,7 +34,7 @@ def _wall(specs: Sequence[RunSpec], jobs: int) -> float:
 
 def grid(repeat: int) -> Figures:
     figures = Figures()
-    specs = grid_specs("ekf", seeds=1)
+    specs = grid_specs(PAPER_GRID)
     serial = [_wall(specs, jobs=1) for _ in range(repeat)]
     parallel = [_wall(specs, jobs=0) for _ in range(repeat)]
     figures.add("sweep12_serial_wall_s", serial)
@@ -42,11 +43,16 @@ def grid(repeat: int) -> Figures:
     return figures
 
 
+# The paper's 12 configurations, one seed, one plant model, still water: what the sweep
+# figures have measured since issue 8.
+PAPER_GRID = ExperimentSettings(seeds=1, plant_models=("full",), cross_currents_mps=(0.0,))
+
+
 def scaling(repeat: int) -> Figures:
     figures = Figures()
     note = f"missions shortened to {SCALING_TIMEOUT_S:g} s simulated (RunSpec.timeout_s)"
     for n in SCALING_RUNS:
-        specs = grid_specs("ekf", seeds=n // 12, timeout_s=SCALING_TIMEOUT_S)
+        specs = grid_specs(replace(PAPER_GRID, seeds=n // 12, timeout_s=SCALING_TIMEOUT_S))
         walls = [_wall(specs, jobs=0) for _ in range(repeat)]
         figures.add(f"sweep_runs_per_min_{n}", [60.0 * n / w for w in walls], note=note)
         figures.add(f"sweep_wall_s_{n}", walls, note=note)
