@@ -56,6 +56,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
     steering = SteeringConfig(
         feedback=Feedback(int(p["LOS_FEEDBACK"])),
         course_min_speed_mps=float(p["LOS_CRS_MINSPD"]),
+        course_tau_s=float(p["LOS_CRS_TAU"]),
         amplitude_mode=AmplitudeMode(int(p["MAP_AMP_MODE"])),
         preview_tau_s=float(p["MAP_PREV_TAU"]),
     )

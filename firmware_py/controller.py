@@ -38,7 +38,7 @@ from firmware_py.messages import NavState, SensorFrame, ServoFrame
 from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
 from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
-from firmware_py.steering import steering_errors
+from firmware_py.steering import SteeringState, steer_step
 
 FloatArray = npt.NDArray[np.float64]
 EVENT_QUEUE_LEN = 32
@@ -123,6 +123,7 @@ class Controller:
         self._servo = ServoState.initial()
         self._guidance = GuidanceState()
         self._last_waypoint: int | None = None  # MISSION_START's last item, as a waypoint
+        self._steering = SteeringState()
         self._last_time_usec: int | None = None
         self._nav = NavState.invalid()
         self.last: TickReport | None = None
@@ -391,7 +392,9 @@ class Controller:
             self._guidance = replace(self._guidance, finished=True)
             self._last_waypoint = None
         self.reached.extend(guidance.reached)
-        errors = steering_errors(guidance, self.mission, nav, cfg.steering)
+        self._steering, errors = steer_step(
+            self._steering, guidance, self.mission, nav, dt, cfg.steering
+        )
         command = cpg.CpgCommand(
             *cpg_targets(errors.heading_error_rad, cfg.mapping, errors.amplitude_error_rad)
         )

@@ -54,6 +54,7 @@ GUIDANCE = (
         "Course error against: 0 = heading ψ (the paper), 1 = course over ground χ",
     ),
     P("LOS_CRS_MINSPD", F, 0.05, "m/s", 0.0, 1.0, "Below this speed the course falls back to ψ"),
+    P("LOS_CRS_TAU", F, 1.7, "s", 0.0, 30.0, "Low-pass time constant of the drift angle χ − ψ"),
     P("WP_SWITCH", INT, 0, "", 0, 1, "Waypoint switching: 0 = along-track, 1 = circle"),
     P("WP_RADIUS", F, 0.25, "m", 0.0, 10.0, "Default switching radius R (param2 overrides)"),
 )

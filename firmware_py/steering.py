@@ -6,10 +6,14 @@ away from the paper (docs/tuning.md):
 * **Feedback** (``LOS_FEEDBACK``). LOS (eq. 8, 11) produces a desired *course* χ_d; the
   paper compares it with the head's heading ψ (``HEADING``). This body slips sideways in a
   bend — docs/validation.md measures drift angles of tens of degrees in a turn — so
-  ``COURSE`` compares χ_d with the course over ground χ = atan2(v_E, v_N) estimated from
-  the velocity, as Fossen's (2021, §12.4) course autopilots do, and falls back to ψ below
-  a speed where the velocity's direction says nothing — and when the estimator has no
-  velocity at all (``EST_TYPE`` = 0, direct feedback: only the EKF estimates one).
+  ``COURSE`` compares χ_d with the course over ground, as Fossen's (2021, §12.4) course
+  autopilots do: χ = ψ + β̄, where β̄ is the drift angle atan2(v_E, v_N) − ψ of the
+  estimated velocity, low-passed over ``course_tau_s``. The filter is there because the head
+  of an articulated swimmer sways with its tail's recoil (docs/plant.md): the raw course of
+  the head swings by tens of degrees within a tail beat, while the drift that matters for
+  steering changes over a bend. Below a speed where the velocity's direction says nothing,
+  and when the estimator has no velocity at all (``EST_TYPE`` = 0: only the EKF estimates
+  one), the drift relaxes to 0, i.e. to the heading.
 * **Amplitude** (``MAP_AMP_MODE``). Eq. 15 slows the fluke from the heading error *now*
   (``PAPER``): the body's speed answers with a time constant of seconds (≈ 6 s from rest,
   docs/validation.md) while a bend lasts a few, so it slows in the bend, too late.
@@ -49,8 +53,10 @@ class SteeringConfig:
 
     feedback : what χ_d is compared with.
     course_min_speed_mps : below this speed over ground [m/s] the course is not defined
-        well enough and the heading is used instead (chosen: a quarter of the cruise speed;
+        well enough and the drift relaxes to 0 (chosen: a quarter of the cruise speed;
         the estimated velocity's own error is of the order of 0.01 m/s).
+    course_tau_s : time constant of the drift angle's low-pass [s] (chosen: one tail beat
+        at the paper's 0.6 Hz, 1.7 s).
     amplitude_mode : what eq. 15 takes.
     preview_tau_s : surge time constant [s]; the preview distance is speed × this.
     preview_min_m : the preview distance when the speed is not known or slower [m].
@@ -58,12 +64,13 @@ class SteeringConfig:
 
     feedback: Feedback = Feedback.HEADING
     course_min_speed_mps: float = 0.05
+    course_tau_s: float = 1.7
     amplitude_mode: AmplitudeMode = AmplitudeMode.PAPER
     preview_tau_s: float = 5.8
     preview_min_m: float = 0.2
 
     def __post_init__(self) -> None:
-        for name in ("course_min_speed_mps", "preview_tau_s", "preview_min_m"):
+        for name in ("course_min_speed_mps", "course_tau_s", "preview_tau_s", "preview_min_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be ≥ 0 and finite, got {value}")
@@ -74,12 +81,32 @@ def speed_over_ground(nav: NavState) -> float:
     return math.hypot(nav.vn_mps, nav.ve_mps)
 
 
-def feedback_angle(nav: NavState, cfg: SteeringConfig) -> tuple[float, bool]:
+@dataclass(frozen=True)
+class SteeringState:
+    """What steering remembers between ticks."""
+
+    drift_rad: float = 0.0  # β̄: the low-passed drift angle χ − ψ [rad]
+
+
+def drift_step(
+    state: SteeringState, nav: NavState, dt_s: float, cfg: SteeringConfig
+) -> SteeringState:
+    """One step of the drift angle's first-order low-pass (forward Euler, exact for dt ≪ τ):
+    towards atan2(v_E, v_N) − ψ while the vehicle is fast enough, towards 0 otherwise."""
+    speed = speed_over_ground(nav)
+    target = 0.0
+    if math.isfinite(speed) and speed >= max(cfg.course_min_speed_mps, 1e-9):
+        target = wrap_pi(math.atan2(nav.ve_mps, nav.vn_mps) - nav.psi_rad)
+    if cfg.course_tau_s <= 0.0:
+        return SteeringState(target)
+    gain = min(1.0, dt_s / cfg.course_tau_s)
+    return SteeringState(wrap_pi(state.drift_rad + gain * wrap_pi(target - state.drift_rad)))
+
+
+def feedback_angle(nav: NavState, state: SteeringState, cfg: SteeringConfig) -> tuple[float, bool]:
     """The angle χ_d is compared with [rad], and whether it is the course (else ψ)."""
     if cfg.feedback is Feedback.COURSE:
-        speed = speed_over_ground(nav)
-        if math.isfinite(speed) and speed >= max(cfg.course_min_speed_mps, 1e-9):
-            return math.atan2(nav.ve_mps, nav.vn_mps), True
+        return wrap_pi(nav.psi_rad + state.drift_rad), True
     return nav.psi_rad, False
 
 
@@ -100,11 +127,19 @@ class SteeringErrors:
     on_course: bool  # the course (not the heading) was fed back
 
 
-def steering_errors(
-    guidance: GuidanceOutput, path: WaypointPath, nav: NavState, cfg: SteeringConfig
-) -> SteeringErrors:
-    """Heading error for eq. 14 and the amplitude input for eq. 15 (module docstring)."""
-    angle, on_course = feedback_angle(nav, cfg)
+def steer_step(
+    state: SteeringState,
+    guidance: GuidanceOutput,
+    path: WaypointPath,
+    nav: NavState,
+    dt_s: float,
+    cfg: SteeringConfig,
+) -> tuple[SteeringState, SteeringErrors]:
+    """Heading error for eq. 14 and the amplitude input for eq. 15 (module docstring), after
+    one step of the drift filter over ``dt_s`` [s]."""
+    if cfg.feedback is Feedback.COURSE:
+        state = drift_step(state, nav, dt_s, cfg)
+    angle, on_course = feedback_angle(nav, state, cfg)
     heading_error = wrap_pi(guidance.course_rad - angle)
     if cfg.amplitude_mode is AmplitudeMode.PREVIEW:
         ahead = course_ahead(
@@ -113,4 +148,4 @@ def steering_errors(
         amplitude_error = wrap_pi(ahead - guidance.path_course_rad)
     else:
         amplitude_error = heading_error
-    return SteeringErrors(heading_error, amplitude_error, on_course)
+    return state, SteeringErrors(heading_error, amplitude_error, on_course)

@@ -152,10 +152,10 @@ class RunResult:
     frames_dropped: int
     wall_contacts: int
     samples: int
-    rmse_first_period_m: float  # over the path's first sine period (the start from rest)
-    rmse_after_first_period_m: float  # over the rest of the path
     path_xy: FloatArray = field(repr=False)  # the desired (scored) path, NED [m]
     track_xy: FloatArray = field(repr=False)  # true positions over the mission, NED [m]
+    rmse_first_period_m: float = math.nan  # over the path's first sine period (start from rest)
+    rmse_after_first_period_m: float = math.nan  # over the rest of the path
 
     def summary(self) -> dict[str, Any]:
         body = {k: v for k, v in asdict(self).items() if k not in ("path_xy", "track_xy")}

@@ -126,8 +126,13 @@ def _storage(path: Path) -> Any:
 
 
 def _study(s: TuneSettings, sampler_seed: int) -> Any:
+    import warnings
+
     import optuna
 
+    # the Wilcoxon pruner is marked experimental since Optuna 3.6; it is the one made for
+    # scores over problem instances (here: seeds)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     return optuna.create_study(
         study_name=s.study_name,
         storage=_storage(s.storage),

@@ -137,6 +137,8 @@ def projected_rate(beta_hat: float, rate: float, beta_max: float) -> float:
     """
     if beta_max <= 0.0:
         return 0.0
+    if beta_hat * rate > 0.0 and abs(beta_hat) >= beta_max:
+        return 0.0  # exactly: f = 1 here, but rounding must not let the estimate creep on
     f = ((1.0 + PROJECTION_EPS) * beta_hat * beta_hat - beta_max * beta_max) / (
         PROJECTION_EPS * beta_max * beta_max
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,8 @@ import pytest
 
 from sitl_runner import experiment
 from sitl_runner.cli import main as sitl_main
+from sitl_runner.comparisons import bootstrap_mean_interval, paired_difference
+from sitl_runner.experiment import ExperimentSettings
 from sitl_runner.run import RunResult, RunSpec, run_inprocess
 
 PATH = np.array([[0.0, 0.0], [1.0, 0.0]])
@@ -20,62 +23,94 @@ def fake(spec: RunSpec, rmse: float) -> RunResult:
     return RunResult(
         spec=spec, transport="inprocess", rmse_m=rmse, mae_m=0.8 * rmse, max_error_m=2 * rmse,
         completed=True, sim_s=60.0, mission_s=59.0, wall_s=3.0, rtf=20.0, est_rmse_m=0.06,
-        overruns=0, frames_dropped=0, wall_contacts=0, samples=3000, path_xy=PATH,
+        overruns=0, frames_dropped=0, wall_contacts=0, samples=3000,
+        rmse_first_period_m=1.5 * rmse, rmse_after_first_period_m=0.7 * rmse, path_xy=PATH,
         track_xy=PATH,
     )  # fmt: skip
 
 
 def paper_like(spec: RunSpec) -> float:
     """An error landscape shaped as the paper claims: 1.75 L best, ALOS and amplitude
-    control each lower the error."""
-    base = 0.10 + 0.05 * abs(spec.lookahead_L - 1.75)
+    control each lower the error — with a little seed-to-seed noise shared by all."""
+    base = 0.10 + 0.05 * abs(spec.lookahead_L - 1.75) + 0.004 * math.sin(3.0 * spec.seed)
     return base - 0.01 * (spec.guidance == "alos") - 0.005 * spec.amp_control
 
 
-def test_grid_is_the_papers() -> None:
-    specs = experiment.grid_specs("ekf", seeds=2)
-    assert len(specs) == 24
+def test_grid_is_the_papers_on_both_models_and_both_waters() -> None:
+    specs = experiment.grid_specs(ExperimentSettings(seeds=2))
+    assert len(specs) == 12 * 2 * 2 * 2
     keys = {(s.lookahead_L, s.guidance, s.amp_control) for s in specs}
     assert keys == {
         (la, g, a) for la in (1.5, 1.75, 2.0) for g in ("los", "alos") for a in (False, True)
     }
+    assert {s.plant_model for s in specs} == {"paper", "full"}
+    assert {s.current_n_mps for s in specs} == {(0.0, 0.0), (0.0, 0.05)}  # across the path
     assert {s.seed for s in specs} == {0, 1} and {s.feedback for s in specs} == {"ekf"}
+    assert ExperimentSettings().seeds == 5
 
 
-def test_summary_verdicts_follow_the_numbers() -> None:
-    results = [fake(s, paper_like(s)) for s in experiment.grid_specs("ekf")]
-    text = experiment.summary_markdown(experiment.cells(results), "ekf")
-    assert text.count("**agrees**") == 4 and "**disagrees**" not in text
+SETTINGS = ExperimentSettings(seeds=5, plant_models=("full",), cross_currents_mps=(0.0,))
+
+
+def test_summary_verdicts_follow_the_paired_numbers() -> None:
+    results = [fake(s, paper_like(s)) for s in experiment.grid_specs(SETTINGS)]
+    grid = experiment.cells(results)
+    comparisons = experiment.claim_comparisons(grid, SETTINGS)
+    alos = [d for d in comparisons if d.label.startswith("ALOS vs LOS")]
+    assert len(alos) == 6 and all(d.verdict == "a smaller" for d in alos)
+    text = experiment.summary_markdown(grid, comparisons, SETTINGS)
+    assert "smaller in 6, larger in 0, no difference shown in 0" in text
+    assert "ALOS vs LOS at 1.75 L, amp control: −" in text
+    # the same runs with ALOS 0.05 m worse: every comparison turns
     flipped = [
         fake(s, paper_like(s) + (0.05 if s.guidance == "alos" else 0.0))
-        for s in experiment.grid_specs("ekf")
+        for s in experiment.grid_specs(SETTINGS)
     ]
-    text = experiment.summary_markdown(experiment.cells(flipped), "ekf")
-    assert "ALOS beats LOS in 0 of 6 cases — **disagrees**" in text
+    grid = experiment.cells(flipped)
+    text = experiment.summary_markdown(grid, experiment.claim_comparisons(grid, SETTINGS), SETTINGS)
+    assert "smaller in 0, larger in 6" in text
 
 
-def test_table2_shows_the_paper_beside_ours_with_spread() -> None:
-    specs = experiment.grid_specs("truth", seeds=2)
-    results = [fake(s, paper_like(s) + 0.001 * s.seed) for s in specs]
-    md = experiment.table2_markdown(experiment.cells(results), "truth")
-    row = next(line for line in md.splitlines() if line.startswith("| Adaptive LOS with"))
-    assert "| 0.0893 | 0.0712 |" in row and " ± " in row
-    assert md.count("\n| 1.5 |") == 4 and "TRUTH feedback, full plant model, 2 seeds" in md
+def test_pairing_removes_the_seed_noise_a_comparison_of_means_would_keep() -> None:
+    # seeds differ by ±20 %, b is always 2 % worse than a: paired, the interval excludes 0
+    a = {seed: 0.1 * (1 + 0.2 * math.sin(seed)) for seed in range(5)}
+    b = {seed: 1.02 * value for seed, value in a.items()}
+    d = paired_difference("a vs b", a, b)
+    assert d.excludes_zero and d.verdict == "a smaller" and d.shown() == "−2 % [−2, −2]"
+    assert bootstrap_mean_interval([1.0, 2.0, 3.0]) == bootstrap_mean_interval([1.0, 2.0, 3.0])
+    few = paired_difference("two seeds", {0: 1.0, 1: 1.0}, {0: 2.0, 1: 2.1})
+    assert not few.excludes_zero  # two seeds are too few for a verdict
+
+
+def test_table2_shows_the_paper_beside_ours_per_model_and_water() -> None:
+    s = ExperimentSettings(seeds=2, feedback="truth")
+    results = [fake(spec, paper_like(spec)) for spec in experiment.grid_specs(s)]
+    md = experiment.table2_markdown(experiment.cells(results), s)
+    rows = [line for line in md.splitlines() if line.startswith("| Adaptive LOS with")]
+    assert len(rows) == 4 and all("| 0.0893 | 0.0712 |" in r and " ± " in r for r in rows)
+    for heading in ("## full plant model, still water", "## paper plant model, 0.05 m/s cross"):
+        assert heading in md
+    assert "TRUTH feedback, steering on the heading" in md and "2 seeds" in md
 
 
 def test_a_short_real_grid_writes_every_file(tmp_path: Path) -> None:
-    # Given a grid cut to 8 simulated seconds per run (the files are under test, not the
-    # physics), when the experiment runs on two local workers
-    results = experiment.run_experiment(tmp_path, feedback="truth", jobs=2, timeout_s=8.0)
+    # Given a grid cut to 6 simulated seconds per run (the files are under test, not the
+    # physics), one model, still water and a current, when it runs on two local workers
+    settings = ExperimentSettings(
+        seeds=1, feedback="truth", plant_models=("full",), timeout_s=6.0, run_up_s=2.0
+    )
+    results = experiment.run_experiment(tmp_path, settings, jobs=2)
     # then one CSV row per run with the issue's columns, and every figure and table exist
     with open(tmp_path / "table2.csv") as handle:
         rows = list(csv.DictReader(handle))
-    assert len(rows) == 12 == len(results)
-    for column in ("lookahead_L", "guidance", "amplitude_control", "feedback", "rmse_m",
-                   "mae_m", "completed", "sim_s", "wall_s"):  # fmt: skip
+    assert len(rows) == 24 == len(results)
+    for column in experiment.CSV_FIELDS:
         assert column in rows[0]
-    assert {r["completed"] for r in rows} == {"False"}  # 8 s is too short to finish
-    for name in ("table2.md", "summary.md", "fig8_1.5L.png", "fig8_1.75L.png", "fig8_2.0L.png"):
+    assert {r["plant_model"] for r in rows} == {"full"}
+    assert {r["current_mps"] for r in rows} == {"0.0", "0.05"}
+    assert {r["completed"] for r in rows} == {"False"}  # 6 s is too short to finish
+    for name in ("table2.md", "summary.md", "forest.png", "fig8_1.75L.png",
+                 "fig8_full_2.0L.png", "error_full_1.5L.png"):  # fmt: skip
         assert (tmp_path / name).stat().st_size > 0
 
 
@@ -132,8 +167,8 @@ def test_the_experiment_command_is_the_same_under_both_names(
     # Given the grid replaced by a record of how it was asked for
     asked: list[dict[str, object]] = []
 
-    def fake_run(out: Path, **options: object) -> list[RunResult]:
-        asked.append({"out": out, **options})
+    def fake_run(out: Path, settings: ExperimentSettings, **options: object) -> list[RunResult]:
+        asked.append({"out": out, "settings": settings, **options})
         (out / "table2.md").write_text("Table II\n## The whole grid\n")
         return [fake(RunSpec(), 0.1)]
 
@@ -143,14 +178,17 @@ def test_the_experiment_command_is_the_same_under_both_names(
     main = sitl_main if program == "dolphin-sitl" else gcs_main
     # when either program's experiment command runs with options
     argv = ["experiment", "--out", str(tmp_path), "--feedback", "truth", "--seeds", "2"]
-    assert main([*argv, "--jobs", "1", "--timeout", "50"]) == 0
+    assert main([*argv, "--jobs", "1", "--timeout", "50", "--course", "--run-up", "5",
+                 "--models", "full", "--currents", "0.03"]) == 0  # fmt: skip
     # then the grid is run as asked, and the table printed
-    assert asked == [
-        {"out": tmp_path, "feedback": "truth", "seeds": 2, "jobs": 1, "scheduler": None,
-         "timeout_s": 50.0}
-    ]  # fmt: skip
+    expected = ExperimentSettings(
+        seeds=2, feedback="truth", plant_models=("full",), cross_currents_mps=(0.03,),
+        steer_on="course", run_up_s=5.0, timeout_s=50.0,
+    )  # fmt: skip
+    assert asked == [{"out": tmp_path, "settings": expected, "jobs": 1, "scheduler": None}]
     assert "Table II" in capsys.readouterr().out
     # and a bad option is a usage error (exit 2) that runs nothing
-    with pytest.raises(SystemExit) as exit_info:
-        main(["experiment", "--out", str(tmp_path), "--seeds", "0"])
-    assert exit_info.value.code == 2 and len(asked) == 1
+    for bad in (["--seeds", "0"], ["--models", "webots"], ["--run-up", "99"]):
+        with pytest.raises(SystemExit) as exit_info:
+            main(["experiment", "--out", str(tmp_path), *bad])
+        assert exit_info.value.code == 2 and len(asked) == 1
