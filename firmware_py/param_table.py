@@ -218,8 +218,9 @@ FAILSAFE = (
 # The pool as a fence (local NED about home, docs/interface.md: x ∈ [0, 15] m, y ∈ [0, 2] m).
 # The body cannot brake, it turns away: HOLD when the nose (L/2 ahead of the estimate,
 # predicted FENCE_PREDICT s ahead) has less than FENCE_MARGIN + FENCE_TURN_R·(1 − cos θ) to
-# an edge it heads for at θ (firmware_py/failsafe.py). FENCE_TURN_R: half the steady turning
-# diameter at full yaw offsets (0.89 m, `dolphin-plant maneuver turning-circle`, README).
+# an edge it heads for at θ (firmware_py/failsafe.py). FENCE_TURN_R: how far the body runs on
+# while it turns away — the advance of the turning circle at 30° yaw offsets, 0.375 m
+# (full plant model, docs/validation.md; its steady radius is 0.25 m).
 FENCE = (
     P("FENCE_ENABLE", INT, 1, "", 0, 1, "Pool fence: 0 = off, 1 = HOLD before the nose reaches it"),
     P("FENCE_X_MIN", F, 0.0, "m", -2000.0, 2000.0, "Fence south edge (north coordinate)"),
@@ -228,7 +229,7 @@ FENCE = (
     P("FENCE_Y_MAX", F, 2.0, "m", -2000.0, 2000.0, "Fence east edge (east coordinate)"),
     P("FENCE_MARGIN", F, 0.05, "m", 0.0, 5.0, "Fence: room kept beyond the turn away"),
     P("FENCE_PREDICT", F, 1.0, "s", 0.0, 10.0, "Fence: look this far ahead at the speed"),
-    P("FENCE_TURN_R", F, 0.45, "m", 0.0, 10.0, "Fence: radius the vehicle turns away on"),
+    P("FENCE_TURN_R", F, 0.38, "m", 0.0, 10.0, "Fence: radius the vehicle turns away on"),
 )
 
 PARAMS: tuple[ParamDef, ...] = (

@@ -31,7 +31,7 @@ from typing import Any
 
 from sitl_runner.batch import run_many
 from sitl_runner.comparisons import PairedDifference, paired_difference
-from sitl_runner.run import RunSpec, run_inprocess
+from sitl_runner.run import RunResult, RunSpec, run_inprocess
 
 # name → (low, high, log scale). MAP_X stands for MAP_X1 = MAP_X3 = MAP_X4.
 SPACE: dict[str, tuple[float, float, bool]] = {
@@ -43,7 +43,10 @@ SPACE: dict[str, tuple[float, float, bool]] = {
     "MAP_X": (15.0, 60.0, False),
     "MAP_GAUSS_B": (0.3, 3.0, True),
 }
-INCOMPLETE_RMSE_M = 1.0  # the value of a run that did not reach its last waypoint [m]
+# A run that did not reach its last waypoint scores its RMSE so far plus this [m]: worse than
+# any finished run of interest, yet still ranked by how well it went (a flat penalty would
+# give the sampler nothing to learn from).
+INCOMPLETE_PENALTY_M = 0.5
 DELTA_PROFILE = (0.8, 0.9, 1.1, 1.2)  # the best Δ times these, on the held-out seeds
 
 
@@ -83,12 +86,14 @@ def with_point(base: RunSpec, point: dict[str, float], seed: int) -> RunSpec:
     return replace(base, seed=seed, lookahead_L=delta, params=tuple(params.items()))
 
 
+def score(result: RunResult) -> float:
+    """One run's score [m]: its RMSE, plus INCOMPLETE_PENALTY_M if it did not finish."""
+    rmse = result.rmse_m if math.isfinite(result.rmse_m) else 1.0
+    return rmse if result.completed else rmse + INCOMPLETE_PENALTY_M
+
+
 def run_value(spec: RunSpec) -> float:
-    """One run's score: its RMSE [m], or INCOMPLETE_RMSE_M if it did not finish."""
-    result = run_inprocess(spec)
-    if not result.completed or not math.isfinite(result.rmse_m):
-        return max(INCOMPLETE_RMSE_M, result.rmse_m if math.isfinite(result.rmse_m) else 0.0)
-    return result.rmse_m
+    return score(run_inprocess(spec))
 
 
 @dataclass(frozen=True)
@@ -235,10 +240,7 @@ def _held_out(
 ) -> dict[int, float]:
     specs = [with_point(base, point, seed) for seed in seeds]
     results = run_many(specs, jobs, what="held-out runs")
-    return {
-        r.spec.seed: (r.rmse_m if r.completed and math.isfinite(r.rmse_m) else INCOMPLETE_RMSE_M)
-        for r in results
-    }
+    return {r.spec.seed: score(r) for r in results}
 
 
 def judge(study: Any, s: TuneSettings, jobs: int = 0) -> TuneReport:
