@@ -113,7 +113,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
             margin_m=float(p["FENCE_MARGIN"]),
             predict_s=float(p["FENCE_PREDICT"]),
             turn_radius_m=float(p["FENCE_TURN_R"]),
-            nose_m=body_length / 2.0,  # the position estimate is the mid-length point
+            nose_m=float(p["VEH_ANT_NOSE"]),  # the estimate is the GPS antenna's position
         ),
     )
 

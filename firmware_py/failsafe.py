@@ -18,9 +18,9 @@ parallel to it:
         component toward the edge if larger)
     breach  ⇔  d < margin_m + turn_radius_m · (1 − cos θ)
 
-The position estimate is the body's mid-length point (docs/interface.md), so the nose is
-``nose_m`` = L/2 ahead of it; a turn of radius R from θ to parallel moves the body
-R (1 − cos θ) further toward the edge. Edges the vehicle neither heads nor moves toward are
+The position estimate is the GPS antenna's, on the head (docs/interface.md), so the nose
+is ``nose_m`` (VEH_ANT_NOSE) ahead of it; a turn of radius R from θ to parallel moves the
+body R (1 − cos θ) further toward the edge. Edges the vehicle neither heads nor moves toward are
 ignored, so that a vehicle stopped near a wall, or swimming away from it, is not held there.
 After a breach HOLD circles at full yaw offset, turning away from the edge: gliding would
 not stop it, circling keeps it where it is.
@@ -65,8 +65,8 @@ class FenceConfig:
     y_max_m: float = 2.0  # east edge [m]
     margin_m: float = 0.05  # room kept beyond the turn [m]
     predict_s: float = 1.0  # look-ahead time at the estimated speed [s]
-    turn_radius_m: float = 0.45  # radius the vehicle turns away on [m]
-    nose_m: float = 0.379  # nose ahead of the position estimate [m] = L/2
+    turn_radius_m: float = 0.38  # radius the vehicle turns away on [m] (FENCE_TURN_R)
+    nose_m: float = 0.12  # nose ahead of the position estimate [m] (VEH_ANT_NOSE)
 
     def __post_init__(self) -> None:
         if not self.enabled:

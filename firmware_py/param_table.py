@@ -20,6 +20,15 @@ _PAPER_AMPLITUDE_DEG = (0.0, 0.0, 0.0, 0.0, 20.0, 40.0, 60.0)  # R1…R7, paper 
 VEHICLE_AND_LOOP = (
     P("VEH_LENGTH", F, BODY_LENGTH_M, "m", 0.1, 10.0, "Body length L, nose to fluke tip (Table I)"),
     P(
+        "VEH_ANT_NOSE",
+        F,
+        0.12,
+        "m",
+        0.0,
+        10.0,
+        "The position fix's point (GPS antenna) aft of the nose",
+    ),
+    P(
         "EST_TYPE",
         INT,
         1,

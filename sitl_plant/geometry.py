@@ -88,6 +88,13 @@ class Geometry:
     flipper_le_station_m: float = 0.14  # leading edge aft of nose [m]; chosen (under head)
     flipper_z_m: float = 0.03  # depth of the flipper's pivot below the centreline [m]; chosen
 
+    # --- Where the vehicle's position is measured; chosen ------------------------------------
+    # The GPS antenna (and the compass) sit on the head link, above its centroid (0.117 m aft
+    # of the nose): a material point of the head. The body-frame origin (mid-length) is not
+    # one once the body bends — the head recoils about its own centre, and the origin, 0.18 m
+    # aft of J1, swings with it — so fixes and the true position are this point's.
+    antenna_station_m: float = 0.12  # aft of the nose [m]
+
     def __post_init__(self) -> None:
         st = self.joint_station_m
         if len(st) != N_BODY_JOINTS:
@@ -96,8 +103,15 @@ class Geometry:
             raise ValueError("joint stations must increase strictly and be > 0")
         if not st[-1] < self.fluke_le_station_m < self.length_m:
             raise ValueError("fluke leading edge must lie between J7 and the tail tip")
+        if not 0.0 <= self.antenna_station_m <= st[0]:
+            raise ValueError("the GPS antenna must sit on the head (nose to J1)")
 
     # --- Derived quantities (no new constants) ----------------------------------------------
+    @property
+    def antenna_x_b_m(self) -> float:
+        """The antenna's position along the body x axis, from the body origin [m] (> 0)."""
+        return self.origin_station_m - self.antenna_station_m
+
     @property
     def spheroid_a_m(self) -> float:
         """Semi-major axis a of the equivalent prolate spheroid [m] (= L/2 = 0.379)."""

@@ -13,7 +13,8 @@ The marine-engineering way to characterise a vehicle (ITTC / IMO MSC.137(76) def
   ±ψ_th the offset flips sign. Overshoot angle = how far the heading goes beyond ψ_th
   after each flip.
 
-The track is that of the body origin (mid-length of the straight body, in the head frame:
+The track is that of the body origin (mid-length of the straight body, in the head frame;
+the reported position, the GPS antenna, is 0.26 m ahead of it on the head):
 where the GPS antenna and compass are). The pool (15 m × 2 m) is far too small for these
 trials, so they run in open water (`WorldConfig.open_water()`); the JSON says so.
 """

@@ -307,7 +307,7 @@ class Plant:
 
     def truth(self) -> TruthState:
         """Ground truth now."""
-        return TruthState.from_state(self.state)
+        return TruthState.from_state(self.state, self.config.geometry.antenna_x_b_m)
 
     def sample(self) -> SensorSample:
         """The sensor frame for the current simulation time (call once per time)."""

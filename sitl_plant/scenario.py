@@ -20,7 +20,9 @@ Window = tuple[float, float]
 @dataclass(frozen=True)
 class Scenario:
     seed: int = 0
-    x_m: float = 1.0  # start pose, NED [m]; default: 1 m into the pool's south end
+    # start pose of the vehicle's position (its GPS antenna, geometry.py), NED [m]; default:
+    # 1 m into the pool's south end
+    x_m: float = 1.0
     y_m: float = 1.0
     psi_deg: float = 0.0  # start heading [deg]; 0 = north, along the pool
     current_n_mps: tuple[float, float] = (0.0, 0.0)  # uniform current, north and east [m/s]
@@ -67,7 +69,12 @@ class Scenario:
         return replace(base, sensors=sensors, world=world).with_model(self.plant_model)
 
     def initial_state(self) -> PlantState:
-        return PlantState.initial(self.x_m, self.y_m, math.radians(self.psi_deg))
+        """At rest with the antenna at (x_m, y_m): the body origin is behind it."""
+        psi = math.radians(self.psi_deg)
+        back = PlantConfig().geometry.antenna_x_b_m
+        return PlantState.initial(
+            self.x_m - back * math.cos(psi), self.y_m - back * math.sin(psi), psi
+        )
 
     def to_args(self) -> list[str]:
         """The ``dolphin-plant run`` options that reproduce this scenario."""

@@ -17,7 +17,8 @@ inclination — the order of the field over central Japan, where the paper's rob
 Declination is set to zero so that magnetic north is grid north and the firmware's
 heading ψ = atan2(−m_y, m_x) is the true heading plus sensor error only.
 
-GPS fixes are NED positions (the pool frame) of the body origin. During a dropout the fix
+GPS fixes are NED positions (the pool frame) of the vehicle's antenna on the head
+(``TruthState``'s position, geometry.py). During a dropout the fix
 is reported with valid = False and x_m = y_m = NaN (use `valid`). During an outlier burst
 the receiver still says valid = True but the error is σ_out: the case an innovation gate
 must catch.

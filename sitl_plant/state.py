@@ -89,28 +89,30 @@ class TruthState:
 
     time_usec: int  # simulation clock [µs]
     t_s: float  # simulation time [s]
-    x_m: float  # north position of the body origin (mid-length, head frame) [m] NED
+    x_m: float  # north position of the GPS antenna on the head [m] NED (geometry.py)
     y_m: float  # east position [m] NED
     psi_rad: float  # heading of the head link [rad], (−π, π], clockwise from north
-    u_mps: float  # surge velocity [m/s], body frame
-    v_mps: float  # sway velocity [m/s], body frame, + starboard
+    u_mps: float  # surge velocity of the antenna [m/s], head frame
+    v_mps: float  # sway velocity of the antenna [m/s], head frame, + starboard
     r_radps: float  # yaw rate [rad/s], + nose to starboard
     joint_rad: tuple[float, ...]  # joint angles J1..J9 [rad]
     wall_contacts: int  # wall contact events so far [-]
 
     @classmethod
-    def from_state(cls, state: PlantState) -> TruthState:
-        """Project a `PlantState` onto the truth message."""
+    def from_state(cls, state: PlantState, antenna_x_b_m: float = 0.0) -> TruthState:
+        """Project a `PlantState` onto the truth message: the pose and velocity of the point
+        ``antenna_x_b_m`` [m] ahead of the body origin on its x axis (the GPS antenna)."""
         x, y, psi = (float(v) for v in state.eta)
         u, v, r = (float(w) for w in state.nu)
+        c, s = math.cos(psi), math.sin(psi)
         return cls(
             time_usec=state.time_usec,
             t_s=state.t_s,
-            x_m=x,
-            y_m=y,
+            x_m=x + c * antenna_x_b_m,
+            y_m=y + s * antenna_x_b_m,
             psi_rad=psi,
             u_mps=u,
-            v_mps=v,
+            v_mps=v + r * antenna_x_b_m,
             r_radps=r,
             joint_rad=tuple(float(a) for a in state.theta_rad),
             wall_contacts=state.wall_contacts,

@@ -82,10 +82,8 @@ class InProcessSim:
 
     def exchange(self) -> None:
         """Offer the current frame to the firmware and keep its answer (one lockstep half)."""
-        state = self.plant.state
-        self.truth.append(
-            (state.time_usec, float(state.eta[0]), float(state.eta[1]), float(state.eta[2]))
-        )
+        truth = self.plant.truth()  # the vehicle's position: its GPS antenna's
+        self.truth.append((truth.time_usec, truth.x_m, truth.y_m, truth.psi_rad))
         sample = self.plant.sample()
         self._payload = self.encoder.sensors(sample)
         self._offered_s = self.link_clock_s

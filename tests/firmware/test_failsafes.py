@@ -196,10 +196,11 @@ POOL = FenceConfig()
 @pytest.mark.parametrize(
     ("pose", "edge"),
     [
-        ((14.0, 1.0, 0.0), Edge.NORTH),
-        ((1.0, 1.0, math.pi), Edge.SOUTH),
-        ((5.0, 1.2, math.pi / 2), Edge.EAST),
-        ((5.0, 0.8, -math.pi / 2), Edge.WEST),
+        # the position is the antenna's, 0.12 m behind the nose: 0.5 m of room to the edge
+        ((14.38, 1.0, 0.0), Edge.NORTH),
+        ((0.62, 1.0, math.pi), Edge.SOUTH),
+        ((5.0, 1.38, math.pi / 2), Edge.EAST),
+        ((5.0, 0.62, -math.pi / 2), Edge.WEST),
     ],
 )
 def test_heading_at_an_edge_within_a_turn_of_it_is_a_breach(
@@ -235,21 +236,22 @@ def test_the_room_needed_grows_with_the_angle_speed_and_look_ahead() -> None:
     assert room(math.radians(80), 0.15) < room(math.radians(30), 0.15)
     assert room(math.radians(60), 0.3) < room(math.radians(60), 0.1)
     assert room(math.radians(60), 0.2, predict_s=2.0) < room(math.radians(60), 0.2)
-    # head-on: 1 m away, less the nose (L/2), 1 s at 0.15 m/s, the margin and a full turn
-    assert room(math.pi / 2, 0.15) == pytest.approx(1.0 - 0.379 - 0.15 - 0.05 - 0.45)
+    # head-on: 1 m away, less the nose (0.12 m ahead of the antenna), 1 s at 0.15 m/s, the
+    # margin and a full turn
+    assert room(math.pi / 2, 0.15) == pytest.approx(1.0 - 0.12 - 0.15 - 0.05 - 0.38)
 
 
 def test_guidance_already_turning_away_is_not_a_breach() -> None:
-    # 0.4 m off the east wall, heading toward it at 40°: a breach, unless the commanded
+    # 0.2 m off the east wall, heading toward it at 40°: a breach, unless the commanded
     # course turns away (as the paper's path does at its crests)
-    args = (5.0, 1.6, math.radians(40), 0.12, 0.1, POOL)
+    args = (5.0, 1.8, math.radians(40), 0.12, 0.1, POOL)
     assert fence_breach(*args) is not None
     assert fence_breach(*args, course_rad=math.radians(-10)) is None
 
 
 def test_without_a_velocity_the_heading_is_the_direction() -> None:
-    assert fence_breach(14.3, 1.0, 0.0, math.nan, math.nan, POOL) is not None
-    assert fence_breach(14.3, 1.0, math.pi, math.nan, math.nan, POOL) is None
+    assert fence_breach(14.5, 1.0, 0.0, math.nan, math.nan, POOL) is not None
+    assert fence_breach(14.5, 1.0, math.pi, math.nan, math.nan, POOL) is None
 
 
 def test_the_turn_is_away_from_the_edge() -> None:
@@ -271,17 +273,17 @@ def test_a_breach_stops_the_mission_circles_and_refuses_auto_until_it_clears() -
     ctrl.set_mission(WaypointPath(np.array([[10.0, 1.0], [20.0, 1.0]])))
     ctrl.tick(SensorFrame(0, 0.0, 0.0, PositionFix(0, 13.5, 1.0)))
     assert ctrl.arm() == "" and ctrl.start_mission() == ""
-    ctrl.tick(SensorFrame(20_000, 0.0, 0.0, PositionFix(20_000, 14.3, 1.0)))
+    ctrl.tick(SensorFrame(20_000, 0.0, 0.0, PositionFix(20_000, 14.6, 1.0)))
     assert ctrl.modes.id == ModeId.HOLD
     assert any(t.startswith("failsafe: fence: north edge") for _, t in ctrl.statustext)
     assert "failsafe active: fence" in ctrl.set_mode(ModeId.AUTO)
-    ctrl.tick(SensorFrame(40_000, 0.0, 0.0, PositionFix(40_000, 14.3, 1.0)))
+    ctrl.tick(SensorFrame(40_000, 0.0, 0.0, PositionFix(40_000, 14.6, 1.0)))
     assert ctrl.last is not None and ctrl.last.mode == ModeId.HOLD
     # circling: the yaw joints bend to one side (HOLD without a breach would glide straight)
     for n in range(2, 40):
-        ctrl.tick(SensorFrame(n * 20_000, 0.0, 0.0, PositionFix(n * 20_000, 14.3, 1.0)))
+        ctrl.tick(SensorFrame(n * 20_000, 0.0, 0.0, PositionFix(n * 20_000, 14.6, 1.0)))
     assert ctrl.last is not None and abs(ctrl.last.joint_angles_rad[0]) > math.radians(5)
     # turned around (heading south): no edge ahead, AUTO may be asked for again
-    ctrl.tick(SensorFrame(900_000, 0.0, math.pi, PositionFix(900_000, 14.3, 1.0)))
+    ctrl.tick(SensorFrame(900_000, 0.0, math.pi, PositionFix(900_000, 14.6, 1.0)))
     assert FailsafeKind.FENCE not in ctrl.failsafes
     assert ctrl.set_mode(ModeId.AUTO) == ""

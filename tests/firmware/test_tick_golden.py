@@ -39,7 +39,7 @@ OUTLIER_US = 20_000_000  # this fix is 3 m off
 GOLDEN = {
     "ekf": "dbd07aee06faa9cdc6085fd1658552345806e7d02de9635c0ff531382a7497fc",
     "direct": "17953476f4d7790e0fae8ccc1a4d6450a1c454caddedd96a3c44a9a5d81caf3b",
-    "fence": "8e3b6e740fcfb16f8c88ed03643338dd792419e1a9fa20c092a71bf57ab627ca",
+    "fence": "c2a8306c987deec4c437680020f857de882ac13e8d55c031558dd160cbb1d141",
 }
 
 

@@ -147,8 +147,14 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
             C.MAV_CMD_DO_SET_STANDARD_MODE, C.MAV_STANDARD_MODE_POSITION_HOLD
         )))  # fmt: skip
 
-    link.run(hold())
-    assert results == [C.MAV_RESULT_ACCEPTED]
+    # On a lossy link every one of QGC's tries may be lost (it then shows an error); the
+    # operator picks the mode again — which must be harmless — until it is acknowledged.
+    for _ in range(5):
+        link.run(hold())
+        if results[-1] is not None:
+            break
+    assert results[-1] == C.MAV_RESULT_ACCEPTED
+    assert results[0] == C.MAV_RESULT_ACCEPTED or loss > 0
     assert link.ctrl.modes.id is ModeId.HOLD
     assert link.endpoint.errors == 0
     if loss:
