@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv test lint typecheck unit run bench soak clean
+.PHONY: venv plant test lint typecheck unit run bench soak clean
 
 venv: $(STAMP)
 
@@ -19,6 +19,11 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet pynmeagps defusedxml pyserial
 	touch $(STAMP)
 
+# Compile the plant into numba's cache (sitl_plant/compile.py) before anything runs it, so
+# no test, run or benchmark pays the compilation (≈ 30 s once; ≈ 1 s when it is cached).
+plant: $(STAMP)
+	$(PY) -m sitl_plant.compile
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
@@ -26,17 +31,17 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy firmware_py sitl_plant groundstation sitl_runner mavzenoh bench
 
-unit: $(STAMP)
+unit: plant
 	$(VENV)/bin/pytest
 
 # The test command of the README and of .ci/run.
 test: lint typecheck unit
 
 # The main job: see README "Quick start".
-run: $(STAMP)
+run: plant
 	$(VENV)/bin/dolphin-sitl experiment --out results
 
-bench: $(STAMP)
+bench: plant
 	$(PY) -m bench.run --out bench/results.json
 
 # Three simulated hours of missions in lockstep with a ground station (README,
@@ -46,3 +51,4 @@ soak: $(STAMP)
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	rm -rf sitl_plant/__pycache__/numba-*  # the compiled plant (sitl_plant/compiled.py)

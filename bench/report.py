@@ -57,6 +57,10 @@ def markdown(r: dict[str, Any]) -> str:
             lambda: f"{v('plant_step_us_p50')} / {v('plant_step_us_p99')} µs",
         ),
         (
+            "compiling the plant once (empty cache); loading it in each process",
+            lambda: f"{v('plant_compile_s', 1)} s; {v('plant_cache_load_s', 2)} s",
+        ),
+        (
             "50 Hz real-time loop, idle: period deviation p50 / p99 / max; long loops; overruns",
             lambda: (
                 f"{v('rt_idle_dev_us_p50')} / {v('rt_idle_dev_us_p99')} / "

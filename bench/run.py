@@ -9,8 +9,9 @@ load average before each section (``load_avg``). These are measurements, never p
 CI does not run them, and only correctness checks inside them (a mission that must
 complete, a mission that must come back as it was uploaded) can fail. Sections, in order:
 
-    speed     rtf_inprocess, rtf_lockstep_zenoh, the time split of a lockstep step,
-              tick_us_*, plant_step_us_*, ekf_us_*                         (bench/speed.py)
+    speed     plant_compile_s, plant_cache_load_s, rtf_inprocess, rtf_lockstep_zenoh, the
+              time split of a lockstep step, tick_us_*, plant_step_us_*, ekf_us_*
+                                                                           (bench/speed.py)
     realtime  rt_period_dev_us_* idle and with the other core loaded, and the largest
               steady real-time speed-up                                  (bench/realtime.py)
     sweep     sweep12_wall_s serial and on all cores; runs per minute for 12, 48, 192 runs
@@ -84,7 +85,10 @@ def main(argv: list[str] | None = None) -> int:
         previous = json.loads(args.out.read_text())
     plan: dict[str, Callable[[], Figures]] = {
         "speed": lambda: merge(
-            speed.rtf_inprocess(args.repeat), speed.lockstep(args.repeat), speed.costs(args.repeat)
+            speed.plant_compile(),
+            speed.rtf_inprocess(args.repeat),
+            speed.lockstep(args.repeat),
+            speed.costs(args.repeat),
         ),
         "realtime": lambda: run_realtime(args, results),
         "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling(args.repeat)),

@@ -14,13 +14,21 @@ the per-call costs of the firmware's tick and the plant's step.
     tick_us_p50/p99/max   one full control tick (estimator, guidance, mapping, CPG, servos,
                           and encoding the answer), as the firmware's scheduler times it,
                           against the 20 ms period (``tick_period_fraction_p99``)
-    plant_step_us_p50/p99 one 20 ms plant step (two RK4 substeps)
+    plant_step_us_p50/p99 one 20 ms plant step (three RK4 substeps; compiled, loaded from
+                          numba's cache: sitl_plant/compiled.py)
+    plant_compile_s       compiling the plant from nothing (`python -m sitl_plant.compile`
+                          into an empty cache, in a process of its own; once, not repeated)
+    plant_cache_load_s    the same command with that cache in place: what a process pays to
+                          load the compiled plant (interpreter start and imports excluded)
     ekf_us_p50/p99        the EKF's share of a tick: one predict and that frame's updates
 """
 
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -118,4 +126,20 @@ def tick_and_step_costs() -> dict[str, float]:
 def costs(repeat: int) -> Figures:
     figures = Figures()
     figures.add_repeats([tick_and_step_costs() for _ in range(repeat)])
+    return figures
+
+
+def plant_compile() -> Figures:
+    """Compile time of the plant from an empty cache, and the load time from a full one."""
+    figures = Figures()
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": tmp}  # sitl_plant/compiled.py caches below it
+        seconds = []
+        for _ in range(2):  # compile, then load what was compiled
+            out = Path(tmp) / "compile.json"
+            cmd = [sys.executable, "-m", "sitl_plant.compile", "--json", str(out)]
+            subprocess.run(cmd, env=env, check=True, capture_output=True)
+            seconds.append(float(json.loads(out.read_text())["compile_s"]))
+    figures.add("plant_compile_s", seconds[:1], "once, into an empty cache")
+    figures.add("plant_cache_load_s", seconds[1:], "once, from the cache the compile wrote")
     return figures

@@ -38,15 +38,16 @@ pinned to their static values, α at the quarter chord) for comparisons.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
+
+from sitl_plant.compiled import jit
 
 N_FOIL_STATES = 4  # x₁, x₂ (Wagner), x₃ (pressure lag), x₄ (attached fraction)
 
 
-@dataclass(frozen=True)
-class FoilDynamicsConfig:
-    """Unsteady foil constants (the static polar is in forces.HydroConfig)."""
+class FoilDynamicsConfig(NamedTuple):
+    """Unsteady foil constants (the static polar is in forces.HydroConfig); a named tuple,
+    which the compiled step takes as it is."""
 
     unsteady: bool = True  # False: quasi-steady (the states follow α at once)
     wagner_a1: float = 0.165  # Jones (1938) fit of Wagner's function, amplitudes [-]
@@ -70,6 +71,7 @@ class FoilCoefficients(NamedTuple):
     cn90: float
 
 
+@jit
 def fold_angle(wz: float, wx: float) -> float:
     """Angle of attack of a thin plate in [−π/2, π/2] from the water's velocity (w_x, w_z)."""
     if wx == 0.0:
@@ -77,13 +79,17 @@ def fold_angle(wz: float, wx: float) -> float:
     return math.atan(wz / -wx)
 
 
+@jit
 def attached_fraction(alpha_rad: float, fc: FoilCoefficients) -> float:
     """f_st(α) = 1 − σ(α): 1 in attached flow, 0 fully stalled (static)."""
     x = -fc.blend_m * (abs(alpha_rad) - fc.alpha_stall_rad)
     return 1.0 - 1.0 / (1.0 + math.exp(x)) if x < 700.0 else 0.0
 
 
-def static_states(alpha_rad: float, fc: FoilCoefficients, cfg: FoilDynamicsConfig) -> tuple:
+@jit
+def static_states(
+    alpha_rad: float, fc: FoilCoefficients, cfg: FoilDynamicsConfig
+) -> tuple[float, float, float, float]:
     """The states at rest in a steady flow at α: (x₁, x₂, x₃, x₄)."""
     return (
         cfg.wagner_a1 * alpha_rad,
@@ -93,6 +99,7 @@ def static_states(alpha_rad: float, fc: FoilCoefficients, cfg: FoilDynamicsConfi
     )
 
 
+@jit
 def coefficients(alpha_e: float, x4: float, fc: FoilCoefficients) -> tuple[float, float]:
     """C_L, C_D at effective angle α_E with attached fraction x₄ (Kirchhoff-type blend)."""
     f = min(1.0, max(0.0, x4))
@@ -103,6 +110,7 @@ def coefficients(alpha_e: float, x4: float, fc: FoilCoefficients) -> tuple[float
     return cl, cd
 
 
+@jit
 def foil_step(
     v_ac: tuple[float, float, float],
     pitch_rate_radps: float,

@@ -21,8 +21,8 @@ Summation (eq. 6) over all 11 points with their moment arms p = (x, y, z) in {b}
 
     τ = [X, Y, N] = [Σ F_x,  Σ F_y,  Σ (x F_y − y F_x)] = Σ G_iᵀ F_l,i   (kinematics.py)
 
-The per-point laws run as a scalar loop over the 11 points: for arrays this small, numpy's
-per-call overhead dominates (measured here: 34 µs vectorised vs 5.5 µs scalar per call).
+The per-point laws run as a scalar loop over the 11 points, compiled with the rest of the
+step (compiled.py).
 
 What the 3-DOF model drops (kept only as diagnostics in `dropped_wrench`):
     Z = Σ F_z (heave: the fluke's and flippers' lift and the vertical cross-flow drag),
@@ -34,11 +34,13 @@ its point's velocity through the water, so the hydrodynamic power τ·ν_r is ne
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import jit, jit_inline
 from sitl_plant.foils import (
     N_FOIL_STATES,
     FoilCoefficients,
@@ -48,7 +50,7 @@ from sitl_plant.foils import (
     static_states,
 )
 from sitl_plant.geometry import Geometry, body_segments
-from sitl_plant.kinematics import N_POINTS, N_SEGMENTS, LinkKinematics
+from sitl_plant.kinematics import N_POINTS, N_SEGMENTS, LinkKinematics, link_velocity_l
 
 N_FOILS = N_POINTS - N_SEGMENTS  # fluke, left flipper, right flipper
 FOIL_FRAMES = (7, 8, 9)  # the frame each foil rides on (link 7, the flippers)
@@ -62,6 +64,7 @@ def helmbold_lift_slope(aspect_ratio: float) -> float:
     return 2.0 * math.pi * aspect_ratio / (2.0 + math.sqrt(aspect_ratio**2 + 4.0))
 
 
+@jit_inline
 def ittc57_friction(reynolds: float) -> float:
     """ITTC-1957 model–ship correlation line C_f = 0.075 / (log10 Re − 2)² [-]."""
     return 0.075 / (math.log10(reynolds) - 2.0) ** 2
@@ -144,72 +147,91 @@ def build_hydro_model(geom: Geometry, cfg: HydroConfig, rho_kg_m3: float) -> Hyd
     )
 
 
+@jit_inline
 def hull_friction_coefficient(u_r_mps: float, hm: HydroModel) -> float:
     """C_f of the hull at its surge speed through the water (ITTC-1957 on Re_L) [-]."""
     return ittc57_friction(max(abs(u_r_mps) * hm.length_over_nu, hm.reynolds_min))
 
 
-def initial_foil_states() -> tuple[float, ...]:
-    """Foil states of a foil at rest in still water: no circulation, attached flow."""
-    return (0.0, 0.0, 0.0, 1.0) * N_FOILS
+def initial_foil_states() -> np.ndarray:
+    """Foil states (12,) of foils at rest in still water: no circulation, attached flow."""
+    return np.array((0.0, 0.0, 0.0, 1.0) * N_FOILS)
 
 
-def foil_pitch_rates(kin: LinkKinematics, stage: int, r_radps: float) -> tuple[float, ...]:
-    """Ω_y of each foil's frame (joints + the body's yaw rate seen in that frame) [rad/s]."""
-    w = kin.omega_joint_l[stage]
-    ez = kin.ez_l[stage]
-    return tuple(float(w[k, 1] + ez[k, 1] * r_radps) for k in FOIL_FRAMES)
+@jit_inline
+def foil_pitch_rates(kin: LinkKinematics, stage: int, r_radps: float) -> tuple[float, float, float]:
+    """Ω_y of each foil's frame (joints + the body's yaw rate seen in it) [rad/s]."""
+    w, ez = kin.omega_joint_l, kin.ez_l
+    fluke, left, right = FOIL_FRAMES
+    return (
+        w[stage, fluke, 1] + ez[stage, fluke, 1] * r_radps,
+        w[stage, left, 1] + ez[stage, left, 1] * r_radps,
+        w[stage, right, 1] + ez[stage, right, 1] * r_radps,
+    )
 
 
+@jit
 def link_forces_l(
-    v_l: list[float],
-    pitch_rates: tuple[float, ...],
-    foil_states: tuple[float, ...] | list[float],
+    v_l: np.ndarray,
+    pitch_rates: tuple[float, float, float],
+    foil_states: np.ndarray,
     c_f: float,
     hm: HydroModel,
-) -> tuple[list[float], list[float]]:
-    """Per-point forces in their link frames, flat (33) [N], and the foil states' rates (12).
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point forces in their link frames, flat (33,) [N], and the foil states' rates (12,).
 
-    v_l: velocities of the 11 points through the water in their link frames, flat (33);
-    pitch_rates: Ω_y of the 3 foils; foil_states: (12) = 4 per foil; c_f: hull friction.
+    v_l: velocities of the 11 points through the water in their link frames, flat (33,);
+    pitch_rates: Ω_y of the 3 foils; foil_states: (12,) = 4 per foil; c_f: hull friction.
     """
-    out: list[float] = []
-    sqrt = math.sqrt
+    out = np.empty(3 * N_POINTS)
     for i in range(N_SEGMENTS):
         vt, vy, vz = v_l[3 * i], v_l[3 * i + 1], v_l[3 * i + 2]
-        vn = sqrt(vy * vy + vz * vz)
-        out += (-c_f * hm.k_t[i] * abs(vt) * vt, -hm.k_y[i] * vn * vy, -hm.k_z[i] * vn * vz)
-    rates: list[float] = []
+        vn = math.sqrt(vy * vy + vz * vz)
+        out[3 * i] = -c_f * hm.k_t[i] * abs(vt) * vt
+        out[3 * i + 1] = -hm.k_y[i] * vn * vy
+        out[3 * i + 2] = -hm.k_z[i] * vn * vz
+    rates = np.empty(N_FOIL_STATES * N_FOILS)
     for j in range(N_FOILS):
         base = 3 * (N_SEGMENTS + j)
-        states = tuple(foil_states[N_FOIL_STATES * j : N_FOIL_STATES * (j + 1)])
+        first = N_FOIL_STATES * j
         force, dstates = foil_step(
             (v_l[base], v_l[base + 1], v_l[base + 2]),
             pitch_rates[j],
-            states,  # type: ignore[arg-type]
+            (
+                foil_states[first],
+                foil_states[first + 1],
+                foil_states[first + 2],
+                foil_states[first + 3],
+            ),
             hm.foils[j],
             hm.foil_dynamics,
         )
-        out += force
-        rates += dstates
+        for a in range(3):
+            out[base + a] = force[a]
+        for a in range(N_FOIL_STATES):
+            rates[first + a] = dstates[a]
     return out, rates
 
 
+@jit_inline
 def link_forces(
     kin: LinkKinematics,
     stage: int,
     nu_r: np.ndarray,
-    foil_states: tuple[float, ...] | list[float],
+    foil_states: np.ndarray,
     hm: HydroModel,
-) -> tuple[np.ndarray, list[float]]:
-    """Stage 3: τ_b = [X N, Y N, N N·m] (eq. 6) and the foil states' rates."""
-    v_l = (kin.v_joint_l[stage] + kin.g_l[stage] @ nu_r).tolist()
-    c_f = hull_friction_coefficient(float(nu_r[0]), hm)
-    f_l, rates = link_forces_l(
-        v_l, foil_pitch_rates(kin, stage, float(nu_r[2])), foil_states, c_f, hm
-    )
-    tau_b: np.ndarray = kin.g_l_t[stage] @ f_l
-    return tau_b, rates
+) -> tuple[np.ndarray, np.ndarray]:
+    """Stage 3: τ_b = [X N, Y N, N N·m] (eq. 6) and the foil states' rates (12,)."""
+    v_l = link_velocity_l(kin, stage, nu_r)
+    c_f = hull_friction_coefficient(nu_r[0], hm)
+    f_l, rates = link_forces_l(v_l, foil_pitch_rates(kin, stage, nu_r[2]), foil_states, c_f, hm)
+    g_t = kin.g_l_t[stage]
+    x_n = y_n = n_nm = 0.0  # τ = Gᵀ F
+    for row in range(3 * N_POINTS):
+        x_n += g_t[0, row] * f_l[row]
+        y_n += g_t[1, row] * f_l[row]
+        n_nm += g_t[2, row] * f_l[row]
+    return np.array((x_n, y_n, n_nm)), rates
 
 
 def point_forces_b(
@@ -217,33 +239,34 @@ def point_forces_b(
     stage: int,
     nu_r: np.ndarray,
     hm: HydroModel,
-    foil_states: tuple[float, ...] | list[float] | None = None,
+    foil_states: np.ndarray | None = None,
 ) -> np.ndarray:
     """The per-point forces in {b}, (11, 3) [N] (diagnostics and tests).
 
     foil_states None: the foils' states settled at their static values for this flow.
     """
-    v_l = (kin.v_joint_l[stage] + kin.g_l[stage] @ nu_r).tolist()
+    nu_r = np.asarray(nu_r, dtype=np.float64)
+    v_l = link_velocity_l(kin, stage, nu_r)
     rates = foil_pitch_rates(kin, stage, float(nu_r[2]))
     if foil_states is None:
         foil_states = settled_foil_states(v_l, rates, hm)
     c_f = hull_friction_coefficient(float(nu_r[0]), hm)
-    f_l = np.array(link_forces_l(v_l, rates, foil_states, c_f, hm)[0]).reshape(N_POINTS, 3)
-    f_b: np.ndarray = np.einsum("nij,nj->ni", kin.r_b[stage], f_l)
+    f_l = link_forces_l(v_l, rates, np.asarray(foil_states, dtype=np.float64), c_f, hm)[0]
+    f_b: np.ndarray = np.einsum("nij,nj->ni", kin.r_b[stage], f_l.reshape(N_POINTS, 3))
     return f_b
 
 
 def settled_foil_states(
-    v_l: list[float], pitch_rates: tuple[float, ...], hm: HydroModel
-) -> list[float]:
-    """The foils' states in a steady flow with these velocities (what they relax to)."""
+    v_l: np.ndarray | Sequence[float], pitch_rates: Sequence[float], hm: HydroModel
+) -> np.ndarray:
+    """The foils' states (12,) in a steady flow with these velocities (what they relax to)."""
     out: list[float] = []
     for j in range(N_FOILS):
         base = 3 * (N_SEGMENTS + j)
-        wx, wz = -v_l[base], -v_l[base + 2]
-        alpha_34 = fold_angle(wz - hm.foils[j].half_chord_m * pitch_rates[j], wx)
+        wx, wz = -float(v_l[base]), -float(v_l[base + 2])
+        alpha_34 = fold_angle(wz - hm.foils[j].half_chord_m * float(pitch_rates[j]), wx)
         out += static_states(alpha_34, hm.foils[j], hm.foil_dynamics)
-    return out
+    return np.array(out)
 
 
 class DroppedWrench(NamedTuple):
@@ -259,7 +282,7 @@ def dropped_wrench(
     stage: int,
     nu_r: np.ndarray,
     hm: HydroModel,
-    foil_states: tuple[float, ...] | list[float] | None = None,
+    foil_states: np.ndarray | None = None,
 ) -> DroppedWrench:
     """Z, K, M of the same forces (diagnostics; not fed to the rigid body)."""
     f = point_forces_b(kin, stage, nu_r, hm, foil_states)

@@ -58,6 +58,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import jit
 from sitl_plant.geometry import Geometry, body_segments
 from sitl_plant.kinematics import FRAME_POINT, N_FRAMES, LinkKinematics
 
@@ -148,8 +149,7 @@ class _Body:
         self.inertia[5, 5] += i_zz
 
 
-@dataclass(frozen=True, eq=False)
-class ChainInertia:
+class ChainInertia(NamedTuple):
     """The 10 bodies' inertias (rigid + added) and their rigid masses, derived once."""
 
     inertia: np.ndarray  # (10, 6, 6) I_k about o_k in frame k's axes [kg, kg·m, kg·m²]
@@ -224,33 +224,46 @@ def build_chain_inertia(geom: Geometry, rho_kg_m3: float) -> ChainInertia:
     return ChainInertia(inertia, rigid_i, mass, com, density, k2)
 
 
-def twist_maps(kin: LinkKinematics) -> tuple[np.ndarray, np.ndarray]:
-    """G_k (S, 10, 6, 3): ν_r → twist of body k; and V_k^joint (S, 10, 6) of the joints.
-
-    The linear rows are the reference point's G of kinematics.py; the angular rows carry r
-    along the body's z axis seen in frame k (R_kᵀ e_z).
-    """
-    n = kin.p_b.shape[0]
-    pts = np.asarray(FRAME_POINT)
-    g_pts = kin.g_l.reshape(n, -1, 3, 3)[:, pts]  # (S, 10, 3, 3)
-    g6 = np.zeros((n, N_FRAMES, 6, 3))
-    g6[:, :, :3, :] = g_pts
-    g6[:, :, 3:, 2] = kin.ez_l
-    v6 = np.empty((n, N_FRAMES, 6))
-    v6[:, :, :3] = kin.v_joint_l.reshape(n, -1, 3)[:, pts]
-    v6[:, :, 3:] = kin.omega_joint_l
-    return g6, v6
-
-
+@jit
 def chain_momentum_terms(kin: LinkKinematics, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """M(θ) (S, 3, 3) and b(θ, θ̇) (S, 3) of P = M ν_r + b, for each joint configuration.
 
     inertia: (10, 6, 6), the bodies' `ChainInertia.inertia` (or `.rigid` for M_RB alone).
+    Per body k: G_k (6×3) maps ν_r to its twist — the linear rows are its reference point's
+    G of kinematics.py, the angular rows carry r along the body's z axis seen in frame k
+    (R_kᵀ e_z) — and V_k (6) is the twist its joints give it; M = Σ G_kᵀ I_k G_k and
+    b = Σ G_kᵀ I_k V_k (I_k symmetric).
     """
-    g6, v6 = twist_maps(kin)
-    ig = np.einsum("kab,skbj->skaj", inertia, g6)  # I_k G_k
-    m = np.einsum("skai,skaj->sij", g6, ig)
-    b = np.einsum("skaj,ska->sj", ig, v6)  # Σ G_kᵀ I_k V_k (I symmetric)
+    n = kin.p_b.shape[0]
+    m = np.zeros((n, 3, 3))
+    b = np.zeros((n, 3))
+    ig = np.empty((6, 3))
+    for s in range(n):
+        for k in range(N_FRAMES):
+            row = 3 * FRAME_POINT[k]
+            g = kin.g_l[s, row : row + 3]  # G_k's linear rows (3×3)
+            e = kin.ez_l[s, k]  # its angular rows are (0, 0, e): r along the body's z axis
+            i_k = inertia[k]
+            for a in range(6):  # I_k G_k
+                for j in range(3):
+                    ig[a, j] = i_k[a, 0] * g[0, j] + i_k[a, 1] * g[1, j] + i_k[a, 2] * g[2, j]
+                ig[a, 2] += i_k[a, 3] * e[0] + i_k[a, 4] * e[1] + i_k[a, 5] * e[2]
+            for i in range(3):  # M += G_kᵀ (I_k G_k)
+                for j in range(3):
+                    m[s, i, j] += g[0, i] * ig[0, j] + g[1, i] * ig[1, j] + g[2, i] * ig[2, j]
+            for j in range(3):
+                m[s, 2, j] += e[0] * ig[3, j] + e[1] * ig[4, j] + e[2] * ig[5, j]
+            v = kin.v_joint_l[s, row : row + 3]  # V_k = (v, ω) of the joints
+            w = kin.omega_joint_l[s, k]
+            for j in range(3):  # b += (I_k G_k)ᵀ V_k
+                b[s, j] += (
+                    ig[0, j] * v[0]
+                    + ig[1, j] * v[1]
+                    + ig[2, j] * v[2]
+                    + ig[3, j] * w[0]
+                    + ig[4, j] * w[1]
+                    + ig[5, j] * w[2]
+                )
     return m, b
 
 

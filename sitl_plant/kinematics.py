@@ -19,7 +19,8 @@ Chain: link k (k = 1..7) hangs aft of joint Jk; its frame is R_k = R_{k−1} · 
 with a_k = −z for yaw joints and +y for pitch joints (docs/interface.md), so a positive yaw
 angle swings the aft part to starboard and a positive pitch angle swings it down. Consecutive
 joints about the same axis commute, so the chain is composed per group of same-axis joints
-(yaw | pitch | yaw yaw | pitch pitch pitch): four batched products instead of seven.
+(yaw | pitch | yaw yaw | pitch pitch pitch): each link's frame is its group's parent frame
+times one rotation by the group's angle so far (Rodrigues), six products instead of seven.
 
 The velocity of a point P on link k through the water, in {b}:
 
@@ -41,11 +42,12 @@ Force points:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import jit, jit_inline
 from sitl_plant.geometry import (
     BODY_JOINT_AXES,
     N_BODY_JOINTS,
@@ -63,11 +65,8 @@ N_FRAMES = 10  # [head, links 1..7, left flipper, right flipper]
 FRAME_POINT = (0, 1, 2, 3, 4, 5, 6, 7, 9, 10)
 COMPLEX_STEP = 1e-30  # ε of the complex-step derivative [-]
 
-_EYE3 = np.eye(3)
 
-
-@dataclass(frozen=True, eq=False)
-class KinematicModel:
+class KinematicModel(NamedTuple):
     """Constant arrays derived once from `Geometry` (all in {b}, metres)."""
 
     p_j1_b: np.ndarray  # (3,) position of J1
@@ -76,6 +75,9 @@ class KinematicModel:
     groups: tuple[tuple[int, int, int], ...]  # (start, stop, parent frame) of same-axis groups
     skew: np.ndarray  # (9, 3, 3) skew matrix of each joint's axis in its parent frame
     skew2: np.ndarray  # (9, 3, 3) its square
+    # (9, 3) per joint: the two axes of its plane of rotation, then its own axis (each joint
+    # turns about one axis of its parent frame: x, y or z)
+    rotation_plane: np.ndarray
     on_link: np.ndarray  # (11,) 1.0 where the point rides on links 1–7, else 0.0
     point_joint: np.ndarray  # (11,) index 0..6 of the joint the point hangs from (0 if fixed)
     point_aft_m: np.ndarray  # (11,) distance aft of that joint along the link [m]
@@ -112,6 +114,12 @@ def build_kinematic_model(geom: Geometry) -> KinematicModel:
     axis_local += [(0.0, 1.0, 0.0)] * 2  # flippers: +y, leading edge up for θ > 0
     skew = np.array([[[0.0, -az, ay], [az, 0.0, -ax], [-ay, ax, 0.0]] for ax, ay, az in axis_local])
 
+    def plane_and_axis(axis: tuple[float, float, float]) -> list[int]:
+        own = next(i for i in range(3) if axis[i] != 0.0)
+        return [*(i for i in range(3) if i != own), own]
+
+    rotation_plane = np.array([plane_and_axis(a) for a in axis_local], dtype=np.intp)
+
     segs = body_segments(geom)
     on_link = np.zeros(N_POINTS)
     point_joint = np.zeros(N_POINTS, dtype=np.intp)
@@ -144,6 +152,7 @@ def build_kinematic_model(geom: Geometry) -> KinematicModel:
         groups=tuple(groups),
         skew=skew,
         skew2=skew @ skew,
+        rotation_plane=rotation_plane,
         on_link=on_link,
         point_joint=point_joint,
         point_aft_m=point_aft,
@@ -160,7 +169,7 @@ def build_kinematic_model(geom: Geometry) -> KinematicModel:
             [[x_of(flip_ac), -y_tip, geom.flipper_z_m], [x_of(flip_ac), y_tip, geom.flipper_z_m]]
         ),
     )
-    for arr in vars(model).values():
+    for arr in model:
         if isinstance(arr, np.ndarray):
             arr.setflags(write=False)
     return model
@@ -173,24 +182,70 @@ class JointFrames(NamedTuple):
     p_joint_b: np.ndarray  # (S, 7, 3) positions of J1..J7 [m]
 
 
+@jit
+def sin_cos(angle: complex) -> tuple[complex, complex]:
+    """sin and cos of a real or complex angle; of a complex one from the four real functions
+    they share: sin(x + iy) = sin x cosh y + i cos x sinh y, cos(x + iy) = cos x cosh y −
+    i sin x sinh y (what numpy computes, with half the calls)."""
+    if isinstance(angle, complex):
+        s, c = math.sin(angle.real), math.cos(angle.real)
+        y = angle.imag
+        if abs(y) < 1e-8:  # sinh y = y, cosh y = 1 to the last bit (the complex step: 1e-30 θ̇)
+            sh, ch = y, 1.0
+        else:
+            sh, ch = math.sinh(y), math.cosh(y)
+        return complex(s * ch, c * sh), complex(c * ch, -s * sh)
+    return math.sin(angle), math.cos(angle)
+
+
+@jit
 def joint_frames(theta_rad: np.ndarray, km: KinematicModel) -> JointFrames:
     """Compose the chain for joint angles θ_1..θ_9 [rad], shape (S, 9) (real or complex)."""
     n = theta_rad.shape[0]
-    th = theta_rad @ km.group_cum.T  # angle within the same-axis group, (S, 9)
-    r_loc = _EYE3 + np.sin(th)[:, :, None, None] * km.skew
-    r_loc = r_loc + (1.0 - np.cos(th))[:, :, None, None] * km.skew2  # Rodrigues, (S, 9, 3, 3)
-    frames = np.empty((n, N_FRAMES, 3, 3), dtype=r_loc.dtype)
-    frames[:, 0] = _EYE3
-    for g0, g1, parent in km.groups:
-        if parent == 0:
-            frames[:, g0 + 1 : g1 + 1] = r_loc[:, g0:g1]
-        else:
-            frames[:, g0 + 1 : g1 + 1] = frames[:, parent : parent + 1] @ r_loc[:, g0:g1]
-    d = frames[:, 1:7, :, 0]  # forward axes of links 1..6 in {b}
-    p_joint = np.empty((n, N_BODY_JOINTS, 3), dtype=r_loc.dtype)
-    p_joint[:, 0] = km.p_j1_b
-    p_joint[:, 1:] = km.p_j1_b - np.cumsum(km.link_len_m[:, None] * d, axis=1)
+    frames = np.zeros((n, N_FRAMES, 3, 3), dtype=theta_rad.dtype)
+    p_joint = np.empty((n, N_BODY_JOINTS, 3), dtype=theta_rad.dtype)
+    r_loc = np.empty((N_JOINTS, 3, 3), dtype=theta_rad.dtype)
+    for s in range(n):
+        for j in range(N_JOINTS):
+            th = theta_rad[s, 0] * km.group_cum[j, 0]  # angle within the same-axis group
+            for i in range(1, N_JOINTS):
+                th += theta_rad[s, i] * km.group_cum[j, i]
+            sin_th, cos_th = sin_cos(th)
+            for a in range(3):  # Rodrigues: I + sin θ K + (1 − cos θ) K²
+                for b in range(3):
+                    eye = 1.0 if a == b else 0.0
+                    if km.skew[j, a, b] == 0.0 and km.skew2[j, a, b] == 0.0:
+                        r_loc[j, a, b] = eye  # off the joint's plane of rotation
+                    else:
+                        rodrigues = eye + sin_th * km.skew[j, a, b]
+                        r_loc[j, a, b] = rodrigues + (1.0 - cos_th) * km.skew2[j, a, b]
+        for a in range(3):
+            frames[s, 0, a, a] = 1.0
+        for g0, g1, parent in km.groups:
+            for j in range(g0, g1):
+                if parent == 0:
+                    frames[s, j + 1] = r_loc[j]
+                else:
+                    rotate_into(frames[s, parent], r_loc[j], km.rotation_plane[j], frames[s, j + 1])
+        for a in range(3):  # J1, then each joint one link length along the link's x axis
+            along = 0.0 * frames[s, 0, 0, 0]  # Σ length × forward axis, J1 → Jk
+            p_joint[s, 0, a] = km.p_j1_b[a]
+            for k in range(1, N_BODY_JOINTS):
+                along += km.link_len_m[k - 1] * frames[s, k, a, 0]
+                p_joint[s, k, a] = km.p_j1_b[a] - along
     return JointFrames(frames, p_joint)
+
+
+@jit_inline
+def rotate_into(frame: np.ndarray, rot: np.ndarray, plane: np.ndarray, out: np.ndarray) -> None:
+    """out = frame @ rot for a rotation rot about one axis of the frame (real or complex):
+    the two columns of its plane mix, the axis' column stays — the matrix product without
+    the four zeros of rot, which add nothing."""
+    p, q, axis = plane[0], plane[1], plane[2]
+    for i in range(3):
+        out[i, p] = frame[i, p] * rot[p, p] + frame[i, q] * rot[q, p]
+        out[i, q] = frame[i, p] * rot[p, q] + frame[i, q] * rot[q, q]
+        out[i, axis] = frame[i, axis]
 
 
 class LinkKinematics(NamedTuple):
@@ -208,57 +263,100 @@ class LinkKinematics(NamedTuple):
     ez_l: np.ndarray  # (S, 10, 3) the body's z axis in each frame's axes, R_kᵀ e_z (r's part)
 
 
+@jit
 def link_kinematics(
     theta_rad: np.ndarray, theta_dot_radps: np.ndarray, km: KinematicModel
 ) -> LinkKinematics:
     """Joint-dependent kinematics for joint angles [rad] and rates [rad/s], shape (S, 9)."""
     n = theta_rad.shape[0]
     frames_c, p_joint_c = joint_frames(theta_rad + (1j * COMPLEX_STEP) * theta_dot_radps, km)
-    d7 = frames_c[:, 1:8, :, 0]
-    pj = km.point_joint
-    p_c = km.p_fixed_b + km.on_link[:, None] * (
-        p_joint_c[:, pj] - km.point_aft_m[:, None] * d7[:, pj]
-    )
-    p_b = p_c.real
-    v_joint_b = p_c.imag * (1.0 / COMPLEX_STEP)  # (∂P/∂θ) θ̇
-    r_b = frames_c.real[:, km.point_frame]
-    r_b_t = r_b.swapaxes(-1, -2)
-    v_joint_l = (r_b_t @ v_joint_b[..., None]).reshape(n, 3 * N_POINTS)
-    g = np.empty((n, N_POINTS, 3, 3))
-    row0 = r_b[:, :, 0, :]  # R_iᵀ e_x
-    row1 = r_b[:, :, 1, :]  # R_iᵀ e_y
-    g[..., 0] = row0
-    g[..., 1] = row1
-    g[..., 2] = p_b[:, :, 0, None] * row1 - p_b[:, :, 1, None] * row0
-    g_flat = g.reshape(n, 3 * N_POINTS, 3)
-    p_joint = p_joint_c.real
-    tail = p_joint[:, 6] - km.tail_aft_m * d7[:, 6].real
-    # Angular velocity of each frame from Ṙ (complex step again): ω̂ = Rᵀ Ṙ, in the frame's axes
-    frames = frames_c.real
-    w_hat = frames.swapaxes(-1, -2) @ (frames_c.imag * (1.0 / COMPLEX_STEP))
-    omega_joint_l = np.stack((w_hat[..., 2, 1], w_hat[..., 0, 2], w_hat[..., 1, 0]), axis=-1)
+    inv_step = 1.0 / COMPLEX_STEP
+    p_b = np.empty((n, N_POINTS, 3))
+    v_joint_b = np.empty((n, N_POINTS, 3))
+    r_b = np.empty((n, N_POINTS, 3, 3))
+    v_joint_l = np.empty((n, 3 * N_POINTS))
+    g_l = np.empty((n, 3 * N_POINTS, 3))
+    g_l_t = np.empty((n, 3, 3 * N_POINTS))
+    p_joint = np.empty((n, N_BODY_JOINTS, 3))
+    tail = np.empty((n, 3))
+    omega_joint_l = np.empty((n, N_FRAMES, 3))
+    ez_l = np.empty((n, N_FRAMES, 3))
+    for s in range(n):
+        for i in range(N_POINTS):
+            joint = km.point_joint[i]
+            for a in range(3):  # the point on its link, from its joint along the link's x
+                p_c = km.p_fixed_b[i, a] + km.on_link[i] * (
+                    p_joint_c[s, joint, a] - km.point_aft_m[i] * frames_c[s, joint + 1, a, 0]
+                )
+                p_b[s, i, a] = p_c.real
+                v_joint_b[s, i, a] = p_c.imag * inv_step  # (∂P/∂θ) θ̇
+            frame = km.point_frame[i]
+            for a in range(3):
+                for c in range(3):
+                    r_b[s, i, a, c] = frames_c[s, frame, a, c].real
+            for a in range(3):  # Rᵀ v and G = Rᵀ [e_x, e_y, (−y, x, 0)]
+                row = 3 * i + a
+                v_joint_l[s, row] = (
+                    r_b[s, i, 0, a] * v_joint_b[s, i, 0]
+                    + r_b[s, i, 1, a] * v_joint_b[s, i, 1]
+                    + r_b[s, i, 2, a] * v_joint_b[s, i, 2]
+                )
+                g_l[s, row, 0] = g_l_t[s, 0, row] = r_b[s, i, 0, a]
+                g_l[s, row, 1] = g_l_t[s, 1, row] = r_b[s, i, 1, a]
+                g_l[s, row, 2] = g_l_t[s, 2, row] = (
+                    p_b[s, i, 0] * r_b[s, i, 1, a] - p_b[s, i, 1] * r_b[s, i, 0, a]
+                )
+        for k in range(N_BODY_JOINTS):
+            for a in range(3):
+                p_joint[s, k, a] = p_joint_c[s, k, a].real
+        for a in range(3):
+            tail[s, a] = p_joint[s, 6, a] - km.tail_aft_m * frames_c[s, 7, a, 0].real
+        # angular velocity of each frame from Ṙ (complex step again): ω̂ = Rᵀ Ṙ, own axes;
+        # ω = (ω̂[2, 1], ω̂[0, 2], ω̂[1, 0]); and the body's z axis in the frame, Rᵀ e_z
+        for k in range(N_FRAMES):
+            f = frames_c[s, k]
+            for w, (row, col) in enumerate(((2, 1), (0, 2), (1, 0))):
+                omega_joint_l[s, k, w] = (
+                    f[0, row].real * (f[0, col].imag * inv_step)
+                    + f[1, row].real * (f[1, col].imag * inv_step)
+                    + f[2, row].real * (f[2, col].imag * inv_step)
+                )
+                ez_l[s, k, w] = f[2, w].real
     return LinkKinematics(
         p_b,
         r_b,
         v_joint_b,
         v_joint_l,
-        g_flat,
-        g_flat.transpose(0, 2, 1).copy(),
+        g_l,
+        g_l_t,
         p_joint,
         tail,
         omega_joint_l,
-        frames[:, :, 2, :],
+        ez_l,
     )
 
 
+@jit
 def hull_points_b(kin: LinkKinematics, index: int, km: KinematicModel) -> np.ndarray:
-    """Outline for wall contact in {b}, (12, 3): nose, J1..J7, tail tip, flipper tips."""
-    return np.vstack((km.nose_b, kin.p_joint_b[index], kin.tail_b[index], km.flipper_tip_b))
+    """Outline for wall contact in {b}, (11, 3): nose, J1..J7, tail tip, flipper tips."""
+    out = np.empty((11, 3))
+    out[0] = km.nose_b
+    out[1:8] = kin.p_joint_b[index]
+    out[8] = kin.tail_b[index]
+    out[9:] = km.flipper_tip_b
+    return out
 
 
+@jit_inline
 def link_velocity_l(kin: LinkKinematics, index: int, nu_r: np.ndarray) -> np.ndarray:
-    """Velocity of the 11 points through the water in their link frames, flat (33,) [m/s]."""
-    v_l: np.ndarray = kin.v_joint_l[index] + kin.g_l[index] @ nu_r
+    """Velocity of the 11 points through the water in their link frames, flat (33,) [m/s]:
+    v_l = v_joint + G ν_r."""
+    v_l = np.empty(3 * N_POINTS)
+    g = kin.g_l[index]
+    for row in range(3 * N_POINTS):
+        v_l[row] = kin.v_joint_l[index, row] + (
+            g[row, 0] * nu_r[0] + g[row, 1] * nu_r[1] + g[row, 2] * nu_r[2]
+        )
     return v_l
 
 

@@ -9,6 +9,11 @@ momentum P rather than ν, because P is what the equations conserve (rigid_body.
 recovered from it, ν_r = M⁻¹(P − b). The PWM is held over the control period (zero-order
 hold). Sensors sit outside `step`: `SensorModel.sample(truth)` turns the new truth into a
 frame.
+
+Stages 1–5 run as one compiled call, `advance` (numba, cached on disk: compiled.py): the
+stage functions of the other modules are compiled with it, the constants derived from
+`PlantConfig` reach it as named tuples of arrays and numbers (`PlantModel`) behind one
+handle. `step` checks its inputs, calls it and wraps the result in a `PlantState`.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import ModelRef, jit, jit_inline, make_ref
 from sitl_plant.foils import fold_angle
 from sitl_plant.forces import (
     HydroConfig,
@@ -30,8 +36,8 @@ from sitl_plant.forces import (
     link_forces_l,
 )
 from sitl_plant.geometry import N_JOINTS, Geometry
-from sitl_plant.inertia import chain_momentum_terms
-from sitl_plant.integrator import rk4_stages, rk4_step_staged
+from sitl_plant.inertia import ChainInertia, build_chain_inertia, chain_momentum_terms
+from sitl_plant.integrator import rk4_stages_for, rk4_step_staged_for
 from sitl_plant.kinematics import (
     N_SEGMENTS,
     KinematicModel,
@@ -39,6 +45,7 @@ from sitl_plant.kinematics import (
     build_kinematic_model,
     hull_points_b,
     link_kinematics,
+    link_velocity_l,
 )
 from sitl_plant.rigid_body import (
     RigidBodyConfig,
@@ -48,9 +55,24 @@ from sitl_plant.rigid_body import (
     momentum_dot,
 )
 from sitl_plant.sensors import SensorConfig, SensorModel, SensorSample
-from sitl_plant.servos import ServoCommand, ServoConfig, pwm_to_command, servo_acceleration
+from sitl_plant.servos import (
+    ServoCommand,
+    ServoConfig,
+    ServoModel,
+    build_servo_model,
+    pwm_to_command,
+    servo_acceleration,
+    validate_pwm,
+)
 from sitl_plant.state import PlantState, TruthState, wrap_pi
-from sitl_plant.world import WorldConfig, current_b, enforce_walls, may_touch
+from sitl_plant.world import (
+    WorldConfig,
+    WorldModel,
+    build_world_model,
+    current_b,
+    enforce_walls,
+    may_touch,
+)
 
 
 @dataclass(frozen=True)
@@ -84,49 +106,70 @@ class PlantConfig:
 
 
 class PlantModel(NamedTuple):
-    """Constant arrays derived once per `PlantConfig`."""
+    """Constants derived once per `PlantConfig`: named tuples of arrays and numbers, which is
+    what the compiled step takes (compiled.py)."""
 
-    config: PlantConfig
+    servo: ServoModel
     km: KinematicModel
     hm: HydroModel
     rb: RigidBodyModel
-    has_current: bool
+    # the articulated body's inertias, whence the full model's M(θ), b(θ, θ̇) (built for the
+    # paper model too, which does not use them: one type for the compiled step)
+    chain: ChainInertia
+    world: WorldModel
+    max_substep_us: float  # largest integration substep [µs]
 
 
-_MODELS: dict[int, PlantModel] = {}
+_MODELS: dict[int, tuple[PlantConfig, PlantModel, ModelRef]] = {}
 
 
-def plant_model(config: PlantConfig) -> PlantModel:
-    """The derived model of `config`, built once (cache keyed by object identity)."""
-    m = _MODELS.get(id(config))
-    if m is not None and m.config is config:
-        return m
+def _derived(config: PlantConfig) -> tuple[PlantModel, ModelRef]:
+    """The model of `config` and the compiled step's handle on it, built once per config
+    (cache keyed by object identity)."""
+    hit = _MODELS.get(id(config))
+    if hit is not None and hit[0] is config:
+        return hit[1], hit[2]
     if len(_MODELS) > 64:
         _MODELS.clear()
     g = config.geometry
     rho = config.world.rho_kg_m3
     m = PlantModel(
-        config=config,
+        servo=build_servo_model(config.servo),
         km=build_kinematic_model(g),
         hm=build_hydro_model(g, config.hydro, rho),
         rb=build_rigid_body_model(g, config.rigid_body, rho),
-        has_current=config.world.current_n_mps != (0.0, 0.0),
+        chain=build_chain_inertia(g, rho),
+        world=build_world_model(config.world),
+        max_substep_us=config.max_substep_s * 1e6,
     )
-    _MODELS[id(config)] = m
-    return m
+    ref = make_ref(m)
+    _MODELS[id(config)] = (config, m, ref)
+    return m, ref
+
+
+def plant_model(config: PlantConfig) -> PlantModel:
+    """The derived model of `config`, built once."""
+    return _derived(config)[0]
 
 
 # Layout of the body's integrator state: [η (3), P (3), foil states (12)]
 ETA = slice(0, 3)
 MOMENTUM = slice(3, 6)
 FOILS = slice(6, 18)
+N_BODY_STATES = 18
 
 
-def servo_derivative(x: np.ndarray, args: tuple[ServoCommand, ServoConfig]) -> np.ndarray:
+@jit_inline
+def servo_derivative(x: np.ndarray, args: tuple[ServoCommand, ServoModel]) -> np.ndarray:
     """Stage 1 as an ODE: d/dt [θ, θ̇] = [θ̇, θ̈(θ, θ̇, command)] (18,)."""
-    cmd, cfg = args
-    theta_dot = x[N_JOINTS:]
-    return np.concatenate((theta_dot, servo_acceleration(x[:N_JOINTS], theta_dot, cmd, cfg)))
+    cmd, servo = args
+    x_dot = np.empty(2 * N_JOINTS)
+    x_dot[:N_JOINTS] = x[N_JOINTS:]
+    x_dot[N_JOINTS:] = servo_acceleration(x[:N_JOINTS], x[N_JOINTS:], cmd, servo)
+    return x_dot
+
+
+servo_rk4_stages = rk4_stages_for(servo_derivative)
 
 
 class MomentumTerms(NamedTuple):
@@ -135,76 +178,232 @@ class MomentumTerms(NamedTuple):
     m: np.ndarray  # (S, 3, 3) M(θ) [kg, kg·m, kg·m²]
     m_inv: np.ndarray  # (S, 3, 3) its inverse
     b: np.ndarray  # (S, 3) momentum of the joint motion [kg·m/s, kg·m/s, kg·m²/s]
-    m_rb: np.ndarray | None  # (S, 3, 3) the rigid part of M, only where M_RB ν̇_c is needed
+    # (S, 3, 3) the rigid part of M where M_RB ν̇_c is needed (full model, current, no
+    # Coriolis); (0, 3, 3) elsewhere
+    m_rb: np.ndarray
 
 
-def momentum_terms(kin: LinkKinematics, m: PlantModel) -> MomentumTerms:
+@jit
+def inverse_3x3(a: np.ndarray) -> np.ndarray:
+    """a⁻¹ of a 3×3 matrix by its cofactors (M is symmetric positive definite)."""
+    c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
+    c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
+    c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
+    det = a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02
+    inv = np.empty((3, 3))
+    inv[0, 0] = c00 / det
+    inv[1, 0] = c01 / det
+    inv[2, 0] = c02 / det
+    inv[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) / det
+    inv[1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) / det
+    inv[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) / det
+    inv[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) / det
+    inv[1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) / det
+    inv[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) / det
+    return inv
+
+
+@jit_inline
+def mat_vec(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """a @ v of a 3×3 matrix and a 3-vector, summed in index order."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = a[i, 0] * v[0] + a[i, 1] * v[1] + a[i, 2] * v[2]
+    return out
+
+
+@jit
+def momentum_terms(
+    kin: LinkKinematics, rb: RigidBodyModel, chain: ChainInertia, world: WorldModel
+) -> MomentumTerms:
     """M, M⁻¹ and b of every configuration in the batch (constant for the paper model)."""
     n = kin.p_b.shape[0]
-    rb = m.rb
-    if rb.chain is None:
-        mm = np.broadcast_to(np.diag(rb.m_diag), (n, 3, 3))
-        m_inv = np.broadcast_to(np.diag(1.0 / np.asarray(rb.m_diag)), (n, 3, 3))
-        return MomentumTerms(mm, m_inv, np.zeros((n, 3)), None)
-    mm, b = chain_momentum_terms(kin, rb.chain.inertia)
-    m_rb = None
-    if m.has_current and not rb.coriolis:
-        m_rb = chain_momentum_terms(kin, rb.chain.rigid)[0]
-    return MomentumTerms(mm, np.linalg.inv(mm), b, m_rb)
+    if not rb.articulated:
+        mm = np.zeros((n, 3, 3))
+        m_inv = np.zeros((n, 3, 3))
+        for s in range(n):
+            for a in range(3):
+                mm[s, a, a] = rb.m_diag[a]
+                m_inv[s, a, a] = 1.0 / rb.m_diag[a]
+        return MomentumTerms(mm, m_inv, np.zeros((n, 3)), np.zeros((0, 3, 3)))
+    mm, b = chain_momentum_terms(kin, chain.inertia)
+    m_inv = np.empty((n, 3, 3))
+    for s in range(n):
+        m_inv[s] = inverse_3x3(mm[s])
+    m_rb = np.zeros((0, 3, 3))
+    if world.has_current and not rb.coriolis:
+        m_rb = chain_momentum_terms(kin, chain.rigid)[0]
+    return MomentumTerms(mm, m_inv, b, m_rb)
 
 
 class BodyStage(NamedTuple):
-    """Input of one RK4 stage of the body: the joint kinematics of that stage."""
+    """Input of one RK4 stage of the body: the joint kinematics of that stage, and the
+    constants of the stages it runs (only those: the compiled code counts a reference to
+    every array it passes on, so the stage carries no more arrays than it uses)."""
 
     kin: LinkKinematics
     i_cfg: int  # which of the batched joint configurations
-    model: PlantModel
     terms: MomentumTerms
+    hm: HydroModel
+    rb: RigidBodyModel
+    world: WorldModel
 
 
+@jit_inline
 def body_derivative(x: np.ndarray, stage: BodyStage) -> np.ndarray:
     """ẋ for x = [η (3), P (3), foil states (12)]: stages 5 (current), 3 (eq. 6), 4 (eq. 1–2)."""
-    m = stage.model
     i = stage.i_cfg
-    psi = float(x[2])
-    uc, vc = current_b(psi, m.config.world) if m.has_current else (0.0, 0.0)
+    psi = x[2]
+    uc, vc = current_b(psi, stage.world) if stage.world.has_current else (0.0, 0.0)
     p = x[MOMENTUM]
-    nu_r = stage.terms.m_inv[i] @ (p - stage.terms.b[i])
-    u_r, v_r, r = nu_r.tolist()
-    tau_b, foil_rates = link_forces(stage.kin, i, nu_r, x[FOILS].tolist(), m.hm)
-    m_rb_nu_c_dot = None
-    if stage.terms.m_rb is not None:
-        m_rb_nu_c_dot = tuple((stage.terms.m_rb[i] @ np.array((r * vc, -r * uc, 0.0))).tolist())
-    p_dot = momentum_dot(
-        tuple(p.tolist()),  # type: ignore[arg-type]
-        (u_r, v_r, r),
-        tuple(tau_b.tolist()),  # type: ignore[arg-type]
-        (uc, vc),
-        m.rb,
-        m_rb_nu_c_dot,  # type: ignore[arg-type]
-    )
-    return np.array((*eta_dot(psi, u_r + uc, v_r + vc, r), *p_dot, *foil_rates))
+    nu_r = mat_vec(stage.terms.m_inv[i], p - stage.terms.b[i])
+    u_r, v_r, r = nu_r[0], nu_r[1], nu_r[2]
+    tau_b, foil_rates = link_forces(stage.kin, i, nu_r, x[FOILS], stage.hm)
+    p_t = (p[0], p[1], p[2])
+    tau_t = (tau_b[0], tau_b[1], tau_b[2])
+    if stage.terms.m_rb.shape[0] > 0:
+        m_rb_nu_c_dot = mat_vec(stage.terms.m_rb[i], np.array((r * vc, -r * uc, 0.0)))
+        p_dot = momentum_dot(
+            p_t,
+            (u_r, v_r, r),
+            tau_t,
+            (uc, vc),
+            stage.rb,
+            (m_rb_nu_c_dot[0], m_rb_nu_c_dot[1], m_rb_nu_c_dot[2]),
+        )
+    else:
+        p_dot = momentum_dot(p_t, (u_r, v_r, r), tau_t, (uc, vc), stage.rb)
+    x_dot = np.empty(N_BODY_STATES)
+    x_dot[0], x_dot[1], x_dot[2] = eta_dot(psi, u_r + uc, v_r + vc, r)
+    x_dot[3], x_dot[4], x_dot[5] = p_dot
+    x_dot[FOILS] = foil_rates
+    return x_dot
 
 
+@jit
 def velocity_from_momentum(
-    x: np.ndarray, terms: MomentumTerms, i_cfg: int, m: PlantModel
+    x: np.ndarray, terms: MomentumTerms, i_cfg: int, world: WorldModel
 ) -> np.ndarray:
     """ν over ground (3,) from the body state: ν = M⁻¹(P − b) + ν_c."""
-    nu: np.ndarray = terms.m_inv[i_cfg] @ (x[MOMENTUM] - terms.b[i_cfg])
-    if m.has_current:
-        nu = nu + np.array((*current_b(float(x[2]), m.config.world), 0.0))
+    nu = mat_vec(terms.m_inv[i_cfg], x[MOMENTUM] - terms.b[i_cfg])
+    if world.has_current:
+        uc, vc = current_b(x[2], world)
+        nu[0] += uc
+        nu[1] += vc
     return nu
 
 
+@jit
 def momentum_from_velocity(
-    eta: np.ndarray, nu: np.ndarray, terms: MomentumTerms, i_cfg: int, m: PlantModel
+    eta: np.ndarray, nu: np.ndarray, terms: MomentumTerms, i_cfg: int, world: WorldModel
 ) -> np.ndarray:
     """P (3,) from ν over ground: P = M (ν − ν_c) + b."""
-    nu_r = np.asarray(nu, dtype=float)
-    if m.has_current:
-        nu_r = nu_r - np.array((*current_b(float(eta[2]), m.config.world), 0.0))
-    p: np.ndarray = terms.m[i_cfg] @ nu_r + terms.b[i_cfg]
-    return p
+    nu_r = nu.copy()
+    if world.has_current:
+        uc, vc = current_b(eta[2], world)
+        nu_r[0] -= uc
+        nu_r[1] -= vc
+    return mat_vec(terms.m[i_cfg], nu_r) + terms.b[i_cfg]
+
+
+body_rk4_step_staged = rk4_step_staged_for(body_derivative)
+
+
+# The new state as one vector [θ (9), θ̇ (9), η (3), ν (3), foil states (12)]: one array
+# back to Python, whose parts are the new PlantState's arrays (read-only views).
+STATE_THETA = slice(0, 9)
+STATE_THETA_DOT = slice(9, 18)
+STATE_ETA = slice(18, 21)
+STATE_NU = slice(21, 24)
+STATE_FOILS = slice(24, 36)
+N_STATE_VALUES = 36
+
+
+@jit
+def advance(
+    ref: ModelRef,
+    theta_rad: np.ndarray,
+    theta_dot_radps: np.ndarray,
+    eta: np.ndarray,
+    nu: np.ndarray,
+    foil_states: np.ndarray,
+    wall_contacts: int,
+    in_contact: bool,
+    pwm_us: np.ndarray,
+    dt_us: int,
+) -> tuple[np.ndarray, int, bool]:
+    """Stages 1–5 over one control period of dt_us > 0 µs with the (valid) pulses held;
+    the model's constants behind their handle (compiled.py). Returns the new state as one
+    vector (STATE_*), the wall contacts so far and whether the body touches a wall now.
+
+    The servos do not depend on the body, so each substep integrates them first (RK4,
+    stage values recorded), computes the joint kinematics and the chain's M, b of all
+    stages as one batch, then integrates the body with those stages — exactly the coupled
+    RK4 step of [η, P, foils, θ, θ̇] (tests/plant/test_integrator.py).
+    """
+    m = ref.model
+    cmd = pwm_to_command(pwm_us, m.servo)
+    n_sub = max(1, math.ceil(dt_us / m.max_substep_us - 1e-9))
+    h = dt_us * 1e-6 / n_sub
+
+    # stage 1 — servos over the whole period (they do not depend on the body)
+    x_servo = np.empty(2 * N_JOINTS)
+    x_servo[:N_JOINTS] = theta_rad
+    x_servo[N_JOINTS:] = theta_dot_radps
+    n_cfg = 4 * n_sub + 1
+    servo_states = np.empty((n_cfg, 2 * N_JOINTS))
+    servo_args = (cmd, m.servo)
+    for i in range(n_sub):
+        x_servo, xs, _ = servo_rk4_stages(x_servo, servo_args, h)
+        servo_states[4 * i : 4 * i + 4] = xs
+    servo_states[-1] = x_servo
+
+    # stage 2 — joint-dependent kinematics of every RK4 stage, one batch; and stage 4's
+    # joint-only part, the chain's M(θ), b(θ, θ̇)
+    kin = link_kinematics(
+        np.ascontiguousarray(servo_states[:, :N_JOINTS]),
+        np.ascontiguousarray(servo_states[:, N_JOINTS:]),
+        m.km,
+    )
+    terms = momentum_terms(kin, m.rb, m.chain, m.world)
+
+    # stages 3–5 — forces, rigid body, walls
+    x = np.empty(N_BODY_STATES)
+    x[ETA] = eta
+    x[MOMENTUM] = momentum_from_velocity(eta, nu, terms, 0, m.world)
+    x[FOILS] = foil_states
+    for i in range(n_sub):
+        stages = (
+            BodyStage(kin, 4 * i, terms, m.hm, m.rb, m.world),
+            BodyStage(kin, 4 * i + 1, terms, m.hm, m.rb, m.world),
+            BodyStage(kin, 4 * i + 2, terms, m.hm, m.rb, m.world),
+            BodyStage(kin, 4 * i + 3, terms, m.hm, m.rb, m.world),
+        )
+        x = body_rk4_step_staged(x, stages, h)
+        if not may_touch(x[ETA], m.km.reach_m, m.world):
+            in_contact = False
+            continue
+        j = 4 * i + 4
+        hit = enforce_walls(
+            x[ETA].copy(),
+            velocity_from_momentum(x, terms, j, m.world),
+            hull_points_b(kin, j, m.km),
+            m.world,
+        )
+        if hit.contact:
+            x[ETA] = hit.eta
+            x[MOMENTUM] = momentum_from_velocity(hit.eta, hit.nu, terms, j, m.world)
+            if not in_contact:
+                wall_contacts += 1
+        in_contact = hit.contact
+    x[2] = wrap_pi(x[2])
+    y = np.empty(N_STATE_VALUES)
+    y[STATE_THETA] = x_servo[:N_JOINTS]
+    y[STATE_THETA_DOT] = x_servo[N_JOINTS:]
+    y[STATE_ETA] = x[ETA]
+    y[STATE_NU] = velocity_from_momentum(x, terms, n_cfg - 1, m.world)
+    y[STATE_FOILS] = x[FOILS]
+    return y, wall_contacts, in_contact
 
 
 def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig) -> PlantState:
@@ -221,69 +420,38 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
 
     Returns
     -------
-    The new `PlantState` (ψ wrapped to (−π, π], contacts counted).
-
-    The servos do not depend on the body, so each substep integrates them first (RK4,
-    stage values recorded), computes the joint kinematics and the chain's M, b of all
-    stages as one batch, then integrates the body with those stages — exactly the coupled
-    RK4 step of [η, P, foils, θ, θ̇] (tests/plant/test_integrator.py).
+    The new `PlantState` (ψ wrapped to (−π, π], contacts counted). Stages 1–5 run as one
+    compiled call (`advance`).
     """
     if not math.isfinite(dt_s) or dt_s < 0.0:
         raise ValueError(f"dt_s must be finite and ≥ 0, got {dt_s}")
-    cmd = pwm_to_command(pwm_us, config.servo)
+    pwm = validate_pwm(pwm_us)
     dt_us = round(dt_s * 1e6)
     if dt_us == 0:
         return state
-    m = plant_model(config)
-    n_sub = max(1, math.ceil(dt_us / (config.max_substep_s * 1e6) - 1e-9))
-    h = dt_us * 1e-6 / n_sub
-    world = config.world
-
-    # stage 1 — servos over the whole period (they do not depend on the body)
-    x_servo = np.concatenate((state.theta_rad, state.theta_dot_radps))
-    n_cfg = 4 * n_sub + 1
-    servo_states = np.empty((n_cfg, 2 * N_JOINTS))
-    servo_args = (cmd, config.servo)
-    for i in range(n_sub):
-        x_servo, xs, _ = rk4_stages(servo_derivative, x_servo, servo_args, h)
-        servo_states[4 * i : 4 * i + 4] = xs
-    servo_states[-1] = x_servo
-
-    # stage 2 — joint-dependent kinematics of every RK4 stage, one batch; and stage 4's
-    # joint-only part, the chain's M(θ), b(θ, θ̇)
-    kin = link_kinematics(servo_states[:, :N_JOINTS], servo_states[:, N_JOINTS:], m.km)
-    terms = momentum_terms(kin, m)
-
-    # stages 3–5 — forces, rigid body, walls
-    p0 = momentum_from_velocity(state.eta, state.nu, terms, 0, m)
-    x = np.concatenate((state.eta, p0, state.foil_states))
-    contacts = state.wall_contacts
-    in_contact = state.in_contact
-    for i in range(n_sub):
-        stages = [BodyStage(kin, 4 * i + k, m, terms) for k in range(4)]
-        x = rk4_step_staged(body_derivative, x, stages, h)
-        if not may_touch(x[ETA], m.km.reach_m, world):
-            in_contact = False
-            continue
-        j = 4 * i + 4
-        nu = velocity_from_momentum(x, terms, j, m)
-        hit = enforce_walls(x[ETA], nu, hull_points_b(kin, j, m.km), world)
-        if hit.contact:
-            x[ETA] = hit.eta
-            x[MOMENTUM] = momentum_from_velocity(hit.eta, hit.nu, terms, j, m)
-            if not in_contact:
-                contacts += 1
-        in_contact = hit.contact
-    x[2] = wrap_pi(float(x[2]))
+    _, ref = _derived(config)
+    y, wall_contacts, in_contact = advance(
+        ref,
+        state.theta_rad,
+        state.theta_dot_radps,
+        state.eta,
+        state.nu,
+        state.foil_states,
+        state.wall_contacts,
+        state.in_contact,
+        pwm,
+        dt_us,
+    )
+    y.setflags(write=False)  # the new state's arrays are read-only views of it
     return PlantState(
         time_usec=state.time_usec + dt_us,
-        eta=x[ETA],
-        nu=velocity_from_momentum(x, terms, n_cfg - 1, m),
-        theta_rad=x_servo[:N_JOINTS],
-        wall_contacts=contacts,
+        eta=y[STATE_ETA],
+        nu=y[STATE_NU],
+        theta_rad=y[STATE_THETA],
+        wall_contacts=wall_contacts,
         in_contact=in_contact,
-        theta_dot_radps=x_servo[N_JOINTS:],
-        foil_states=x[FOILS],
+        theta_dot_radps=y[STATE_THETA_DOT],
+        foil_states=y[STATE_FOILS],
     )
 
 
@@ -332,20 +500,20 @@ class StepDiagnostics(NamedTuple):
 def step_diagnostics(state: PlantState, config: PlantConfig) -> StepDiagnostics:
     """Forces, power and the fluke's flow at `state` (one evaluation of stages 2–3)."""
     m = plant_model(config)
-    kin = link_kinematics(state.theta_rad[None, :], state.theta_dot_radps[None, :], m.km)
+    kin = link_kinematics(np.array([state.theta_rad]), np.array([state.theta_dot_radps]), m.km)
     nu_r = np.array(state.nu, dtype=float)
-    if m.has_current:
-        nu_r = nu_r - np.array((*current_b(float(state.eta[2]), config.world), 0.0))
-    v_l = (kin.v_joint_l[0] + kin.g_l[0] @ nu_r).tolist()
+    if m.world.has_current:
+        nu_r[:2] -= current_b(float(state.eta[2]), m.world)
+    v_l = link_velocity_l(kin, 0, nu_r)
     rates = foil_pitch_rates(kin, 0, float(nu_r[2]))
     f_l, _ = link_forces_l(
-        v_l, rates, state.foil_states.tolist(), hull_friction_coefficient(nu_r[0], m.hm), m.hm
+        v_l, rates, np.array(state.foil_states), hull_friction_coefficient(nu_r[0], m.hm), m.hm
     )
     base = 3 * N_SEGMENTS
     x1, x2, _, x4 = state.foil_states[:4].tolist()
     fc, dyn = m.hm.foils[0], m.hm.foil_dynamics
-    wx, wz = -v_l[base], -v_l[base + 2]
-    alpha_34 = fold_angle(wz - fc.half_chord_m * rates[0], wx)
+    wx, wz = -float(v_l[base]), -float(v_l[base + 2])
+    alpha_34 = fold_angle(wz - fc.half_chord_m * float(rates[0]), wx)
     return StepDiagnostics(
         power_to_water_w=-float(np.dot(f_l, v_l)),
         fluke_alpha_rad=fold_angle(wz, wx),

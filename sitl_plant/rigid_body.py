@@ -48,13 +48,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import jit_inline
 from sitl_plant.geometry import Geometry
-from sitl_plant.inertia import (
-    ChainInertia,
-    build_chain_inertia,
-    displaced_mass_kg,
-    lamb_k_factors,
-)
+from sitl_plant.inertia import displaced_mass_kg, lamb_k_factors
 
 PLANT_MODELS = ("full", "paper")
 
@@ -94,13 +90,13 @@ class RigidBodyModel(NamedTuple):
     m_kg: float  # the robot's mass m [kg]
     m_diag: tuple[float, float, float]  # paper model: diag M = M_RB + M_A [kg, kg, kg·m²]
     a_diag: tuple[float, float, float]  # paper model: diag M_A = [−X_u̇, −Y_v̇, −N_ṙ]
-    chain: ChainInertia | None  # full model: the 10 bodies' inertias
 
 
 def build_rigid_body_model(
     geom: Geometry, cfg: RigidBodyConfig, rho_kg_m3: float
 ) -> RigidBodyModel:
-    """Eq. (4) from the geometry and Lamb's k-factors; the chain for the full model."""
+    """Eq. (4) from the geometry and Lamb's k-factors. (The full model's chain is
+    `inertia.build_chain_inertia`.)"""
     a, b = geom.spheroid_a_m, geom.spheroid_b_m
     k1, k2, k_prime = lamb_k_factors(a, b)
     m_d = displaced_mass_kg(geom, rho_kg_m3)
@@ -109,10 +105,10 @@ def build_rigid_body_model(
     i_zz = cfg.i_zz_kg_m2 if cfg.i_zz_kg_m2 is not None else m * (a * a + b * b) / 5.0
     a_diag = (k1 * m_d, k2 * m_d, k_prime * i_d)
     m_diag = (m + a_diag[0], m + a_diag[1], i_zz + a_diag[2])
-    chain = build_chain_inertia(geom, rho_kg_m3) if cfg.articulated else None
-    return RigidBodyModel(cfg.articulated, cfg.with_coriolis, m, m_diag, a_diag, chain)
+    return RigidBodyModel(cfg.articulated, cfg.with_coriolis, m, m_diag, a_diag)
 
 
+@jit_inline
 def eta_dot(psi_rad: float, u: float, v: float, r: float) -> tuple[float, float, float]:
     """Eq. (1), (3): η̇ = J(ψ) ν → (ẋ_n m/s, ẏ_n m/s, ψ̇ rad/s)."""
     c = math.cos(psi_rad)
@@ -120,6 +116,7 @@ def eta_dot(psi_rad: float, u: float, v: float, r: float) -> tuple[float, float,
     return (c * u - s * v, s * u + c * v, r)
 
 
+@jit_inline
 def momentum_dot(
     p: tuple[float, float, float],
     nu_r: tuple[float, float, float],
@@ -144,7 +141,8 @@ def momentum_dot(
     if m_rb_nu_c_dot is None:
         r = nu_r[2]
         m = rb.m_kg
-        m_rb_nu_c_dot = (m * r * vc, -m * r * uc, 0.0)
+        straight = (m * r * vc, -m * r * uc, 0.0)
+        return (x - straight[0], y - straight[1], n - straight[2])
     return (x - m_rb_nu_c_dot[0], y - m_rb_nu_c_dot[1], n - m_rb_nu_c_dot[2])
 
 

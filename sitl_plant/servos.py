@@ -28,6 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import jit, jit_inline
 from sitl_plant.geometry import N_JOINTS
 
 PWM_HOLD_US = 0.0  # "channel not driven": hold position (docs/interface.md)
@@ -63,6 +64,26 @@ class ServoConfig:
             raise ValueError("servo natural frequency, damping and rate limit must be > 0")
 
 
+class ServoModel(NamedTuple):
+    """The constants of `ServoConfig` as the compiled step takes them (derived once)."""
+
+    centre_us: tuple[float, ...]  # (9) pulse at 0° [µs]
+    gain_rad_per_us: tuple[float, ...]  # (9) [rad/µs]
+    natural_frequency_radps: float  # ω_n [rad/s]
+    two_zeta_wn: float  # 2ζω_n [1/s]
+    rate_limit_radps: float  # ω_max [rad/s]
+
+
+def build_servo_model(cfg: ServoConfig) -> ServoModel:
+    """Degrees to radians, once."""
+    centre = tuple(float(c) for c in cfg.centre_us)
+    gain = tuple(float(g) * (math.pi / 180.0) for g in cfg.deg_per_us)
+    wn = cfg.natural_frequency_radps
+    return ServoModel(
+        centre, gain, wn, 2.0 * cfg.damping_ratio * wn, cfg.rate_limit_deg_s * (math.pi / 180.0)
+    )
+
+
 class ServoCommand(NamedTuple):
     """Output of `pwm_to_command`: what the servos are asked to do this control period."""
 
@@ -72,38 +93,52 @@ class ServoCommand(NamedTuple):
 
 
 def validate_pwm(pwm_us: np.ndarray) -> np.ndarray:
-    """Check shape and finiteness; return a float64 copy (9,) [µs]."""
+    """Check shape and finiteness; return the pulses as float64 (9,) [µs]."""
     pwm = np.asarray(pwm_us, dtype=np.float64)
     if pwm.shape != (N_JOINTS,):
         raise ValueError(f"pwm_us must have shape ({N_JOINTS},), got {pwm.shape}")
-    if not np.all(np.isfinite(pwm)):
+    if not all_finite(pwm):
         raise ValueError(f"pwm_us must be finite (0 µs = hold), got {pwm.tolist()}")
     return pwm
 
 
-def pwm_to_command(pwm_us: np.ndarray, cfg: ServoConfig) -> ServoCommand:
-    """Map pulses [µs] to commanded angles [rad] by the plant's own characteristic.
-
-    0 µs holds; other pulses are clamped to [600, 2400] µs before mapping.
-    """
-    pwm = validate_pwm(pwm_us)
-    held = pwm == PWM_HOLD_US
-    clamped = np.clip(pwm, PWM_MIN_US, PWM_MAX_US)
-    centre = np.asarray(cfg.centre_us)
-    gain = np.asarray(cfg.deg_per_us) * (math.pi / 180.0)
-    theta_c = np.where(held, 0.0, (clamped - centre) * gain)
-    return ServoCommand(theta_c, held, np.where(held, 0.0, 1.0))
+@jit
+def all_finite(values: np.ndarray) -> bool:
+    """No NaN or ±inf in `values` (np.isfinite(values).all(), without numpy's 1 µs a call)."""
+    for v in values:  # noqa: SIM110 (a loop numba compiles; all() of a generator it does not)
+        if not math.isfinite(v):
+            return False
+    return True
 
 
+@jit
+def pwm_to_command(pwm_us: np.ndarray, servo: ServoModel) -> ServoCommand:
+    """Map valid pulses (9,) [µs] (`validate_pwm`) to commanded angles [rad] by the plant's
+    own characteristic. 0 µs holds; other pulses are clamped to [600, 2400] µs first."""
+    theta_c = np.zeros(N_JOINTS)
+    held = np.zeros(N_JOINTS, dtype=np.bool_)
+    drive = np.zeros(N_JOINTS)
+    for j in range(N_JOINTS):
+        if pwm_us[j] == PWM_HOLD_US:
+            held[j] = True
+        else:
+            clamped = min(max(pwm_us[j], PWM_MIN_US), PWM_MAX_US)
+            theta_c[j] = (clamped - servo.centre_us[j]) * servo.gain_rad_per_us[j]
+            drive[j] = 1.0
+    return ServoCommand(theta_c, held, drive)
+
+
+@jit_inline
 def servo_acceleration(
-    theta_rad: np.ndarray, theta_dot_radps: np.ndarray, cmd: ServoCommand, cfg: ServoConfig
+    theta_rad: np.ndarray, theta_dot_radps: np.ndarray, cmd: ServoCommand, servo: ServoModel
 ) -> np.ndarray:
     """Joint accelerations θ̈ [rad/s²] (9,) of the speed-limited second-order servo."""
-    wn = cfg.natural_frequency_radps
-    two_zeta_wn = 2.0 * cfg.damping_ratio * wn
-    w_max = cfg.rate_limit_deg_s * (math.pi / 180.0)
-    speed_cmd = (cmd.theta_c_rad - theta_rad) * (wn * wn / two_zeta_wn) * cmd.drive
-    # np.clip's own definition, minimum(maximum(x, lo), hi), without its dispatch overhead
-    speed_cmd = np.minimum(np.maximum(speed_cmd, -w_max), w_max)
-    out: np.ndarray = two_zeta_wn * (speed_cmd - theta_dot_radps)
+    wn = servo.natural_frequency_radps
+    gain = wn * wn / servo.two_zeta_wn  # ω_n/(2ζ): the position loop's speed per radian
+    w_max = servo.rate_limit_radps
+    out = np.empty(N_JOINTS)
+    for j in range(N_JOINTS):
+        speed_cmd = (cmd.theta_c_rad[j] - theta_rad[j]) * gain * cmd.drive[j]
+        speed_cmd = min(max(speed_cmd, -w_max), w_max)
+        out[j] = servo.two_zeta_wn * (speed_cmd - theta_dot_radps[j])
     return out

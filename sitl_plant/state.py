@@ -7,12 +7,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sitl_plant.compiled import jit
 from sitl_plant.geometry import N_JOINTS
 
 N_FOIL_STATE_VALUES = 12  # 4 unsteady-foil states (foils.py) × fluke, left, right flipper
 _FOILS_AT_REST = (0.0, 0.0, 0.0, 1.0) * 3  # no circulation, attached flow
 
 
+@jit
 def wrap_pi(angle_rad: float) -> float:
     """Wrap an angle to (−π, π] [rad] (docs/interface.md: heading convention)."""
     return math.pi - (math.pi - angle_rad) % (2.0 * math.pi)

@@ -36,7 +36,7 @@ import numpy as np
 from sitl_plant.forces import link_forces, settled_foil_states
 from sitl_plant.gait import Gait, gait_pwm_us
 from sitl_plant.inertia import centre_of_mass_b
-from sitl_plant.kinematics import FRAME_POINT, link_kinematics
+from sitl_plant.kinematics import FRAME_POINT, link_kinematics, link_velocity_l
 from sitl_plant.maneuver import ManeuverSettings, open_water, run_turning_circle, run_zigzag
 from sitl_plant.plant import PlantConfig, plant_model, step, step_diagnostics
 from sitl_plant.rigid_body import PLANT_MODELS
@@ -101,7 +101,7 @@ def towed_drag_n(config: PlantConfig, speed_mps: float) -> float:
     m = plant_model(open_water(config))
     kin = link_kinematics(np.zeros((1, 9)), np.zeros((1, 9)), m.km)
     nu_r = np.array((speed_mps, 0.0, 0.0))
-    v_l = (kin.v_joint_l[0] + kin.g_l[0] @ nu_r).tolist()
+    v_l = link_velocity_l(kin, 0, nu_r)
     foils = settled_foil_states(v_l, (0.0, 0.0, 0.0), m.hm)
     return -float(link_forces(kin, 0, nu_r, foils, m.hm)[0][0])
 
@@ -196,11 +196,10 @@ def zigzag_one(config: PlantConfig, offset_deg: float) -> dict[str, Any]:
 def _body_poses(state: PlantState, config: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
     """Each body's centre of mass (10, 2) and orientation (10, 3, 3), in NED."""
     m = plant_model(config)
-    assert m.rb.chain is not None
-    kin = link_kinematics(state.theta_rad[None, :], state.theta_dot_radps[None, :], m.km)
+    kin = link_kinematics(np.array([state.theta_rad]), np.array([state.theta_dot_radps]), m.km)
     pts = np.asarray(FRAME_POINT)
     r_b = kin.r_b[0, pts]
-    com_b = kin.p_b[0, pts] + m.rb.chain.com_x_m[:, None] * r_b[:, :, 0]
+    com_b = kin.p_b[0, pts] + m.chain.com_x_m[:, None] * r_b[:, :, 0]
     c, s = math.cos(float(state.eta[2])), math.sin(float(state.eta[2]))
     r_n = np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
     com_n = (r_n @ com_b.T).T[:, :2] + state.eta[:2]
@@ -216,8 +215,8 @@ def vacuum_momentum(config: PlantConfig, s: ValidationSettings) -> dict[str, flo
     """
     cfg = replace(config, world=replace(WorldConfig.open_water(), rho_kg_m3=0.0))
     m = plant_model(cfg)
-    assert m.rb.chain is not None, "the momentum test needs the articulated (full) model"
-    chain = m.rb.chain
+    assert m.rb.articulated, "the momentum test needs the articulated (full) model"
+    chain = m.chain
     dt = cfg.control_period_s
     state = PlantState.initial(x_m=0.0, y_m=0.0)
     states = [state]
@@ -226,7 +225,9 @@ def vacuum_momentum(config: PlantConfig, s: ValidationSettings) -> dict[str, flo
         gait = Gait(yaw_offset_deg=20.0 * math.sin(2.0 * math.pi * 0.3 * t))
         state = step(state, gait_pwm_us(gait, t), dt, cfg)
         states.append(state)
-    kin0 = link_kinematics(states[0].theta_rad[None, :], states[0].theta_dot_radps[None, :], m.km)
+    kin0 = link_kinematics(
+        np.array([states[0].theta_rad]), np.array([states[0].theta_dot_radps]), m.km
+    )
     c0 = centre_of_mass_b(kin0, chain)[0, :2] + states[0].eta[:2]
     drift = 0.0
     poses = [_body_poses(st, cfg) for st in states]

@@ -23,6 +23,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import jit, jit_inline
+
 
 @dataclass(frozen=True)
 class WorldConfig:
@@ -49,9 +51,36 @@ class WorldConfig:
         return replace(cls(), walls=False, current_n_mps=current_n_mps)
 
 
-def current_b(psi_rad: float, cfg: WorldConfig) -> tuple[float, float]:
+class WorldModel(NamedTuple):
+    """The constants of `WorldConfig` as the compiled step takes them."""
+
+    walls: bool
+    x_min_m: float
+    x_max_m: float
+    y_min_m: float
+    y_max_m: float
+    current_n_mps: tuple[float, float]  # [north, east] [m/s]
+    has_current: bool  # current_n_mps ≠ (0, 0)
+
+
+def build_world_model(cfg: WorldConfig) -> WorldModel:
+    """The pool and current of `cfg` (ρ goes into the hydrodynamic and inertia models)."""
+    current = (float(cfg.current_n_mps[0]), float(cfg.current_n_mps[1]))
+    return WorldModel(
+        cfg.walls,
+        cfg.x_min_m,
+        cfg.x_max_m,
+        cfg.y_min_m,
+        cfg.y_max_m,
+        current,
+        current != (0.0, 0.0),
+    )
+
+
+@jit_inline
+def current_b(psi_rad: float, world: WorldModel) -> tuple[float, float]:
     """The uniform NED current in {b}, (u_c, v_c) [m/s]: v_c^b = R(ψ)ᵀ v_c^n."""
-    cn, ce = cfg.current_n_mps
+    cn, ce = world.current_n_mps
     c = math.cos(psi_rad)
     s = math.sin(psi_rad)
     return (c * cn + s * ce, -s * cn + c * ce)
@@ -65,32 +94,39 @@ class WallResult(NamedTuple):
     contact: bool  # True if any outline point touched or crossed a wall
 
 
-def may_touch(eta: np.ndarray, reach_m: float, cfg: WorldConfig) -> bool:
+@jit
+def may_touch(eta: np.ndarray, reach_m: float, world: WorldModel) -> bool:
     """False if no point within reach_m of the body origin can touch a wall (cheap test)."""
-    if not cfg.walls:
+    if not world.walls:
         return False
-    x, y = float(eta[0]), float(eta[1])
+    x, y = eta[0], eta[1]
     return not (
-        cfg.x_min_m + reach_m < x < cfg.x_max_m - reach_m
-        and cfg.y_min_m + reach_m < y < cfg.y_max_m - reach_m
+        world.x_min_m + reach_m < x < world.x_max_m - reach_m
+        and world.y_min_m + reach_m < y < world.y_max_m - reach_m
     )
 
 
+@jit
 def enforce_walls(
-    eta: np.ndarray, nu: np.ndarray, hull_b: np.ndarray, cfg: WorldConfig
+    eta: np.ndarray, nu: np.ndarray, hull_b: np.ndarray, world: WorldModel
 ) -> WallResult:
     """Project the body back inside the pool; remove the velocity into the wall.
 
     hull_b: (n, 3) outline points in {b} [m] (only x, y are used).
     """
-    if not cfg.walls:
+    if not world.walls:
         return WallResult(eta, nu, False)
     c = math.cos(eta[2])
     s = math.sin(eta[2])
-    px = eta[0] + c * hull_b[:, 0] - s * hull_b[:, 1]
-    py = eta[1] + s * hull_b[:, 0] + c * hull_b[:, 1]
-    dx = max(0.0, cfg.x_min_m - float(px.min())) - max(0.0, float(px.max()) - cfg.x_max_m)
-    dy = max(0.0, cfg.y_min_m - float(py.min())) - max(0.0, float(py.max()) - cfg.y_max_m)
+    px_min = py_min = math.inf
+    px_max = py_max = -math.inf
+    for i in range(hull_b.shape[0]):
+        px = eta[0] + c * hull_b[i, 0] - s * hull_b[i, 1]
+        py = eta[1] + s * hull_b[i, 0] + c * hull_b[i, 1]
+        px_min, px_max = min(px_min, px), max(px_max, px)
+        py_min, py_max = min(py_min, py), max(py_max, py)
+    dx = max(0.0, world.x_min_m - px_min) - max(0.0, px_max - world.x_max_m)
+    dy = max(0.0, world.y_min_m - py_min) - max(0.0, py_max - world.y_max_m)
     if dx == 0.0 and dy == 0.0:
         return WallResult(eta, nu, False)
     vn = c * nu[0] - s * nu[1]

@@ -38,6 +38,7 @@ def _tau(kin, nu_r):
     return link_forces(kin, 0, nu_r, settled_foil_states(v_l, rates, M.hm), M.hm)[0]
 
 
+@settings(deadline=None)  # the first call loads the compiled code (sitl_plant/compiled.py)
 @given(angles)
 def test_still_body_and_still_joints_feel_no_force(theta) -> None:
     tau, rates = link_forces(_kin(theta), 0, np.zeros(3), initial_foil_states(), M.hm)

@@ -157,6 +157,7 @@ def test_momentum_matches_a_slice_by_slice_sum(theta, theta_dot, nu) -> None:
     )
 
 
+@settings(deadline=None)  # the first call loads the compiled code (sitl_plant/compiled.py)
 @given(joint_angles, joint_rates)
 def test_mass_matrix_is_symmetric_positive_definite_and_b_linear_in_the_rates(theta, rates) -> None:
     m, b = chain_momentum_terms(_kin(theta, rates), CHAIN.inertia)

@@ -3,7 +3,7 @@
 import math
 
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sitl_plant.geometry import Geometry
@@ -44,11 +44,11 @@ def test_paper_mass_matrix_is_eq4_with_the_displaced_water_mass() -> None:
     k = lamb_k_factors(G.spheroid_a_m, G.spheroid_b_m)
     assert math.isclose(PAPER.m_diag[0], 6.0 + k.k1 * m_d)
     assert math.isclose(PAPER.m_diag[1], 6.0 + k.k2 * m_d)
-    assert PAPER.chain is None and not PAPER.coriolis and not PAPER.articulated
+    assert not PAPER.coriolis and not PAPER.articulated
 
 
 def test_the_models_and_their_switches() -> None:
-    assert FULL.articulated and FULL.coriolis and FULL.chain is not None
+    assert FULL.articulated and FULL.coriolis
     assert PAPER_CORIOLIS.coriolis and not PAPER_CORIOLIS.articulated
     assert PlantConfig().model == "full" and PlantConfig().with_model("paper").model == "paper"
     try:
@@ -64,6 +64,7 @@ def test_eta_dot_rotates_body_velocity_into_ned() -> None:
     assert math.isclose(xd, 0.0, abs_tol=1e-15) and math.isclose(yd, 1.0) and psid == 0.2
 
 
+@settings(deadline=None)  # the first call loads the compiled code (sitl_plant/compiled.py)
 @given(speeds, speeds, st.floats(-2.0, 2.0))
 def test_kirchhoff_for_the_straight_body_is_fossens_coriolis_with_the_munk_moment(u, v, r):
     """b = 0, M diagonal: Ṗ = τ + [r p_y, −r p_x, v p_x − u p_y] is exactly
@@ -79,6 +80,7 @@ def test_kirchhoff_for_the_straight_body_is_fossens_coriolis_with_the_munk_momen
         assert math.isclose(pdot[k], -(c_rb[k] + c_a[k]), rel_tol=1e-12, abs_tol=1e-14)
 
 
+@settings(deadline=None)  # the first call loads the compiled code (sitl_plant/compiled.py)
 @given(speeds, speeds, st.floats(-2.0, 2.0), speeds, speeds, st.floats(-1.0, 1.0))
 def test_coriolis_terms_do_no_work(u, v, r, px, py, hz) -> None:
     """ν_r · (Kirchhoff's terms) = 0 for any momentum: they turn it, never feed it."""

@@ -2,18 +2,38 @@
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
-from sitl_plant.integrator import rk4_step
-from sitl_plant.servos import ServoConfig, pwm_to_command, servo_acceleration
+from sitl_plant.integrator import rk4_step_for
+from sitl_plant.servos import (
+    ServoConfig,
+    build_servo_model,
+    pwm_to_command,
+    servo_acceleration,
+    validate_pwm,
+)
 
 CFG = ServoConfig()
+SERVO = build_servo_model(CFG)
+
+
+def _command(pwm: np.ndarray):
+    return pwm_to_command(validate_pwm(pwm), SERVO)
+
+
+@numba.njit
+def _servo_rhs(x, cmd):
+    return np.concatenate((x[9:], servo_acceleration(x[:9], x[9:], cmd, SERVO)))
+
+
+_servo_rk4 = rk4_step_for(_servo_rhs)
 
 
 def test_centre_gain_and_sign() -> None:
     pwm = np.array([1500, 1600, 1400, 2400, 600, 1510, 1500, 1500, 1500], float)
-    cmd = pwm_to_command(pwm, CFG)
+    cmd = _command(pwm)
     deg = np.degrees(cmd.theta_c_rad)
     np.testing.assert_allclose(deg[:6], [0.0, 10.0, -10.0, 90.0, -90.0, 1.0], atol=1e-12)
     assert not cmd.held.any()
@@ -21,20 +41,16 @@ def test_centre_gain_and_sign() -> None:
 
 def test_out_of_range_is_clamped() -> None:
     pwm = np.array([3000, 100, 2400, 600, 1, 65535, 1500, 1500, 1500], float)
-    deg = np.degrees(pwm_to_command(pwm, CFG).theta_c_rad)
+    deg = np.degrees(_command(pwm).theta_c_rad)
     np.testing.assert_allclose(deg[:6], [90.0, -90.0, 90.0, -90.0, -90.0, 90.0], atol=1e-12)
 
 
 def _run(pwm: np.ndarray, t_s: float, h: float = 0.001, theta_dot: float = 0.0):
     """Integrate the servo ODE from θ = 0.3 rad, θ̇ = theta_dot, for t_s."""
-    cmd = pwm_to_command(pwm, CFG)
+    cmd = _command(pwm)
     x = np.concatenate((np.full(9, 0.3), np.full(9, theta_dot)))
-
-    def f(x, c):
-        return np.concatenate((x[9:], servo_acceleration(x[:9], x[9:], c, CFG)))
-
     for _ in range(round(t_s / h)):
-        x = rk4_step(f, x, cmd, h)
+        x = _servo_rk4(x, cmd, h)
     return x[:9], x[9:]
 
 
@@ -42,7 +58,7 @@ def test_zero_pulse_holds_position() -> None:
     pwm = np.full(9, 2000.0)
     pwm[3] = 0.0
     theta, rate = _run(pwm, 0.5)
-    assert pwm_to_command(pwm, CFG).held[3]
+    assert _command(pwm).held[3]
     assert theta[3] == 0.3 and rate[3] == 0.0
     assert np.all(theta[np.arange(9) != 3] > 0.8)
 
@@ -60,12 +76,12 @@ def test_non_finite_pulse_raises(bad: float) -> None:
     pwm = np.full(9, 1500.0)
     pwm[4] = bad
     with pytest.raises(ValueError, match="finite"):
-        pwm_to_command(pwm, CFG)
+        validate_pwm(pwm)
 
 
 def test_wrong_shape_raises() -> None:
     with pytest.raises(ValueError, match="shape"):
-        pwm_to_command(np.full(8, 1500.0), CFG)
+        validate_pwm(np.full(8, 1500.0))
 
 
 def test_small_step_is_critically_damped_and_settles_in_0_15_s() -> None:
@@ -94,6 +110,6 @@ def test_the_joint_rate_is_continuous_across_a_new_pulse() -> None:
     """The reason for second order: a new command changes θ̈, never θ̇ at once."""
     theta = np.zeros(9)
     theta_dot = np.full(9, 0.5)
-    a = servo_acceleration(theta, theta_dot, pwm_to_command(np.full(9, 1500.0), CFG), CFG)
-    b = servo_acceleration(theta, theta_dot, pwm_to_command(np.full(9, 1600.0), CFG), CFG)
+    a = servo_acceleration(theta, theta_dot, _command(np.full(9, 1500.0)), SERVO)
+    b = servo_acceleration(theta, theta_dot, _command(np.full(9, 1600.0)), SERVO)
     assert np.all(np.isfinite(a)) and np.all(b > a)
