@@ -46,14 +46,14 @@ def test_every_module_with_compiled_code_names_the_cache() -> None:
     assert {"plant", "kinematics", "forces", "foils", "integrator"} <= compiling
     assert compiling <= set(COMPILED_MODULES)
     assert "geometry" in COMPILED_MODULES  # its joint counts are compiled in as constants
-    assert CACHE_DIR.name.startswith("numba-") and CACHE_DIR.parent.name == "__pycache__"
+    assert CACHE_DIR.name.startswith("numba-")
+    if "NUMBA_CACHE_DIR" not in os.environ:
+        assert CACHE_DIR.parent == PKG / "__pycache__"  # next to the sources
 
 
 def _step_in_a_new_process() -> dict:
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     out = subprocess.run(
         [sys.executable, "-c", STEP_IN_A_NEW_PROCESS],
-        env=env,
         capture_output=True,
         text=True,
         check=True,
