@@ -1,11 +1,12 @@
 """How the plant is compiled: numba's `njit`, cached on disk, and one handle on its constants.
 
-Every stage function that `plant.step` runs is decorated with `jit` below: the same readable
-function is what Python calls (tests, diagnostics) and what the compiled step calls, so there
-is one implementation. numba compiles each function the first time it meets a new set of
-argument types and, with ``cache=True``, writes the machine code next to the sources; a
-later process loads it instead of compiling (`python -m sitl_plant.compile` builds it once,
-at install: the Makefile runs it).
+Every stage function that `plant.step` runs is decorated with `jit` or `jit_inline` below
+(the integrator's forms are compiled with the function they integrate, integrator.py): the
+same readable function is what Python calls (tests, diagnostics) and what the compiled step
+calls, so there is one implementation. numba compiles each function the first time it meets
+a new set of argument types and, with ``cache=True``, writes the machine code next to the
+sources; a later process loads it instead of compiling (`python -m sitl_plant.compile`
+builds it once; the Makefile runs it before tests, runs and benchmarks).
 
 Two things numba does not do by itself, done here:
 

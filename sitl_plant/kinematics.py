@@ -207,9 +207,10 @@ def joint_frames(theta_rad: np.ndarray, km: KinematicModel) -> JointFrames:
     r_loc = np.empty((N_JOINTS, 3, 3), dtype=theta_rad.dtype)
     for s in range(n):
         for j in range(N_JOINTS):
-            th = theta_rad[s, 0] * km.group_cum[j, 0]  # angle within the same-axis group
-            for i in range(1, N_JOINTS):
-                th += theta_rad[s, i] * km.group_cum[j, i]
+            th = 0.0 * theta_rad[s, 0]  # angle within the same-axis group: its joints to j
+            for i in range(N_JOINTS):
+                if km.group_cum[j, i] != 0.0:
+                    th += theta_rad[s, i] * km.group_cum[j, i]
             sin_th, cos_th = sin_cos(th)
             for a in range(3):  # Rodrigues: I + sin θ K + (1 − cos θ) K²
                 for b in range(3):

@@ -94,7 +94,7 @@ class ServoCommand(NamedTuple):
 
 def validate_pwm(pwm_us: np.ndarray) -> np.ndarray:
     """Check shape and finiteness; return the pulses as float64 (9,) [µs]."""
-    pwm = np.asarray(pwm_us, dtype=np.float64)
+    pwm = np.ascontiguousarray(pwm_us, dtype=np.float64)  # the layout the step is compiled for
     if pwm.shape != (N_JOINTS,):
         raise ValueError(f"pwm_us must have shape ({N_JOINTS},), got {pwm.shape}")
     if not all_finite(pwm):

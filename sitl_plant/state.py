@@ -12,6 +12,7 @@ from sitl_plant.geometry import N_JOINTS
 
 N_FOIL_STATE_VALUES = 12  # 4 unsteady-foil states (foils.py) × fluke, left, right flipper
 _FOILS_AT_REST = (0.0, 0.0, 0.0, 1.0) * 3  # no circulation, attached flow
+_FLOAT64 = np.dtype(np.float64)
 
 
 @jit
@@ -52,8 +53,14 @@ class PlantState:
             ("foil_states", (N_FOIL_STATE_VALUES,)),
         ):
             value = getattr(self, name)
+            # read-only, and contiguous float64: the compiled step takes it as it is (another
+            # layout or type would be compiled anew, sitl_plant/compiled.py)
             if not (
-                isinstance(value, np.ndarray) and value.shape == shape and not value.flags.writeable
+                isinstance(value, np.ndarray)
+                and value.shape == shape
+                and value.dtype == _FLOAT64
+                and value.flags.c_contiguous
+                and not value.flags.writeable
             ):
                 object.__setattr__(self, name, _frozen_array(value, shape))
 
