@@ -35,7 +35,7 @@ from sitl_runner.run import RunResult, RunSpec, run_inprocess
 
 # name → (low, high, log scale). MAP_X stands for MAP_X1 = MAP_X3 = MAP_X4.
 SPACE: dict[str, tuple[float, float, bool]] = {
-    "LOS_DELTA_L": (0.5, 3.0, False),
+    "LOS_DELTA_L": (0.25, 3.0, False),  # the parameter table's own lower bound
     "MAP_K": (0.3, 10.0, True),
     "LOS_GAMMA": (0.002, 0.5, True),
     "WP_RADIUS": (0.05, 0.45, False),
