@@ -133,6 +133,7 @@ def ekf_config(p: Mapping[str, Value]) -> EkfConfig:
         reject_timeout_s=float(p["EKF_REJ_TIME"]),
         pos_sigma_max_m=float(p["EKF_POS_SMAX"]),
         heading_sigma_max_rad=rad(p["EKF_HDG_SMAX"]),
+        velocity_sigma_max_mps=float(p["EKF_VEL_SMAX"]),
     )
 
 

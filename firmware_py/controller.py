@@ -38,7 +38,7 @@ from firmware_py.messages import NavState, SensorFrame, ServoFrame
 from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
 from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
-from firmware_py.steering import SteeringState, steer_step
+from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step, steer_step
 
 FloatArray = npt.NDArray[np.float64]
 EVENT_QUEUE_LEN = 32
@@ -124,6 +124,7 @@ class Controller:
         self._guidance = GuidanceState()
         self._last_waypoint: int | None = None  # MISSION_START's last item, as a waypoint
         self._steering = SteeringState()
+        self._beat_mean = BeatMeanVelocity()
         self._last_time_usec: int | None = None
         self._nav = NavState.invalid()
         self.last: TickReport | None = None
@@ -350,6 +351,9 @@ class Controller:
         else:
             nav = self.estimator.update(frame, dt)
         self._nav = nav
+        self._beat_mean = beat_mean_step(
+            self._beat_mean, nav, dt, self.config.steering.course_tau_s
+        )
         return nav
 
     def _behaviour(self, nav: NavState) -> Behaviour:
@@ -442,9 +446,10 @@ class Controller:
         edge from the next tick on; the failsafe clears once no edge is ahead."""
         if not (self.modes.armed and nav.valid):
             return
-        fence = cfg.fence
+        # where the vehicle is going over a tail beat, not the head's sway within one
+        mean = self._beat_mean
         breach = fence_breach(
-            nav.x_m, nav.y_m, nav.psi_rad, nav.vn_mps, nav.ve_mps, fence, course_rad
+            nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence, course_rad
         )
         if breach is not None and not self._circling:
             self.raise_failsafe(f"fence: {breach.describe()}", FailsafeKind.FENCE, hold=True)

@@ -56,7 +56,7 @@ GUIDANCE = (
     P(
         "LOS_FEEDBACK",
         INT,
-        0,
+        1,
         "",
         0,
         1,
@@ -65,19 +65,19 @@ GUIDANCE = (
     P("LOS_CRS_MINSPD", F, 0.05, "m/s", 0.0, 1.0, "Below this speed the course falls back to ψ"),
     P("LOS_CRS_TAU", F, 1.7, "s", 0.0, 30.0, "Low-pass time constant of the drift angle χ − ψ"),
     P("WP_SWITCH", INT, 0, "", 0, 1, "Waypoint switching: 0 = along-track, 1 = circle"),
-    P("WP_RADIUS", F, 0.25, "m", 0.0, 10.0, "Default switching radius R (param2 overrides)"),
+    P("WP_RADIUS", F, 0.10, "m", 0.0, 10.0, "Default switching radius R (param2 overrides)"),
 )
 
 MAPPING = (
-    P("MAP_K", F, 1.0, "1/rad", 0.01, 50.0, "Gradient k of the yaw-offset tanh (eq. 14)"),
-    P("MAP_X1", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X1 of J1 (eq. 14)"),
-    P("MAP_X3", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X3 of J3 (eq. 14)"),
-    P("MAP_X4", F, 30.0, "deg", 0.0, 60.0, "Largest yaw offset X4 of J4 (eq. 14)"),
+    P("MAP_K", F, 4.7, "1/rad", 0.01, 50.0, "Gradient k of the yaw-offset tanh (eq. 14)"),
+    P("MAP_X1", F, 41.0, "deg", 0.0, 60.0, "Largest yaw offset X1 of J1 (eq. 14; paper 30)"),
+    P("MAP_X3", F, 41.0, "deg", 0.0, 60.0, "Largest yaw offset X3 of J3 (eq. 14; paper 30)"),
+    P("MAP_X4", F, 41.0, "deg", 0.0, 60.0, "Largest yaw offset X4 of J4 (eq. 14; paper 30)"),
     P("MAP_AMP_CTRL", INT, 1, "", 0, 1, "Fluke amplitude: 0 = maximum, 1 = Gaussian (eq. 15)"),
     P(
         "MAP_AMP_MODE",
         INT,
-        0,
+        1,
         "",
         0,
         1,
@@ -86,13 +86,21 @@ MAPPING = (
     P(
         "MAP_PREV_TAU",
         F,
-        5.8,
+        10.3,
         "s",
         0.0,
         60.0,
-        "Preview: surge time constant; looks speed × τ ahead",
+        "Preview: looks speed × τ ahead (tuned; surge τ63 5.8 s)",
     ),
-    P("MAP_GAUSS_B", F, 1.0, "rad", 0.05, 10.0, "Width b of the amplitude Gaussian (eq. 15)"),
+    P(
+        "MAP_GAUSS_B",
+        F,
+        0.70,
+        "rad",
+        0.05,
+        10.0,
+        "Width b of the amplitude Gaussian (eq. 15; paper 1)",
+    ),
     P("MAP_GAUSS_C", F, 0.0, "rad", -3.14, 3.14, "Centre c of the amplitude Gaussian (eq. 15)"),
 )
 
@@ -177,6 +185,7 @@ EKF = (
     ),
     P("EKF_POS_SMAX", F, 2.0, "m", 0.05, 1000.0, "EKF: position σ above which = diverged"),
     P("EKF_HDG_SMAX", F, 30.0, "deg", 0.5, 180.0, "EKF: heading σ above which = diverged"),
+    P("EKF_VEL_SMAX", F, 0.1, "m/s", 0.01, 5.0, "EKF: velocity reported once its σ is below"),
 )
 
 # Home: the origin of the local NED frame for GLOBAL_POSITION_INT and global mission items
@@ -244,6 +253,22 @@ FENCE = (
 PARAMS: tuple[ParamDef, ...] = (
     VEHICLE_AND_LOOP + GUIDANCE + MAPPING + CPG + SERVOS + EKF + HOME + FAILSAFE + FENCE
 )
+
+# The paper's controller, one setting away from the defaults (`dolphin-sitl run|experiment
+# --paper-settings`). The defaults steer on the course and preview the bend with the gains
+# docs/tuning.md found; these are what the paper states (§III-C: X = 30°, b = 1, c = 0;
+# heading feedback, eq. 15 on the heading error) and, where it states nothing (k, R), the
+# first version's values.
+PAPER_SETTINGS: dict[str, float] = {
+    "LOS_FEEDBACK": 0.0,
+    "MAP_AMP_MODE": 0.0,
+    "MAP_K": 1.0,
+    "MAP_X1": 30.0,
+    "MAP_X3": 30.0,
+    "MAP_X4": 30.0,
+    "MAP_GAUSS_B": 1.0,
+    "WP_RADIUS": 0.25,
+}
 
 
 if __name__ == "__main__":

@@ -149,3 +149,28 @@ def steer_step(
     else:
         amplitude_error = heading_error
     return state, SteeringErrors(heading_error, amplitude_error, on_course)
+
+
+@dataclass(frozen=True)
+class BeatMeanVelocity:
+    """The estimated velocity low-passed over about a tail beat: where the vehicle is going,
+    without the sway the head's recoil adds within a beat. NaN while there is no velocity."""
+
+    vn_mps: float = math.nan  # north [m/s]
+    ve_mps: float = math.nan  # east [m/s]
+
+
+def beat_mean_step(
+    mean: BeatMeanVelocity, nav: NavState, dt_s: float, tau_s: float
+) -> BeatMeanVelocity:
+    """One step of the first-order low-pass of the velocity (time constant ``tau_s`` [s],
+    LOS_CRS_TAU); it restarts from the estimate whenever the estimate had no velocity."""
+    if not (math.isfinite(nav.vn_mps) and math.isfinite(nav.ve_mps)):
+        return BeatMeanVelocity()
+    if not math.isfinite(mean.vn_mps) or tau_s <= 0.0:
+        return BeatMeanVelocity(nav.vn_mps, nav.ve_mps)
+    gain = min(1.0, dt_s / tau_s)
+    return BeatMeanVelocity(
+        mean.vn_mps + gain * (nav.vn_mps - mean.vn_mps),
+        mean.ve_mps + gain * (nav.ve_mps - mean.ve_mps),
+    )

@@ -30,12 +30,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from firmware_py.param_table import PAPER_SETTINGS
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_runner.experiment import ExperimentSettings
 from sitl_runner.instances import instance
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
-from sitl_runner.run import AMP_MODES, RunResult, RunSpec, run_inprocess, run_processes
+from sitl_runner.run import AMP_MODES, STEER_ON, RunResult, RunSpec, run_inprocess, run_processes
 from sitl_runner.sweep import parse_grid, rank, run_sweep, write_csv
 
 SUBCOMMANDS = ("launch", "run", "sweep", "experiment", "tune")
@@ -78,7 +79,8 @@ def _steering_args(p: argparse.ArgumentParser) -> None:
         dest="steer_on",
         action="store_const",
         const="course",
-        help="compare the desired course with the course over ground (LOS_FEEDBACK = 1)",
+        help="compare the desired course with the course over ground (LOS_FEEDBACK = 1, the "
+        "default)",
     )
     steer.add_argument(
         "--heading",
@@ -87,13 +89,20 @@ def _steering_args(p: argparse.ArgumentParser) -> None:
         const="heading",
         help="compare it with the heading, as the paper does (LOS_FEEDBACK = 0)",
     )
-    p.set_defaults(steer_on="heading")
+    p.set_defaults(steer_on=None)
     p.add_argument(
         "--amp-mode",
         choices=AMP_MODES,
-        default="paper",
+        default=None,
         help="what amplitude control (eq. 15) takes: the heading error now (paper) or the "
-        "bend ahead (preview, MAP_AMP_MODE = 1)",
+        "bend ahead (preview, MAP_AMP_MODE = 1, the default)",
+    )
+    p.add_argument(
+        "--paper-settings",
+        action="store_true",
+        help="the paper's controller instead of the tuned defaults: heading feedback, eq. 15 "
+        "on the heading error, X = 30 deg, b = 1, k = 1, R = 0.25 m (firmware_py/"
+        "param_table.py PAPER_SETTINGS; --param still overrides)",
     )
     p.add_argument(
         "--run-up",
@@ -350,9 +359,21 @@ def _name_list(text: str) -> tuple[str, ...]:
     return tuple(v.strip().upper() for v in text.split(",") if v.strip())
 
 
+def _steering(args: argparse.Namespace) -> tuple[str, str, tuple[tuple[str, float], ...]]:
+    """(steer on, amplitude mode, firmware parameters) from the steering options: the tuned
+    defaults, or with --paper-settings the paper's, each overridden by what is given."""
+    params = tuple(_param(item) for item in args.param)
+    if not args.paper_settings:
+        return args.steer_on or "course", args.amp_mode or "preview", params
+    paper = dict(PAPER_SETTINGS)
+    steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
+    amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
+    return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper.items(), *params)
+
+
 def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunSpec:
     try:
-        params = tuple(_param(item) for item in args.param)
+        steer_on, amp_mode, params = _steering(args)
         return RunSpec(
             guidance=args.guidance,
             lookahead_L=args.lookahead,
@@ -366,8 +387,8 @@ def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             timeout_s=args.timeout,
             params=params,
             plant_model=args.model,
-            steer_on=args.steer_on,
-            amp_mode=args.amp_mode,
+            steer_on=steer_on,
+            amp_mode=amp_mode,
             run_up_s=args.run_up,
         )
     except ValueError as exc:
@@ -450,16 +471,17 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     if args.timeout <= 0:
         parser.error("--timeout must be positive")
     try:
+        steer_on, amp_mode, params = _steering(args)
         settings = ExperimentSettings(
             seeds=args.seeds,
             feedback=args.feedback,
             plant_models=args.models,
             cross_currents_mps=args.currents,
-            steer_on=args.steer_on,
-            amp_mode=args.amp_mode,
+            steer_on=steer_on,
+            amp_mode=amp_mode,
             run_up_s=args.run_up,
             timeout_s=args.timeout,
-            params=tuple(_param(item) for item in args.param),
+            params=params,
         )
         RunSpec(run_up_s=settings.run_up_s, params=settings.params)  # the same checks as a run
     except ValueError as exc:

@@ -75,8 +75,8 @@ class ExperimentSettings:
     feedback: str = "ekf"
     plant_models: tuple[str, ...] = PLANT_MODELS
     cross_currents_mps: tuple[float, ...] = CROSS_CURRENTS_MPS
-    steer_on: str = "heading"  # applies to every run (docs/tuning.md)
-    amp_mode: str = "paper"  # how "amplitude control" runs: eq. 15 now, or preview
+    steer_on: str = "course"  # applies to every run (docs/tuning.md); the paper: "heading"
+    amp_mode: str = "preview"  # how "amplitude control" runs; the paper: "paper" (eq. 15 now)
     run_up_s: float = 0.0
     timeout_s: float = 200.0
     params: tuple[tuple[str, float], ...] = field(default=())  # further firmware parameters

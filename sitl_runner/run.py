@@ -77,8 +77,8 @@ class RunSpec:
     n_points: int = DEFAULT_POINTS
     params: tuple[tuple[str, float], ...] = ()  # further firmware parameters, NAME → value
     plant_model: str = "full"  # the plant's rigid-body model: "full" | "paper" (issue 12)
-    steer_on: str = "heading"  # LOS_FEEDBACK: "heading" ψ (the paper) | "course" χ
-    amp_mode: str = "paper"  # MAP_AMP_MODE: eq. 15 on the heading error (the paper) | "preview"
+    steer_on: str = "course"  # LOS_FEEDBACK: "course" χ (the default) | "heading" ψ (the paper)
+    amp_mode: str = "preview"  # MAP_AMP_MODE: the bend ahead | "paper" (the heading error now)
     run_up_s: float = 0.0  # seconds of straight swimming before the sine path's origin
 
     def __post_init__(self) -> None:

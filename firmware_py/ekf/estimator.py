@@ -167,6 +167,7 @@ class EkfEstimator:
         x = self.kf.x
         psi, u, v = float(x[Ix.PSI, 0]), float(x[Ix.U, 0]), float(x[Ix.V, 0])
         c, s = math.cos(psi), math.sin(psi)
+        known = max(self._sigma(Ix.U), self._sigma(Ix.V)) <= self.config.velocity_sigma_max_mps
         return NavState(
             time_usec=time_usec,
             x_m=float(x[Ix.X, 0]),
@@ -174,8 +175,8 @@ class EkfEstimator:
             psi_rad=psi,
             r_radps=float(x[Ix.R, 0]),
             valid=True,
-            vn_mps=u * c - v * s,
-            ve_mps=u * s + v * c,
+            vn_mps=u * c - v * s if known else math.nan,
+            ve_mps=u * s + v * c if known else math.nan,
         )
 
     def _try_initialise(self, frame: SensorFrame) -> None:

@@ -29,6 +29,10 @@ class EkfConfig:
     pos_sigma_max_m, heading_sigma_max_rad : covariance blow-up limits (1σ, position along
         its major axis) beyond which the estimate is not fit to steer on.
     init_speed_sigma_mps : uncertainty of u and v at initialisation (they start at 0) [m/s].
+    velocity_sigma_max_mps : the velocity is reported (``NavState.vn_mps``, ``ve_mps``) only
+        once the larger of σ_u, σ_v is below this [m/s]; before, it is NaN and its users
+        (course feedback, the fence's prediction) go on without it. Converged, σ ≈ 0.05 m/s;
+        half a second after the start it is still 0.3 m/s, and the estimate 0.8 m/s off.
     """
 
     gps_sigma_m: float = 0.1
@@ -43,6 +47,7 @@ class EkfConfig:
     pos_sigma_max_m: float = 2.0
     heading_sigma_max_rad: float = math.radians(30.0)
     init_speed_sigma_mps: float = 0.6
+    velocity_sigma_max_mps: float = 0.1
 
     def __post_init__(self) -> None:
         positive = (
@@ -57,6 +62,7 @@ class EkfConfig:
             "pos_sigma_max_m",
             "heading_sigma_max_rad",
             "init_speed_sigma_mps",
+            "velocity_sigma_max_mps",
         )
         for name in positive:
             value = getattr(self, name)

@@ -7,8 +7,9 @@ import pytest
 
 from firmware_py import persist
 from firmware_py.config import controller_config, new_param_store
-from firmware_py.param_table import PARAMS
+from firmware_py.param_table import PAPER_SETTINGS, PARAMS
 from firmware_py.params import MAX_NAME_LEN, ParamDef, ParamFileError, ParamType
+from firmware_py.steering import AmplitudeMode, Feedback
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -20,13 +21,30 @@ def test_every_name_is_mavlink_sized_and_unique() -> None:
     assert all(d.description and (d.unit or d.ptype is ParamType.INT) for d in PARAMS)
 
 
-def test_defaults_give_the_papers_configuration() -> None:
-    cfg = controller_config(new_param_store().values())
+def test_the_paper_settings_give_the_papers_configuration() -> None:
+    store = new_param_store()
+    for name, value in PAPER_SETTINGS.items():
+        assert store.set(name, value).ok, name
+    cfg = controller_config(store.values())
     assert cfg.guidance.lookahead_m == pytest.approx(1.75 * 0.758)
     assert cfg.cpg.freq_hz == 0.6
     assert cfg.mapping.yaw_max_rad == pytest.approx((math.radians(30),) * 3)
     assert [round(math.degrees(a)) for a in cfg.mapping.amp_max_rad] == [0, 0, 0, 0, 20, 40, 60]
     assert (cfg.mapping.gauss_b_rad, cfg.mapping.gauss_c_rad) == (1.0, 0.0)
+    assert cfg.steering.feedback is Feedback.HEADING
+    assert cfg.steering.amplitude_mode is AmplitudeMode.PAPER
+
+
+def test_the_defaults_differ_from_the_paper_only_in_the_tuned_settings() -> None:
+    """The defaults are the tuned controller (docs/tuning.md); what the paper fixes and
+    nothing tunes — the look-ahead, the CPG, the fluke's amplitudes — stays the paper's."""
+    defaults = new_param_store().values()
+    changed = {name for name, value in PAPER_SETTINGS.items() if defaults[name] != value}
+    assert changed == set(PAPER_SETTINGS)
+    cfg = controller_config(defaults)
+    assert cfg.guidance.lookahead_m == pytest.approx(1.75 * 0.758)
+    assert [round(math.degrees(a)) for a in cfg.mapping.amp_max_rad] == [0, 0, 0, 0, 20, 40, 60]
+    assert cfg.steering.feedback is Feedback.COURSE
 
 
 @pytest.mark.parametrize(
@@ -85,7 +103,10 @@ def test_load_skips_unknown_and_refused_entries_with_warnings(tmp_path: Path) ->
     store = new_param_store()
     warnings = store.load(path)
     assert store["LOS_GAMMA"] == 0.2
-    assert store["MAP_K"] == 1.0 and store["CPG_FREQ"] == 0.6
+    assert (
+        store["MAP_K"] == next(d.default for d in PARAMS if d.name == "MAP_K")
+        and store["CPG_FREQ"] == 0.6
+    )
     assert len(warnings) == 3
 
 

@@ -30,16 +30,16 @@ from firmware_py.messages import PositionFix, SensorFrame
 
 DT_US = 20_000  # 50 Hz
 FIX_EVERY = 10  # 5 Hz fixes
-SECONDS = 40.0
+SECONDS = 45.0
 SPEED_MPS = 0.3
 TURN_GAIN = 1.0  # [rad/s per rad of mean yaw-joint angle]
 DROPOUT_US = (12_000_000, 16_000_000)  # no fix in this window
 OUTLIER_US = 20_000_000  # this fix is 3 m off
 
 GOLDEN = {
-    "ekf": "dbd07aee06faa9cdc6085fd1658552345806e7d02de9635c0ff531382a7497fc",
-    "direct": "17953476f4d7790e0fae8ccc1a4d6450a1c454caddedd96a3c44a9a5d81caf3b",
-    "fence": "c2a8306c987deec4c437680020f857de882ac13e8d55c031558dd160cbb1d141",
+    "ekf": "c41f18dd404c4c786f5694f43aa88422cfcee3cee35d3b0763cf42f6beea95d8",
+    "direct": "cd993606a671e8f07a72ee29f675298cf15747c5808607429350d0ed29239401",
+    "fence": "fc9bf92b3ba13258b5b47afa5999f7fe3666f4f849754dee8ce0c436072a53f6",
 }
 
 

@@ -90,7 +90,7 @@ def test_table2_shows_the_paper_beside_ours_per_model_and_water() -> None:
     assert len(rows) == 4 and all("| 0.0893 | 0.0712 |" in r and " ± " in r for r in rows)
     for heading in ("## full plant model, still water", "## paper plant model, 0.05 m/s cross"):
         assert heading in md
-    assert "TRUTH feedback, steering on the heading" in md and "2 seeds" in md
+    assert "TRUTH feedback, steering on the course" in md and "2 seeds" in md
 
 
 def test_a_short_real_grid_writes_every_file(tmp_path: Path) -> None:

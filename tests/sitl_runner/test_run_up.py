@@ -1,10 +1,13 @@
-"""The run-up (issue 13): a straight lead-in before the sine, scored from the sine's origin."""
+"""The run-up and the steering options (issue 13): a straight lead-in before the sine, scored
+from the sine's origin; the paper's controller one option away."""
 
 import math
 
 import numpy as np
 import pytest
 
+from firmware_py.param_table import PAPER_SETTINGS
+from sitl_runner.cli import build_parser, spec_from_args
 from sitl_runner.run import RUN_UP_SPEED_MPS, RunSpec, run_inprocess
 
 
@@ -35,4 +38,18 @@ def test_run_up_settings_are_checked() -> None:
     spec = RunSpec(steer_on="course", amp_mode="preview")
     params = spec.firmware_params()
     assert params["LOS_FEEDBACK"] == 1.0 and params["MAP_AMP_MODE"] == 1.0
-    assert RunSpec().firmware_params()["LOS_FEEDBACK"] == 0.0  # the paper: the heading
+    assert RunSpec(steer_on="heading").firmware_params()["LOS_FEEDBACK"] == 0.0  # the paper
+    assert RunSpec().firmware_params()["LOS_FEEDBACK"] == 1.0  # the default: the course
+
+
+def test_paper_settings_are_one_option_away_and_explicit_options_win() -> None:
+    parser = build_parser()
+    tuned = spec_from_args(parser.parse_args(["run"]), parser)
+    assert (tuned.steer_on, tuned.amp_mode, tuned.params) == ("course", "preview", ())
+    paper = spec_from_args(parser.parse_args(["run", "--paper-settings"]), parser)
+    params = paper.firmware_params()
+    assert {name: params[name] for name in PAPER_SETTINGS} == PAPER_SETTINGS
+    mixed = parser.parse_args(["run", "--paper-settings", "--course", "--param", "MAP_K=2"])
+    spec = spec_from_args(mixed, parser)
+    assert spec.steer_on == "course" and spec.amp_mode == "paper"
+    assert spec.firmware_params()["MAP_K"] == 2.0  # --param is applied after the preset
