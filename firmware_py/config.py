@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import IntEnum
 
+from firmware_py.body import body_shape_problem
 from firmware_py.cpg import CpgConfig
 from firmware_py.ekf import EkfConfig
 from firmware_py.failsafe import FailsafeConfig, FenceConfig, GcsAction
@@ -127,6 +128,10 @@ def ekf_config(p: Mapping[str, Value]) -> EkfConfig:
 
 
 def _coherence(p: Mapping[str, Value]) -> str:
+    stations = [float(p[f"VEH_J{j}_STA"]) for j in range(1, N_BODY_JOINTS + 1)]
+    shape = body_shape_problem(float(p["VEH_LENGTH"]), stations, float(p["VEH_FLK_LE"]))
+    if shape:
+        return shape
     try:
         controller_config(p)
     except ValueError as exc:

@@ -8,7 +8,17 @@ reused for a different meaning. docs/parameters.md is generated from this table
 
 from __future__ import annotations
 
-from firmware_py.body import BODY_LENGTH_M
+from firmware_py.body import (
+    BODY_LENGTH_M,
+    BODY_WIDTH_M,
+    FLIPPER_CHORD_M,
+    FLIPPER_LE_STATION_M,
+    FLIPPER_SPAN_M,
+    FLUKE_CHORD_M,
+    FLUKE_LE_STATION_M,
+    FLUKE_SPAN_M,
+    JOINT_STATIONS_M,
+)
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
 from firmware_py.params import ParamDef, ParamStore, ParamType
 
@@ -29,6 +39,30 @@ VEHICLE_AND_LOOP = (
         "Estimator: 0 = measurements as they come (truth feedback), 1 = EKF",
     ),
     P("SCHED_LOOP_HZ", INT, 50, "Hz", 10, 400, "Control loop rate; read once at start"),
+)
+
+# The body's shape as the vehicle reports it (firmware_py/body.py): not used by the
+# controller; a ground station draws the body from these and the SRVn_* mapping.
+BODY_SHAPE = (
+    P("VEH_WIDTH", F, BODY_WIDTH_M, "m", 0.01, 2.0, "Hull width W (Table I), for drawing"),
+    *(
+        P(
+            f"VEH_J{j}_STA",
+            F,
+            JOINT_STATIONS_M[j - 1],
+            "m",
+            0.0,
+            10.0,
+            f"Joint J{j} station, aft of the nose",
+        )
+        for j in range(1, N_BODY_JOINTS + 1)
+    ),
+    P("VEH_FLK_LE", F, FLUKE_LE_STATION_M, "m", 0.0, 10.0, "Fluke leading edge, aft of the nose"),
+    P("VEH_FLK_SPAN", F, FLUKE_SPAN_M, "m", 0.0, 5.0, "Fluke span, tip to tip"),
+    P("VEH_FLK_CHORD", F, FLUKE_CHORD_M, "m", 0.0, 2.0, "Fluke mean chord"),
+    P("VEH_FLP_LE", F, FLIPPER_LE_STATION_M, "m", 0.0, 10.0, "Flipper leading edge, aft of nose"),
+    P("VEH_FLP_SPAN", F, FLIPPER_SPAN_M, "m", 0.0, 2.0, "Flipper span, root to tip (one side)"),
+    P("VEH_FLP_CHORD", F, FLIPPER_CHORD_M, "m", 0.0, 2.0, "Flipper mean chord"),
 )
 
 GUIDANCE = (
@@ -203,7 +237,16 @@ FENCE = (
 )
 
 PARAMS: tuple[ParamDef, ...] = (
-    VEHICLE_AND_LOOP + GUIDANCE + MAPPING + CPG + SERVOS + EKF + HOME + FAILSAFE + FENCE
+    VEHICLE_AND_LOOP
+    + BODY_SHAPE
+    + GUIDANCE
+    + MAPPING
+    + CPG
+    + SERVOS
+    + EKF
+    + HOME
+    + FAILSAFE
+    + FENCE
 )
 
 

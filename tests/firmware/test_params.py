@@ -39,6 +39,8 @@ def test_defaults_give_the_papers_configuration() -> None:
         ("SCHED_LOOP_HZ", 50.5, "integer"),
         ("NO_SUCH_PARAM", 1.0, "unknown"),
         ("SRV1_MIN", 1600, "min < trim < max"),  # in range, but incoherent with the trim
+        ("VEH_J3_STA", 0.25, "increase strictly"),  # J3 ahead of J2: no body
+        ("VEH_FLK_LE", 0.9, "between J7"),  # the fluke behind the tail tip
     ],
 )
 def test_bad_values_are_refused_with_a_reason_and_never_stored(

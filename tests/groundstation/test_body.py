@@ -1,0 +1,143 @@
+"""The body the ground station draws is the body the plant simulates.
+
+groundstation/body.py computes the links from what the vehicle reports (the VEH_* and SRVn_*
+parameters, the pulses of SERVO_OUTPUT_RAW); sitl_plant/kinematics.py is the physics. They
+share no code: this test compares them, for several joint-angle sets, and checks that the
+firmware's reported defaults are the plant's dimensions."""
+
+from __future__ import annotations
+
+import ast
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import groundstation
+from firmware_py.config import controller_config, new_param_store
+from firmware_py.servo import ServoChannel, ServoConfig, ServoState, servo_step
+from groundstation.body import (
+    BODY_PARAMS,
+    BodyGeometry,
+    ServoMapping,
+    body_points,
+    drawing,
+    to_ned,
+)
+from sitl_plant.geometry import Geometry
+from sitl_plant.kinematics import build_kinematic_model, link_kinematics
+
+DEG = math.pi / 180.0
+JOINT_SETS_DEG = {
+    "straight": [0.0] * 9,
+    "yaw only": [20.0, 0.0, -15.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    "pitch only": [0.0, 10.0, 0.0, 0.0, 20.0, -40.0, 60.0, 0.0, 0.0],
+    "swimming, turning": [25.0, -5.0, 30.0, 28.0, 18.0, 35.0, -55.0, 10.0, -10.0],
+    "at the servo limits": [-70.0, 70.0, 70.0, -70.0, -70.0, 70.0, 70.0, 0.0, 0.0],
+}
+
+
+def reported_geometry() -> BodyGeometry:
+    """What the firmware reports by default, read as the ground station reads it."""
+    return BodyGeometry.from_params(new_param_store().values())
+
+
+def test_the_firmware_reports_the_plants_dimensions() -> None:
+    plant, reported = Geometry(), reported_geometry()
+    assert reported.length_m == plant.length_m
+    assert reported.width_m == plant.width_m
+    assert reported.origin_station_m == plant.origin_station_m
+    assert reported.joint_stations_m == plant.joint_station_m
+    assert reported.fluke_le_m == plant.fluke_le_station_m
+    assert (reported.fluke_span_m, reported.fluke_chord_m) == (
+        plant.fluke_span_m,
+        plant.fluke_chord_m,
+    )
+    assert (reported.flipper_le_m, reported.flipper_span_m, reported.flipper_chord_m) == (
+        plant.flipper_le_station_m,
+        plant.flipper_span_m,
+        plant.flipper_chord_m,
+    )
+    assert reported.half_width_m(0.3) == pytest.approx(plant.hull_half_width_m(0.3), abs=1e-12)
+    assert set(BODY_PARAMS) <= set(new_param_store().values())
+
+
+@pytest.mark.parametrize("name", list(JOINT_SETS_DEG))
+def test_drawn_links_are_the_plants_links(name: str) -> None:
+    theta = np.array(JOINT_SETS_DEG[name]) * DEG
+    km = build_kinematic_model(Geometry())
+    kin = link_kinematics(theta[None, :], np.zeros((1, 9)), km)
+    drawn = body_points(theta, reported_geometry())
+    np.testing.assert_allclose(drawn.joints, kin.p_joint_b[0], atol=1e-12)
+    np.testing.assert_allclose(drawn.tail, kin.tail_b[0], atol=1e-12)
+    np.testing.assert_allclose(drawn.nose, km.nose_b, atol=1e-12)
+    np.testing.assert_allclose(drawn.fluke_qc, kin.p_b[0, 8], atol=1e-12)  # the fluke's point
+    # flippers: the plant's force points (left, right) seen from above
+    np.testing.assert_allclose(drawn.flipper_qc[:, :2], kin.p_b[0, 9:11, :2], atol=1e-12)
+    np.testing.assert_allclose(drawn.flipper_tip[:, :2], km.flipper_tip_b[:, :2], atol=1e-12)
+    # the fluke's span is perpendicular to the last link and as wide as reported
+    span = drawn.fluke_tips[1] - drawn.fluke_tips[0]
+    assert np.linalg.norm(span) == pytest.approx(Geometry().fluke_span_m)
+    assert abs(float(span @ (drawn.tail - drawn.joints[-1]))) < 1e-12
+
+
+def test_yaw_bends_in_the_top_view_and_pitch_foreshortens() -> None:
+    geom = reported_geometry()
+    straight = body_points(np.zeros(9), geom)
+    yawed = body_points(np.radians([0, 0, 0, 30, 0, 0, 0, 0, 0]), geom)
+    pitched = body_points(np.radians([0, 0, 0, 0, 0, 0, 60, 0, 0]), geom)
+    assert yawed.tail[1] > 0.05 and abs(yawed.tail[2]) < 1e-12  # to starboard, level
+    assert pitched.tail[2] > 0.05 and abs(pitched.tail[1]) < 1e-12  # down, no sideways bend
+    tail_link = geom.length_m - geom.joint_stations_m[-1]
+    top_view_length = np.linalg.norm(pitched.tail[:2] - pitched.joints[-1][:2])
+    assert top_view_length == pytest.approx(tail_link * math.cos(math.radians(60)))
+    assert np.allclose(straight.spine[:, 1:], 0.0)
+
+
+def test_pulses_become_the_angles_the_firmware_commanded() -> None:
+    # a vehicle with its own calibration: another trim and a reversed channel
+    store = new_param_store()
+    for name, value in (("SRV2_TRIM", 1450), ("SRV3_REV", 1), ("SRV_US_PER_DEG", 12.0)):
+        assert store.set(name, value).ok
+    values = store.values()
+    servo: ServoConfig = controller_config(values).servo
+    angles = np.radians([12.0, -20.0, 31.0, 0.0, 18.5, -40.0, 55.0, 9.0, -9.0])
+    _, pulses = servo_step(ServoState.initial(), angles, 0.02, servo)
+    read = ServoMapping.from_params(values).joint_deg(pulses)
+    # a pulse is a whole µs: 1/12 ° at 12 µs/°
+    np.testing.assert_allclose(read, np.degrees(angles), atol=0.5 / 12.0 + 1e-9)
+    assert ServoMapping().joint_deg([0.0] * 9) == [0.0] * 9  # not driven: drawn straight
+    assert ServoChannel().trim_us == ServoMapping().trim_us[0]
+
+
+def test_to_ned_follows_the_heading() -> None:
+    nose = np.array([[0.379, 0.0, 0.0], [0.0, 0.1, 0.0]])  # the nose, a point to starboard
+    east = to_ned(nose, 5.0, 1.0, math.pi / 2)  # heading east
+    np.testing.assert_allclose(east, [[5.0, 1.379], [4.9, 1.0]], atol=1e-12)
+
+
+def test_drawing_is_json_lines_in_ned_and_in_the_side_view() -> None:
+    d = drawing([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 30.0, 0.0, 0.0], reported_geometry(), 2.0, 1.0, 0.0)
+    assert len(d["spine"]) == 9 and len(d["half_width_m"]) == 9 and len(d["side"]) == 9
+    assert d["spine"][0] == [2.379, 1.0]  # the nose, L/2 ahead of the position
+    assert d["half_width_m"][0] == 0.0 and 0.06 < max(d["half_width_m"]) <= 0.066  # W/2
+    assert d["side"][-1][1] > 0.0  # the fluke heaves down in the side view
+    assert len(d["fluke"]) == 3 and len(d["flippers"]) == 2
+
+
+def test_the_ground_station_never_imports_the_plant() -> None:
+    sources = sorted(Path(groundstation.__file__).parent.rglob("*.py"))
+    assert len(sources) >= 20
+    for src in sources:
+        tree = ast.parse(src.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            modules = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
+            bad = [m for m in modules if m.split(".")[0] == "sitl_plant"]
+            assert not bad, f"{src} imports {bad}"
