@@ -152,7 +152,8 @@ class _Scan:
     lpn: list[tuple[float, float, float, float]] = field(default_factory=list)  # t, boot, x, y
 
 
-def _vehicle_of(records: Sequence[TlogRecord]) -> tuple[int, int] | None:
+def vehicle_of(records: Sequence[TlogRecord]) -> tuple[int, int] | None:
+    """(system, component) of the first vehicle HEARTBEAT in the log (not a GCS's)."""
     for rec in records:
         msg = rec.msg
         if (
@@ -165,7 +166,7 @@ def _vehicle_of(records: Sequence[TlogRecord]) -> tuple[int, int] | None:
 
 
 def _scan(records: Sequence[TlogRecord], auto_mode: int) -> _Scan:
-    scan = _Scan(vehicle=_vehicle_of(records))
+    scan = _Scan(vehicle=vehicle_of(records))
     if scan.vehicle is None:
         return scan
     vsys = scan.vehicle[0]

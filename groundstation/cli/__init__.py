@@ -4,6 +4,7 @@
     dolphin-gcs download FILE | clear | arm | disarm | mode NAME | start
     dolphin-gcs param get NAME… | param set NAME VALUE | param list [--filter TEXT]
     dolphin-gcs monitor [--once] | record FILE.tlog [--duration S] [--until-complete]
+    dolphin-gcs web [--port 8080] [--tlog FILE.tlog] | animate LOG|RUN_DIR -o run.mp4
     dolphin-gcs report LOG [--json] | plot LOG -o FIG.png
     dolphin-gcs keygen FILE [--passphrase TEXT]
 
@@ -14,7 +15,8 @@ file), 3 no vehicle or it stopped answering. Errors are one line on stderr.
 
 One module per command group, each with a ``register(add, conn)`` that adds its
 subcommands: ``missions`` (upload, download, clear), ``commands`` (arm, disarm, mode,
-start), ``params``, ``live`` (monitor, record), ``logs`` (report, plot), ``keys`` (keygen),
+start), ``params``, ``live`` (monitor, record), ``web`` (the browser page), ``logs``
+(report, plot, animate), ``keys`` (keygen),
 ``experiment``; ``common`` holds the connection and the option types they share. A new
 group is a module with a ``register`` listed in ``GROUPS``; its subcommands' ``func`` takes
 the parsed arguments and returns an exit code.
@@ -27,7 +29,7 @@ import sys
 from collections.abc import Sequence
 
 from firmware_py.guidance.path import DEFAULT_POINTS
-from groundstation.cli import commands, experiment, keys, live, logs, missions, params
+from groundstation.cli import commands, experiment, keys, live, logs, missions, params, web
 from groundstation.cli.common import (
     EXIT_USAGE,
     PROG,
@@ -37,7 +39,7 @@ from groundstation.cli.common import (
 )
 from groundstation.client import GcsError
 
-GROUPS = (missions, commands, params, live, logs, keys, experiment)  # in --help's order
+GROUPS = (missions, commands, params, live, web, logs, keys, experiment)  # in --help's order
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -160,8 +160,9 @@ def command_adder(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> A
 
 
 # -- the parser ------------------------------------------------------------------------------
-def connection_options() -> argparse.ArgumentParser:
-    """The options every vehicle command shares (a parent parser)."""
+def connection_options(tlog: bool = True) -> argparse.ArgumentParser:
+    """The options every vehicle command shares (a parent parser); ``tlog=False`` leaves
+    out ``--tlog`` for a command that gives it another meaning (``web``)."""
     p = argparse.ArgumentParser(add_help=False)
     g = p.add_argument_group("connection")
     g.add_argument(
@@ -182,9 +183,10 @@ def connection_options() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds to wait for the vehicle's heartbeat (default %(default)s)",
     )
-    g.add_argument(
-        "--tlog", type=Path, metavar="FILE", help="append every packet of this command to FILE"
-    )
+    if tlog:
+        g.add_argument(
+            "--tlog", type=Path, metavar="FILE", help="append every packet of this command to FILE"
+        )
     g.add_argument(
         "--signing-key",
         type=Path,

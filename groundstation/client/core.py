@@ -199,6 +199,11 @@ class ClientCore:
         elif kind == "HEARTBEAT":
             self.last_heartbeat_s = self._last_from_vehicle
 
+    def feed(self, msg: MavMessage) -> None:
+        """Take a message that did not come through the transport — one read from a log
+        that is being replayed — as if it had just arrived."""
+        self._dispatch(msg)
+
     def _on_statustext(self, msg: MavMessage) -> None:
         text = _text(msg.text)
         chunk_id = int(getattr(msg, "id", 0) or 0)
