@@ -16,9 +16,10 @@ for the yaw joints J1, J3, J4 (positive swings the aft part to starboard) and +y
 pitch joints J2, J5, J6, J7 (positive swings it down); J(k+1) lies link-length aft of Jk
 along link k's x axis. The fluke rides on link 7, its span along link 7's y axis.
 
-What is drawn (``drawing``): a top view in NED — the spine nose → J1…J7 → tail tip with the
-hull's half-width at each point (a spheroid of VEH_LENGTH × VEH_WIDTH), the fluke's span
-and the two flippers — so yaw bends show as bends and pitched links as shortened ones; and
+What is drawn (``drawing``): a top view in NED — the spine nose → J1…J7 → tail tip, the
+hull's outline around it (at each spine point the half-width of a spheroid of VEH_LENGTH ×
+VEH_WIDTH, across the local direction), the fluke's span and the two flippers — so yaw
+bends show as bends and pitched links as shortened ones; and
 a side view of the spine in the body's x–z plane, where the pitch joints' heave shows.
 The flippers are drawn at their root and tip in the plane of the body (their depth and
 their pitch about the span are not reported). tests/groundstation/test_body.py compares
@@ -225,6 +226,32 @@ def to_ned(points_b: FloatArray, x_m: float, y_m: float, psi_rad: float) -> Floa
     return np.stack((x_m + c * xb - s * yb, y_m + s * xb + c * yb), axis=-1)
 
 
+def hull_outline(
+    spine_ne: FloatArray, stations_m: Sequence[float], geom: BodyGeometry, per_link: int = 4
+) -> FloatArray:
+    """The hull seen from above, a closed polygon (2m, 2) in NED [m]. Each link (the head
+    and the segments between the spine points, straight by construction) is sampled at
+    ``per_link`` points; each sample is moved by the hull's half-width at its station to
+    starboard, then back along the port side. The direction at a sample is the chord through
+    its neighbours, so a bend at a joint shows as one."""
+    frac = np.arange(per_link) / per_link
+    starts, ends = spine_ne[:-1], spine_ne[1:]
+    points = (starts[:, None, :] + frac[None, :, None] * (ends - starts)[:, None, :]).reshape(-1, 2)
+    points = np.vstack((points, spine_ne[-1]))
+    st = np.asarray(stations_m, dtype=float)
+    s = (st[:-1, None] + frac[None, :] * np.diff(st)[:, None]).reshape(-1)
+    s = np.append(s, st[-1])
+    n = len(points)
+    ahead = points[np.maximum(np.arange(n) - 1, 0)]
+    behind = points[np.minimum(np.arange(n) + 1, n - 1)]
+    forward = ahead - behind
+    forward /= np.maximum(np.linalg.norm(forward, axis=1, keepdims=True), 1e-12)
+    starboard = np.column_stack((-forward[:, 1], forward[:, 0]))  # forward turned 90° right
+    offset = np.array([geom.half_width_m(station) for station in s])[:, None] * starboard
+    outline: FloatArray = np.vstack((points + offset, (points - offset)[::-1]))
+    return outline
+
+
 def _rounded(a: FloatArray) -> list[Any]:
     return np.round(a, 4).tolist()  # 0.1 mm: all a drawing needs, and a smaller message
 
@@ -240,9 +267,10 @@ def drawing(
     def ned(p: FloatArray) -> list[Any]:
         return _rounded(to_ned(p, x_m, y_m, psi_rad))
 
+    spine_ne = to_ned(spine, x_m, y_m, psi_rad)
     return {
-        "spine": ned(spine),
-        "half_width_m": [round(geom.half_width_m(s), 4) for s in pts.spine_stations_m],
+        "spine": _rounded(spine_ne),
+        "outline": _rounded(hull_outline(spine_ne, pts.spine_stations_m, geom)),
         "fluke": ned(np.vstack((pts.fluke_tips[0], pts.fluke_qc, pts.fluke_tips[1]))),
         "flippers": [ned(np.vstack((pts.flipper_root[i], pts.flipper_tip[i]))) for i in (0, 1)],
         "side": _rounded(spine[:, [0, 2]]),

@@ -69,6 +69,10 @@ def cmd_record(args: argparse.Namespace) -> int:
                 total = len(c.download_mission())
             except GcsError as exc:
                 print(f"{PROG}: warning: mission not downloaded: {exc}", file=sys.stderr)
+            try:  # the body's geometry and servo mapping, for replay and animate
+                c.param_list()
+            except GcsError as exc:
+                print(f"{PROG}: warning: parameters not read: {exc}", file=sys.stderr)
         final_seen = False  # MISSION_ITEM_REACHED of the last item
         seen_active = False  # MISSION_CURRENT ACTIVE, so that a later COMPLETE is this run's
         complete = False
@@ -135,8 +139,8 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
         "record",
         cmd_record,
         "Record every packet to a .tlog (readable by pymavlink's "
-        "mavlogdump.py). Downloads the mission and home first so the log can be "
-        "reported on by itself.",
+        "mavlogdump.py). Reads home, the mission and every parameter first so the log can "
+        "be reported on, replayed and animated by itself.",
         parents=[conn],
     )
     p.add_argument("file", type=Path, metavar="FILE.tlog")
@@ -154,5 +158,7 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--append", action="store_true", help="append to FILE instead of replacing it")
     p.add_argument(
-        "--no-mission", action="store_true", help="do not download the mission and home first"
+        "--no-mission",
+        action="store_true",
+        help="do not read home, the mission and the parameters first",
     )

@@ -53,6 +53,7 @@ class Replay:
     history_index: list[int]  # frame index of each history sample
     mission: dict[str, Any]  # the mission message
     notes: list[str]
+    t0_vehicle_s: float  # the vehicle's clock at t_s = 0 [s] (its time_boot_ms / 1000)
 
     @property
     def duration_s(self) -> float:
@@ -138,6 +139,7 @@ def load_replay(path: Path | str, rate_hz: float = 20.0) -> Replay:
         history_index=history_index,
         mission=view.mission_message(report.mission),
         notes=notes,
+        t0_vehicle_s=t0 or 0.0,
     )
 
 

@@ -119,9 +119,16 @@ def test_to_ned_follows_the_heading() -> None:
 
 def test_drawing_is_json_lines_in_ned_and_in_the_side_view() -> None:
     d = drawing([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 30.0, 0.0, 0.0], reported_geometry(), 2.0, 1.0, 0.0)
-    assert len(d["spine"]) == 9 and len(d["half_width_m"]) == 9 and len(d["side"]) == 9
+    assert len(d["spine"]) == 9 and len(d["side"]) == 9
     assert d["spine"][0] == [2.379, 1.0]  # the nose, L/2 ahead of the position
-    assert d["half_width_m"][0] == 0.0 and 0.06 < max(d["half_width_m"]) <= 0.066  # W/2
+    outline = np.array(d["outline"])
+    n = len(outline) // 2
+    assert len(outline) == 2 * (8 * 4 + 1)  # 8 links, 4 samples each, and the tail tip
+    widths = outline[:n, 1] - outline[::-1][:n, 1]  # heading north: starboard is east
+    assert widths[0] == 0.0 and widths[-1] == 0.0 and np.all(widths >= 0.0)
+    assert max(widths) == pytest.approx(0.132, rel=0.01)  # the hull width W, mid-body
+    widest = outline[int(np.argmax(widths)), 0]
+    assert widest == pytest.approx(2.0, abs=0.04)  # ... near the reported position, L/2
     assert d["side"][-1][1] > 0.0  # the fluke heaves down in the side view
     assert len(d["fluke"]) == 3 and len(d["flippers"]) == 2
 

@@ -142,9 +142,12 @@ def _click_and_wait_answer(driver: object, button: str, action: str) -> str:
         return items[0].text if items else None
 
     text = wait_for(answered, 60.0, f"the vehicle's answer to {action}")
-    assert driver.find_element(  # type: ignore[attr-defined]
-        By.CSS_SELECTOR, f'#replies li[data-action="{action}"]'
-    ).get_attribute("data-ok") == "true", text
+    assert (
+        driver.find_element(  # type: ignore[attr-defined]
+            By.CSS_SELECTOR, f'#replies li[data-action="{action}"]'
+        ).get_attribute("data-ok")
+        == "true"
+    ), text
     return text
 
 
@@ -190,8 +193,10 @@ def test_the_page_flies_and_replays_the_mission(browser: object, tmp_path: Path)
                         tmp_path / "web.log")  # fmt: skip
         driver.get(web.url)  # type: ignore[attr-defined]
         wait_for(
-            lambda: "connected to vehicle" in driver.find_element(By.ID, "status").text  # type: ignore[attr-defined]
-            and _drawn_nose(driver),
+            lambda: (
+                "connected to vehicle" in driver.find_element(By.ID, "status").text  # type: ignore[attr-defined]
+                and _drawn_nose(driver)
+            ),
             90.0,
             "the page to show the connected vehicle",
             procs.check_alive,
@@ -245,9 +250,11 @@ def test_the_page_flies_and_replays_the_mission(browser: object, tmp_path: Path)
         driver.find_element(By.CSS_SELECTOR, '#speed option[value="16"]').click()  # type: ignore[attr-defined]
         driver.find_element(By.ID, "btn-play").click()  # type: ignore[attr-defined]
         wait_for(
-            lambda: int(driver.find_element(By.ID, "slider").get_attribute("value")) > 0  # type: ignore[attr-defined]
-            and first is not None
-            and math.dist(_drawn_nose(driver) or first, first) >= MOVED_M,
+            lambda: (
+                int(driver.find_element(By.ID, "slider").get_attribute("value")) > 0  # type: ignore[attr-defined]
+                and first is not None
+                and math.dist(_drawn_nose(driver) or first, first) >= MOVED_M
+            ),
             60.0,
             "the replay to play the swim",
         )

@@ -170,20 +170,9 @@ function drawScene(ctx, v, s, detailed) {
 function drawBody(ctx, v, s, detailed) {
   const b = s.body;
   const spine = b.spine;
-  // hull: the spine offset by the half-width on both sides, normal to the local direction
-  const left = [], right = [];
-  for (let i = 0; i < spine.length; i++) {
-    const a = spine[Math.max(0, i - 1)], c = spine[Math.min(spine.length - 1, i + 1)];
-    let dn = a[0] - c[0], de = a[1] - c[1];
-    const len = Math.hypot(dn, de) || 1;
-    dn /= len; de /= len;
-    const w = b.half_width_m[i];
-    left.push([spine[i][0] - de * w, spine[i][1] + dn * w]);
-    right.push([spine[i][0] + de * w, spine[i][1] - dn * w]);
-  }
   ctx.fillStyle = "rgba(90,107,124,0.85)"; ctx.strokeStyle = "#223"; ctx.lineWidth = 1;
   ctx.beginPath();
-  left.concat(right.reverse()).forEach(([n, e], i) => (i ? ctx.lineTo(v.px(n), v.py(e)) : ctx.moveTo(v.px(n), v.py(e))));
+  b.outline.forEach(([n, e], i) => (i ? ctx.lineTo(v.px(n), v.py(e)) : ctx.moveTo(v.px(n), v.py(e))));
   ctx.closePath(); ctx.fill(); ctx.stroke();
   ctx.strokeStyle = "#223"; ctx.lineWidth = detailed ? 3 : 2;
   polyline(ctx, v, b.fluke);
