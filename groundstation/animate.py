@@ -88,7 +88,7 @@ def mission_window(replay: Replay, whole: bool = False) -> tuple[int, int]:
     return first, last
 
 
-def writer_for(out: Path, fps: float) -> AbstractMovieWriter:
+def writer_for(out: Path, fps: int) -> AbstractMovieWriter:
     suffix = out.suffix.lower()
     if suffix == ".gif":
         return PillowWriter(fps=fps)
@@ -110,11 +110,9 @@ class _Scene:
             ax.plot(path_xy[:, 0], path_xy[:, 1], "k--", lw=1.0, label="desired path")
             ax.plot(path_xy[:, 0], path_xy[:, 1], "k.", ms=3)
         (self.track,) = ax.plot([], [], color="#1f6fd1", lw=1.3, label="reported track")
-        (self.truth,) = (
-            ax.plot([], [], color="#c62828", lw=1.0, alpha=0.8, label="true track")
-            if truth
-            else (None,)
-        )
+        self.truth: Any = None
+        if truth:
+            (self.truth,) = ax.plot([], [], color="#c62828", lw=1.0, alpha=0.8, label="true track")
         self.hull = Polygon(np.zeros((3, 2)), closed=True, fc="#5a6b7c", ec="#223", lw=0.8)
         ax.add_patch(self.hull)
         (self.fluke,) = ax.plot([], [], color="#223", lw=2.0)
@@ -142,7 +140,7 @@ def render(
     source: RunSource,
     out: Path,
     *,
-    fps: float = 20.0,
+    fps: int = 20,
     speed: float = 1.0,
     whole: bool = False,
     title: str | None = None,

@@ -86,11 +86,16 @@ def _write_truth(path: Path, rows: list[tuple[int, float, float, float]]) -> Non
 
 
 def animate_experiment(
-    out_dir: Path, lookaheads_L: tuple[float, ...], feedback: str, timeout_s: float
+    out_dir: Path,
+    lookaheads_L: tuple[float, ...],
+    feedback: str,
+    timeout_s: float,
+    speed: float = 4.0,
+    fps: int = 20,
 ) -> list[Path]:
     """One video per look-ahead: ALOS with amplitude control (the paper's proposed method),
-    seed 0 — the runs of the Fig. 8 plots — recorded in ``out_dir/run_<Δ>L/`` and rendered
-    to ``out_dir/anim_<Δ>L.mp4``."""
+    seed 0 — a run of the Fig. 8 plots — recorded in ``out_dir/run_<Δ>L/`` and rendered to
+    ``out_dir/anim_<Δ>L.mp4`` at ``speed`` × its own pace (the ~80 s mission in ~20 s)."""
     from groundstation.animate import render, run_source
 
     videos = []
@@ -112,6 +117,8 @@ def animate_experiment(
                 bar["p"] = Progress(total, f"rendering {name}")
             bar["p"].advance(done - bar["p"].done)
 
-        render(run_source(run_dir), video, title=spec.label(), progress=progress)
+        render(
+            run_source(run_dir), video, fps=fps, speed=speed, title=spec.label(), progress=progress
+        )
         videos.append(video)
     return videos

@@ -172,6 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", metavar="tcp://HOST:PORT", help="run the grid on this Dask cluster"
     )
     p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed per run")
+    p.add_argument(
+        "--animate",
+        action="store_true",
+        help="also a video per look-ahead (ALOS with amplitude control, seed 0): "
+        "anim_<Δ>L.mp4, its run in run_<Δ>L/ (about a minute each)",
+    )
     return parser
 
 
@@ -272,6 +278,11 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
         scheduler=args.scheduler,
         timeout_s=args.timeout,
     )
+    if args.animate:
+        from sitl_runner.animation import animate_experiment
+        from sitl_runner.experiment import LOOKAHEADS_L
+
+        animate_experiment(args.out, LOOKAHEADS_L, args.feedback, args.timeout)
     done = sum(r.completed for r in results)
     print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
     for name in ("table2.md", "table2.csv", "summary.md", "fig8_1.5L.png", "fig8_1.75L.png",

@@ -147,9 +147,7 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
     p.add_argument(
         "-o", "--output", type=Path, required=True, metavar="VIDEO", help="run.mp4 or run.gif"
     )
-    p.add_argument(
-        "--fps", type=_positive(float), default=20.0, help="frames per second (default 20)"
-    )
+    p.add_argument("--fps", type=_positive(int), default=20, help="frames per second (default 20)")
     p.add_argument(
         "--speed",
         type=_positive(float),
