@@ -137,7 +137,7 @@ def test_replay_server_gives_each_browser_its_own_player(run_dir: Path) -> None:
                 "Connection": "Upgrade",
                 "Sec-WebSocket-Version": "13",
                 "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ==",
-            },  # fmt: skip
+            },
         )
         assert refused_ws.status == 403
 
