@@ -41,12 +41,7 @@ def connect(args: argparse.Namespace, tlog: TlogWriter | None = None) -> Iterato
     with contextlib.ExitStack() as stack:
         if tlog is None and args.tlog is not None:
             tlog = stack.enter_context(TlogWriter(args.tlog, append=True))
-        key = None
-        if args.signing_key is not None:
-            try:
-                key = read_signing_key(args.signing_key)
-            except (ValueError, OSError) as exc:
-                raise UsageError(f"--signing-key: {exc}") from None
+        key = signing_key_arg(args)
         try:
             transport = UdpTransport(
                 args.connect, hooks=[tlog.hook] if tlog else [], signing_key=key
@@ -62,6 +57,16 @@ def connect(args: argparse.Namespace, tlog: TlogWriter | None = None) -> Iterato
         except VehicleTimeout as exc:
             raise VehicleTimeout(f"{exc} on {args.connect}") from None
         yield Session(client, transport, tlog)
+
+
+def signing_key_arg(args: argparse.Namespace) -> bytes | None:
+    """The key of ``--signing-key`` (None without it); a bad file is a usage error."""
+    if args.signing_key is None:
+        return None
+    try:
+        return read_signing_key(args.signing_key)
+    except (ValueError, OSError) as exc:
+        raise UsageError(f"--signing-key: {exc}") from None
 
 
 def _print_statustext(status: StatusText) -> None:

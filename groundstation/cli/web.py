@@ -22,8 +22,9 @@ from groundstation.cli.common import (
     UsageError,
     _positive,
     connection_options,
+    signing_key_arg,
 )
-from groundstation.link import parse_url, read_signing_key
+from groundstation.link import parse_url
 
 DEFAULT_PORT = 8080
 
@@ -42,12 +43,7 @@ def cmd_web(args: argparse.Namespace) -> int:
             parse_url(args.connect)
         except ValueError as exc:
             raise UsageError(f"--connect {args.connect}: {exc}") from None
-        key = None
-        if args.signing_key is not None:
-            try:
-                key = read_signing_key(args.signing_key)
-            except (ValueError, OSError) as exc:
-                raise UsageError(f"--signing-key: {exc}") from None
+        key = signing_key_arg(args)
         source = LiveSource(
             LiveOptions(
                 url=args.connect,

@@ -19,7 +19,7 @@ import queue
 import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -181,20 +181,19 @@ class LiveVehicle:
         self._next_publish = now + self.period_s
         self.publish(self.view.state(now - self._t0))
 
-    def _answer_waiting_commands(self, text: str) -> None:
+    def _waiting_commands(self) -> Iterator[tuple[dict[str, Any], Reply]]:
         while True:
             try:
-                command, reply = self.commands.get_nowait()
+                yield self.commands.get_nowait()
             except queue.Empty:
                 return
+
+    def _answer_waiting_commands(self, text: str) -> None:
+        for command, reply in self._waiting_commands():
             reply(_reply(command, False, text))
 
     def _run_commands(self, client: VehicleClient) -> None:
-        while True:
-            try:
-                command, reply = self.commands.get_nowait()
-            except queue.Empty:
-                return
+        for command, reply in self._waiting_commands():
             try:
                 ok, text = True, self._execute(client, command)
             except (GcsError, ValueError, WplError, OSError) as exc:
