@@ -176,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--animate",
         action="store_true",
         help="also a video per look-ahead (ALOS with amplitude control, seed 0): "
-        "anim_<Δ>L.mp4, its run in run_<Δ>L/ (about a minute each)",
+        "anim_<Δ>L.mp4, its run in run_<Δ>L/ (1–2 minutes each)",
     )
     return parser
 

@@ -19,9 +19,11 @@ import pytest
 from aiohttp.test_utils import TestClient, TestServer
 from PIL import Image
 
+from firmware_py.comms.geo import Home
 from groundstation.animate import mission_window, render, run_source
 from groundstation.body import BodyGeometry, drawing
 from groundstation.cli import main
+from groundstation.mission import sine_mission, write_wpl
 from groundstation.tlog import read_tlog
 from groundstation.web.live import LiveOptions
 from groundstation.web.replay import load_replay
@@ -29,6 +31,7 @@ from groundstation.web.server import LiveSource, ReplaySource, build_app
 from sitl_runner.animation import record_inprocess
 from sitl_runner.run import RunSpec
 
+HOME = Home(47.397742, 8.545594, 488.0)  # the firmware's default HOME_*
 REQUIRED = ("sysid", "mode", "armed", "x_m", "y_m", "heading_deg", "xte_m",
             "mission_current", "mission_count", "joint_deg")  # fmt: skip
 
@@ -79,11 +82,17 @@ def _with_server(source: ReplaySource | LiveSource, scenario: Scenario) -> None:
     asyncio.run(run())
 
 
-async def _next(ws: aiohttp.ClientWebSocketResponse, kind: str) -> dict[str, Any]:
-    while True:
-        message = json.loads((await asyncio.wait_for(ws.receive(), 10.0)).data)
-        if message["type"] == kind:
-            return message
+async def _next(
+    ws: aiohttp.ClientWebSocketResponse, kind: str, seen: list[dict[str, Any]] | None = None
+) -> dict[str, Any]:
+    """The next message of ``kind`` within 30 s; the others go to ``seen``."""
+    async with asyncio.timeout(30.0):
+        while True:
+            message = json.loads((await ws.receive()).data)
+            if message["type"] == kind:
+                return message
+            if seen is not None:
+                seen.append(message)
 
 
 def test_replay_server_gives_each_browser_its_own_player(run_dir: Path) -> None:
@@ -182,9 +191,11 @@ def test_live_commands_answer_with_the_vehicles_words(sitl_vehicle: Any, tmp_pat
     tlog = tmp_path / "live.tlog"
     source = LiveSource(LiveOptions(url=sitl_vehicle.url, tlog=tlog))
 
+    seen: list[dict[str, Any]] = []  # what came while the test waited for answers
+
     async def command(ws: aiohttp.ClientWebSocketResponse, n: int, **body: Any) -> dict[str, Any]:
         await ws.send_json({"type": "command", "id": n, **body})
-        while (reply := await _next(ws, "reply"))["id"] != n:
+        while (reply := await _next(ws, "reply", seen))["id"] != n:
             pass
         return reply
 
@@ -207,6 +218,15 @@ def test_live_commands_answer_with_the_vehicles_words(sitl_vehicle: Any, tmp_pat
         assert _hull_width(state["body"]) == pytest.approx(0.2, rel=0.02)
         bad = await command(ws, 3, action="upload_wpl", text="not a mission", filename="x")
         assert bad["ok"] is False and "QGC WPL 110" in bad["text"]
+        write_wpl(tmp_path / "five.waypoints", sine_mission(1.0, 1.0, 0.0, HOME, n_points=5))
+        text = (tmp_path / "five.waypoints").read_text()
+        good = await command(ws, 6, action="upload_wpl", text=text, filename="five.waypoints")
+        assert good["ok"] and good["text"] == "mission uploaded: 5 items from five.waypoints"
+        (mission,) = [m for m in seen if m["type"] == "mission"]  # before its reply
+        first = mission["items"][0]
+        assert mission["count"] == 5 and first["seq"] == 0
+        # about the vehicle's home, whose float32 parameters resolve ~7 mm
+        assert (first["x_m"], first["y_m"]) == pytest.approx((1.0, 1.0), abs=0.01)
         unknown = await command(ws, 4, action="fly")
         assert unknown["ok"] is False and "unknown action" in unknown["text"]
         hold = await command(ws, 5, action="hold")
