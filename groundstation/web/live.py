@@ -105,6 +105,15 @@ class LiveVehicle:
 
     # -- the thread ------------------------------------------------------------------------
     def _run(self) -> None:
+        try:
+            self._serve_vehicle()
+        except OSError as exc:  # the port is taken, the log cannot be written
+            self._status(f"cannot open {self.options.url}: {exc}")
+        except Exception as exc:
+            self._status(f"the vehicle thread stopped: {exc!r}")
+            raise
+
+    def _serve_vehicle(self) -> None:
         o = self.options
         with contextlib.ExitStack() as stack:
             tlog = stack.enter_context(TlogWriter(o.tlog, append=True)) if o.tlog else None

@@ -243,3 +243,21 @@ def _hull_width(body: dict[str, Any]) -> float:
     outline = np.array(body["outline"])
     n = len(outline) // 2
     return float(np.max(np.linalg.norm(outline[:n] - outline[::-1][:n], axis=1)))
+
+
+def test_a_taken_port_is_shown_on_the_page() -> None:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", 0))
+        url = f"udpin:127.0.0.1:{taken.getsockname()[1]}"
+
+        async def scenario(client: TestClient) -> None:
+            ws = await client.ws_connect("/ws")
+            while "cannot open" not in (status := await _next(ws, "status"))["text"]:
+                pass
+            assert url in status["text"]
+            assert (await client.get("/api/state")).status == 503  # no vehicle
+            await ws.close()
+
+        _with_server(LiveSource(LiveOptions(url=url)), scenario)
