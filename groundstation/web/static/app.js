@@ -201,7 +201,11 @@ function drawSide(s) {
   ctx.fillText("side view: pitch joints J2, J5–J7 (down is down)", 6, 14);
   if (!s || !s.body) return;
   const pts = s.body.side;  // body frame: x forward, z down [m]
-  const k = (c.width - 40) / 0.8, x0 = c.width / 2, z0 = c.height / 2 + 6;
+  // scale: the body's length L across (the nose is L/2 ahead of the origin), and ±0.24 L of
+  // heave (the tail stock's pitch joints at full amplitude) in height
+  const length = 2 * pts[0][0];
+  const k = Math.min((c.width - 40) / length, (c.height - 30) / (0.48 * length));
+  const x0 = c.width / 2, z0 = 20 + (c.height - 20) / 2;
   ctx.strokeStyle = "#5a6b7c"; ctx.lineWidth = 6; ctx.lineCap = "round";
   ctx.beginPath();
   pts.forEach(([x, z], i) => (i ? ctx.lineTo(x0 + x * k, z0 + z * k) : ctx.moveTo(x0 + x * k, z0 + z * k)));
