@@ -296,6 +296,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--param", action="append", default=[], metavar="NAME=VALUE",
         help="further firmware parameter for every run (repeatable)",
     )  # fmt: skip
+    p.add_argument(
+        "--animate",
+        action="store_true",
+        help="also a video per look-ahead (ALOS with amplitude control, seed 0): "
+        "anim_<Δ>L.mp4, its run in run_<Δ>L/ (1–2 minutes each)",
+    )
 
     tune = sub.add_parser(
         "tune",
@@ -487,6 +493,10 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     except ValueError as exc:
         parser.error(str(exc))
     results = run_experiment(args.out, settings, jobs=args.jobs, scheduler=args.scheduler)
+    if args.animate:
+        from sitl_runner.animation import animate_experiment, animated_runs
+
+        animate_experiment(args.out, animated_runs(settings))
     done = sum(r.completed for r in results)
     print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
     for name in ("table2.md", "table2.csv", "summary.md", "forest.png", "fig8_1.75L.png"):
