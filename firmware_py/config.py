@@ -115,6 +115,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
             predict_s=float(p["FENCE_PREDICT"]),
             turn_radius_m=float(p["FENCE_TURN_R"]),
             nose_m=float(p["VEH_ANT_NOSE"]),  # the estimate is the GPS antenna's position
+            circle_clear_m=float(p["VEH_LENGTH"]),  # the bent body's reach while circling
         ),
     )
 

@@ -29,7 +29,7 @@ from firmware_py import cpg
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
-from firmware_py.failsafe import GcsAction, fence_breach, turn_away_sign
+from firmware_py.failsafe import GcsAction, circle_heading_error, fence_breach, turn_away_sign
 from firmware_py.guidance.los import GuidanceOutput, GuidanceState, los_step
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
@@ -374,8 +374,12 @@ class Controller:
         if behaviour is Behaviour.FOLLOW:
             return self._follow(nav, time_usec, dt, cfg)
         if behaviour is Behaviour.CIRCLE:
-            heading_error = self._circling * 0.5 * math.pi  # as for a course at right angles
-            command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping))
+            heading_error = circle_heading_error(
+                nav.x_m, nav.y_m, nav.psi_rad, self._circling, cfg.fence
+            )
+            # at full amplitude: the body turns only while it swims, and eq. 15 at a right
+            # angle would leave it 8 % of its stroke (b = 0.7), too little to come round
+            command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping, 0.0))
             return Steering(None, heading_error, command)
         still = np.zeros(N_BODY_JOINTS)
         return Steering(None, math.nan, cpg.CpgCommand(still, still))

@@ -23,7 +23,11 @@ is ``nose_m`` (VEH_ANT_NOSE) ahead of it; a turn of radius R from θ to parallel
 body R (1 − cos θ) further toward the edge. Edges the vehicle neither heads nor moves toward are
 ignored, so that a vehicle stopped near a wall, or swimming away from it, is not held there.
 After a breach HOLD circles at full yaw offset, turning away from the edge: gliding would
-not stop it, circling keeps it where it is.
+not stop it, circling keeps it where it is. Circling, the body is bent to its tightest turn
+and its tail sweeps about half a body length beside the head, so a circle begun near a wall
+touches it within a lap: HOLD first swims away from every edge nearer than ``circle_clear_m``
+(one body length, VEH_LENGTH), on a course 30° off parallel so that the tail does not swing
+into the wall, and circles only once it is that far inside (``circle_heading_error``).
 """
 
 from __future__ import annotations
@@ -33,6 +37,10 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 MOVING_MPS = 0.01  # below this speed toward an edge the vehicle is not approaching it [m/s]
+# HOLD leaves a wall this far off parallel to it: the tail, 0.64 m aft of the position
+# estimate, lies L_aft · sin(angle) nearer the wall than the head; heading straight away
+# (90°) would swing it 0.64 m toward the wall, 30° only 0.32 m (tests/integration/test_fence)
+ESCAPE_RAD = math.radians(15.0)
 
 
 class GcsAction(IntEnum):
@@ -67,6 +75,7 @@ class FenceConfig:
     predict_s: float = 1.0  # look-ahead time at the estimated speed [s]
     turn_radius_m: float = 0.38  # radius the vehicle turns away on [m] (FENCE_TURN_R)
     nose_m: float = 0.12  # nose ahead of the position estimate [m] (VEH_ANT_NOSE)
+    circle_clear_m: float = 0.758  # HOLD circles this far inside every edge [m] (VEH_LENGTH)
 
     def __post_init__(self) -> None:
         if not self.enabled:
@@ -169,6 +178,36 @@ def fence_breach(
     room (``fence_room`` for the arguments)."""
     least = fence_room(x_m, y_m, psi_rad, vn_mps, ve_mps, cfg, course_rad)
     return least if least is not None and least.room_m < 0.0 else None
+
+
+def circle_heading_error(
+    x_m: float, y_m: float, psi_rad: float, circling: float, cfg: FenceConfig
+) -> float:
+    """The heading error [rad] HOLD steers on after a breach: a right angle the ``circling``
+    way (+1 starboard) once the position is ``circle_clear_m`` inside every edge. Nearer an
+    edge it leaves it first, on a course ESCAPE_RAD off parallel to it, the way the turn
+    goes: the direction away from the edges too near (their inward normals, each weighted
+    by how much too near, so that a corner is left along its diagonal) turned back toward
+    parallel by a right angle less ESCAPE_RAD. Limited to a right angle either way."""
+    right_angle = circling * 0.5 * math.pi
+    if not cfg.enabled:
+        return right_angle
+    away_n = away_e = 0.0
+    for inside, (nn, ne) in (
+        (cfg.x_max_m - x_m, (-1.0, 0.0)),
+        (x_m - cfg.x_min_m, (1.0, 0.0)),
+        (cfg.y_max_m - y_m, (0.0, -1.0)),
+        (y_m - cfg.y_min_m, (0.0, 1.0)),
+    ):
+        too_near = cfg.circle_clear_m - inside
+        if too_near > 0.0:
+            away_n += too_near * nn
+            away_e += too_near * ne
+    if math.hypot(away_n, away_e) < 1e-9:
+        return right_angle
+    course = math.atan2(away_e, away_n) - circling * (0.5 * math.pi - ESCAPE_RAD)
+    error = math.remainder(course - psi_rad, 2.0 * math.pi)
+    return min(max(error, -0.5 * math.pi), 0.5 * math.pi)
 
 
 def turn_away_sign(psi_rad: float, edge: Edge) -> float:

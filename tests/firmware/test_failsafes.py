@@ -11,7 +11,14 @@ import pytest
 
 from firmware_py.config import new_param_store
 from firmware_py.controller import Controller, FailsafeKind
-from firmware_py.failsafe import Edge, FenceConfig, fence_breach, fence_room, turn_away_sign
+from firmware_py.failsafe import (
+    Edge,
+    FenceConfig,
+    circle_heading_error,
+    fence_breach,
+    fence_room,
+    turn_away_sign,
+)
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.messages import PositionFix, SensorFrame
 from firmware_py.modes import ModeId
@@ -287,3 +294,26 @@ def test_a_breach_stops_the_mission_circles_and_refuses_auto_until_it_clears() -
     ctrl.tick(SensorFrame(900_000, 0.0, math.pi, PositionFix(900_000, 14.6, 1.0)))
     assert FailsafeKind.FENCE not in ctrl.failsafes
     assert ctrl.set_mode(ModeId.AUTO) == ""
+
+
+def test_hold_leaves_a_wall_before_it_circles() -> None:
+    right = 0.5 * math.pi
+    # one body length (0.758 m) inside every edge: a right angle the circling way
+    assert circle_heading_error(7.5, 1.0, 0.3, -1.0, POOL) == -right
+    assert circle_heading_error(7.5, 1.0, 0.3, 1.0, POOL) == right
+    # 0.4 m off the east wall, turning to port: steer 15° off parallel, away from the wall
+    assert circle_heading_error(7.5, 1.6, math.radians(60), -1.0, POOL) == pytest.approx(
+        math.radians(-15 - 60)
+    )
+    # on that course already: no error; and turning to starboard the course is south-west
+    assert circle_heading_error(7.5, 1.6, math.radians(-15), -1.0, POOL) == pytest.approx(0.0)
+    assert circle_heading_error(7.5, 1.6, math.radians(195), 1.0, POOL) == pytest.approx(0.0)
+    # the error is never beyond a right angle, whatever the heading
+    for deg in range(-180, 180, 15):
+        e = circle_heading_error(7.5, 1.6, math.radians(deg), -1.0, POOL)
+        assert -right <= e <= right
+    # in a corner the course leaves along the diagonal (north-east corner → south-west)
+    e = circle_heading_error(14.6, 1.6, math.radians(-135 - 75), 1.0, POOL)
+    assert e == pytest.approx(0.0, abs=1e-9)
+    # no fence: circle anywhere
+    assert circle_heading_error(7.5, 1.9, 0.0, 1.0, FenceConfig(enabled=False)) == right

@@ -39,7 +39,7 @@ OUTLIER_US = 20_000_000  # this fix is 3 m off
 GOLDEN = {
     "ekf": "c41f18dd404c4c786f5694f43aa88422cfcee3cee35d3b0763cf42f6beea95d8",
     "direct": "cd993606a671e8f07a72ee29f675298cf15747c5808607429350d0ed29239401",
-    "fence": "fc9bf92b3ba13258b5b47afa5999f7fe3666f4f849754dee8ce0c436072a53f6",
+    "fence": "852b25339b445f03473e4afab9638f549c050f9e6ce4906ffa4d1f8ae523ae9f",
 }
 
 
