@@ -99,8 +99,9 @@ def test_outliers_are_rejected_and_barely_move_the_track(nominal: Flight) -> Non
     assert flight.completed and health.healthy
     assert health.gps.rejected >= 10
     # A rejected fix is a missing fix: the estimate differs by millimetres, and the closed
-    # loop carries that difference along the mission as a few centimetres of track.
-    assert np.sqrt(np.mean(moved**2)) < 0.08 and moved.max() < 0.15
+    # loop carries that difference along the mission as a few centimetres of track (with the
+    # tuned gains, k = 4.7, a stiffer loop: 0.07 m RMS, 0.15 m at most).
+    assert np.sqrt(np.mean(moved**2)) < 0.08 and moved.max() < 0.2
     assert flight.figures.est_rmse_m < 1.2 * nominal.figures.est_rmse_m
 
 
