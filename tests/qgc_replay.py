@@ -185,10 +185,12 @@ class QgcReplay:
         outcome, version = yield from self.request_message(C.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
         seen.capabilities = int(version.capabilities) if version is not None else 0
         self.note(f"AUTOPILOT_VERSION: {outcome}, capabilities {seen.capabilities:#x}")
-        outcome, _ = yield from self.request_message(300)  # PROTOCOL_VERSION
+        outcome, protocol = yield from self.request_message(300)  # PROTOCOL_VERSION
         seen.protocol_version_result = outcome
         mavlink2 = seen.capabilities & C.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-        seen.max_proto_version = 200 if outcome == "ok" and mavlink2 else 100
+        # Vehicle::_setMaxProtoVersion from the answer's max_version; without one, MAVLink 1
+        answered = protocol is not None and mavlink2
+        seen.max_proto_version = int(protocol.max_version) if answered else 100
         self.note(f"PROTOCOL_VERSION: {outcome} → max protocol {seen.max_proto_version}")
         yield from self._standard_modes()
         outcome, _ = yield from self.request_message(COMPONENT_METADATA)

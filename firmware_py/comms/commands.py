@@ -11,10 +11,11 @@
 | GET_MESSAGE_INTERVAL (510)       | MESSAGE_INTERVAL                                    |
 | REQUEST_MESSAGE (512)            | AUTOPILOT_VERSION, HOME_POSITION, MESSAGE_INTERVAL, |
 |                                  | AVAILABLE_MODES (p2 = index 1…n, 0 all), CURRENT_MODE, |
-|                                  | AVAILABLE_MODES_MONITOR (not PROTOCOL_VERSION: no   |
-|                                  | pymavlink 2.4.50 dialect defines message 300)       |
+|                                  | AVAILABLE_MODES_MONITOR, PROTOCOL_VERSION (300;     |
+|                                  | defined in ``codec``: pymavlink 2.4.50 lacks it)    |
 |                                  | or what ``extra_message`` builds (HEARTBEAT, …)     |
 | REQUEST_AUTOPILOT_CAPABILITIES (520) | AUTOPILOT_VERSION (legacy)                      |
+| REQUEST_PROTOCOL_VERSION (519)   | PROTOCOL_VERSION (legacy)                           |
 | GET_HOME_POSITION (410)          | HOME_POSITION (MAVProxy asks every 2 s until it has one) |
 | anything else                    | MAV_RESULT_UNSUPPORTED                              |
 
@@ -53,6 +54,7 @@ from importlib import metadata
 from typing import ClassVar, Protocol
 
 from firmware_py.comms.codec import (
+    MAVLINK_MSG_ID_PROTOCOL_VERSION,
     MavMessage,
     Peer,
     Say,
@@ -61,6 +63,7 @@ from firmware_py.comms.codec import (
     bounded_put,
     mavlink,
     peer_of,
+    protocol_version_message,
 )
 from firmware_py.comms.geo import Home, to_e7
 from firmware_py.comms.mission_server import MissionServer
@@ -459,6 +462,8 @@ class CommandHandler:
             return self._available_modes(cmd.params[1])
         if msg_id == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR:
             return (available_modes_monitor_message(),)
+        if msg_id == MAVLINK_MSG_ID_PROTOCOL_VERSION:
+            return (protocol_version_message(),)
         if msg_id == mavlink.MAVLINK_MSG_ID_MESSAGE_INTERVAL:
             asked = _whole(cmd.params[1])
             if asked is not None:
@@ -480,6 +485,11 @@ class CommandHandler:
             return mavlink.MAV_RESULT_DENIED, "param1 must be 1", ()
         return mavlink.MAV_RESULT_ACCEPTED, "", (autopilot_version_message(self.sysid),)
 
+    def _protocol_version(self, cmd: Command) -> Outcome:
+        if cmd.params[0] != 1.0:
+            return mavlink.MAV_RESULT_DENIED, "param1 must be 1", ()
+        return mavlink.MAV_RESULT_ACCEPTED, "", (protocol_version_message(),)
+
     def _home_position(self, cmd: Command) -> Outcome:
         return mavlink.MAV_RESULT_ACCEPTED, "", (home_position_message(self._home()),)
 
@@ -493,6 +503,7 @@ class CommandHandler:
         mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: _get_interval,
         mavlink.MAV_CMD_REQUEST_MESSAGE: _request_message,
         mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _capabilities,
+        mavlink.MAV_CMD_REQUEST_PROTOCOL_VERSION: _protocol_version,
         mavlink.MAV_CMD_GET_HOME_POSITION: _home_position,
     }
 

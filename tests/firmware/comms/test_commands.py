@@ -8,8 +8,13 @@ from typing import Any
 import numpy as np
 import pytest
 from pymavlink import mavutil
+from pymavlink.generator.mavcrc import x25crc
 
-from firmware_py.comms.codec import mavlink
+from firmware_py.comms.codec import (
+    MAVLINK_MSG_ID_PROTOCOL_VERSION,
+    MAVLink_protocol_version_message,
+    mavlink,
+)
 from firmware_py.comms.commands import (
     CAPABILITIES,
     CommandHandler,
@@ -215,6 +220,45 @@ def test_autopilot_version_declares_what_we_implement() -> None:
     assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY  # served empty
     assert not caps & C.MAV_PROTOCOL_CAPABILITY_FTP
     assert version.flight_sw_version >> 16 == 0x0001  # 0.1.x
+
+
+def test_protocol_version_is_answered_as_mavlink_2() -> None:
+    # QGroundControl asks for it at connect; without an answer it assumes MAVLink 1 and
+    # never loads the fence (tests/firmware/comms/test_qgc_connect.py)
+    bench = Bench()
+    for request in (
+        (C.MAV_CMD_REQUEST_MESSAGE, MAVLINK_MSG_ID_PROTOCOL_VERSION),
+        (C.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1),
+    ):
+        ack, reply = bench.command(*request)  # packed and parsed on the wire
+        assert ack.result == C.MAV_RESULT_ACCEPTED
+        assert reply.get_type() == "PROTOCOL_VERSION"
+        assert (reply.version, reply.min_version, reply.max_version) == (200, 200, 200)
+        assert list(reply.spec_version_hash) == [0] * 8
+    assert bench.ack(C.MAV_CMD_REQUEST_PROTOCOL_VERSION, 0) == C.MAV_RESULT_DENIED
+
+
+def test_protocol_versions_wire_format_is_the_definitions() -> None:
+    # CRC_EXTRA as mavgen derives it from minimal.xml's definition (wire order: the uint16
+    # fields, then the arrays with their lengths); checked on a message pymavlink ships
+    def crc_extra(name: str, fields: list[tuple[str, str, int]]) -> int:
+        crc = x25crc()
+        crc.accumulate_str(name + " ")
+        for ctype, field, length in fields:
+            crc.accumulate_str(f"{ctype} {field} ")
+            if length:
+                crc.accumulate([length])
+        return (crc.crc & 0xFF) ^ (crc.crc >> 8)
+
+    current_mode = [("uint32_t", "custom_mode", 0), ("uint32_t", "intended_custom_mode", 0)]
+    current_mode.append(("uint8_t", "standard_mode", 0))
+    assert crc_extra("CURRENT_MODE", current_mode) == C.MAVLink_current_mode_message.crc_extra
+    fields = [("uint16_t", n, 0) for n in ("version", "min_version", "max_version")]
+    fields += [("uint8_t", n, 8) for n in ("spec_version_hash", "library_version_hash")]
+    cls = MAVLink_protocol_version_message
+    assert crc_extra("PROTOCOL_VERSION", fields) == cls.crc_extra == 217
+    assert cls.unpacker.size == 22  # MAVLINK_MSG_ID_300_LEN
+    assert C.mavlink_map[MAVLINK_MSG_ID_PROTOCOL_VERSION] is cls
 
 
 def test_home_position_on_request_and_for_mavproxy() -> None:

@@ -121,23 +121,22 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
     assert len(seen.params) == len(PARAMS) or (loss >= 0.2 and gave_up), seen.log
     assert len(seen.params) >= len(PARAMS) - 2
     assert seen.mission_complete and [i.seq for i in seen.mission] == list(range(20))
-    # QGC's PROTOCOL_VERSION request is denied (no pymavlink dialect defines it), so QGC
-    # assumes MAVLink 1 and skips fence and rally, which it would load otherwise:
-    assert seen.protocol_version_result == "MAV_RESULT_DENIED"
-    assert seen.skipped == ["fence", "rally"]
+    # PROTOCOL_VERSION answered (max 200): QGC then loads the pool's fence and the (empty)
+    # rally list in its connect sequence — unless loss took the answer (QGC does not resend
+    # a request whose message was lost: it assumes MAVLink 1 and skips both)
     caps = seen.capabilities or 0
     assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
     assert caps & C.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
-    fence: list[Any] = []
-    rally: list[Any] = []
-
-    def plans() -> Sequence:
-        fence.extend((yield from link.qgc.load_plan(C.MAV_MISSION_TYPE_FENCE)) or [])
-        rally.append((yield from link.qgc.load_plan(C.MAV_MISSION_TYPE_RALLY)))
-
-    link.run(plans())
-    assert [i.command for i in fence] == [C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION] * 4
-    assert rally == [[]]
+    if seen.protocol_version_result == "ok":
+        assert seen.max_proto_version == 200 and seen.skipped == []
+        assert [i.command for i in seen.fence or []] == [
+            C.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
+        ] * 4
+        assert seen.rally == []
+    else:
+        assert loss > 0 and seen.skipped == ["fence", "rally"], seen.log
+    if loss == 0.0:
+        assert seen.protocol_version_result == "ok"
     # a mode change the QGC way: arm, then pick "Mission" in the menu (SET_MODE)
     link.run(link.qgc.arm())
     assert link.ctrl.modes.id is ModeId.HOLD
