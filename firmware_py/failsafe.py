@@ -36,6 +36,8 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
+from firmware_py.body import BODY_LENGTH_M
+
 MOVING_MPS = 0.01  # below this speed toward an edge the vehicle is not approaching it [m/s]
 # HOLD leaves a wall this far off parallel to it: the tail, 0.64 m aft of the position
 # estimate, lies L_aft · sin(angle) nearer the wall than the head; heading straight away
@@ -75,7 +77,7 @@ class FenceConfig:
     predict_s: float = 1.0  # look-ahead time at the estimated speed [s]
     turn_radius_m: float = 0.38  # radius the vehicle turns away on [m] (FENCE_TURN_R)
     nose_m: float = 0.12  # nose ahead of the position estimate [m] (VEH_ANT_NOSE)
-    circle_clear_m: float = 0.758  # HOLD circles this far inside every edge [m] (VEH_LENGTH)
+    circle_clear_m: float = BODY_LENGTH_M  # HOLD circles this far inside each edge [m] (VEH_LENGTH)
 
     def __post_init__(self) -> None:
         if not self.enabled:

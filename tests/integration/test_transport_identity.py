@@ -42,7 +42,9 @@ def test_another_seed_changes_the_noise_and_therefore_the_track() -> None:
 
 
 # -- as a user runs it: the CLI, several times, with the other core busy (issue 14, 11–12) --
-VARYING = {"wall_s", "rtf", "transport"}  # the only fields allowed to differ between runs
+# the only fields allowed to differ between runs: the wall clock, and the control loop's
+# overruns (a tick later than its period: how busy the machine was, not the simulation)
+VARYING = {"wall_s", "rtf", "transport", "overruns"}
 
 
 def _cli_run(tmp_path: Path, name: str, *args: str) -> dict[str, Any]:
