@@ -12,8 +12,9 @@ dolphin-sitl tune [run options] --trials N [--json FILE] [--storage FILE]
     the controller's gains tuned by Optuna (TPE, Wilcoxon pruning) on the run's scenario,
     trials in parallel, the study stored so it resumes, judged on held-out seeds.
 dolphin-sitl experiment --out DIR [--seeds K] [--models paper,full] [--currents 0,0.05] ...
-    the paper's study (Table II, Fig. 8) over the 12-configuration grid, on both plant
-    models, in still water and a cross current, every claim tested over paired seeds;
+    the paper's study (Table II, Fig. 8) over the 12-configuration grid, on the full plant
+    model (and the paper's, when asked), in still water and a cross current, every claim
+    tested over paired seeds;
     ``make run``. (``dolphin-gcs experiment``, its first name, hands over to this command.)
 """
 
@@ -277,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=_choice_list(PLANT_MODELS),
         default=",".join(ExperimentSettings().plant_models),
         metavar="M1,M2",
-        help=f"plant models to run, of {', '.join(PLANT_MODELS)}",
+        help=f"plant models to run, of {', '.join(PLANT_MODELS)} (default: the full model)",
     )
     p.add_argument(
         "--currents",
@@ -502,7 +503,14 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     for name in ("table2.md", "table2.csv", "summary.md", "forest.png", "fig8_1.75L.png"):
         print(f"  {args.out / name}")
     print((args.out / "table2.md").read_text().split("## The whole grid")[0].strip())
-    return 0 if done == len(results) else 1
+    if done < len(results):
+        # a mission that does not finish is a result (its row says so), not a failure of
+        # the command: the experiment ran and wrote everything
+        print(
+            f"note: {len(results) - done} of {len(results)} runs did not reach the last "
+            "waypoint (column `completed` of table2.csv; summary.md counts them)"
+        )
+    return 0
 
 
 def cmd_tune(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:

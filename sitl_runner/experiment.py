@@ -42,7 +42,8 @@ from sitl_runner.run import RunResult, RunSpec
 LOOKAHEADS_L = (1.5, 1.75, 2.0)
 GUIDANCE = ("los", "alos")
 AMPLITUDE_CONTROL = (False, True)
-PLANT_MODELS = ("paper", "full")
+PLANT_MODELS = ("full",)  # the validated plant (docs/validation.md); --models paper,full adds
+# the paper's eq. 1–5, on which the defaults (tuned on the full model) do not finish (README)
 CROSS_CURRENTS_MPS = (0.0, 0.05)  # across the path's base course (east, the pool's width)
 PAPER_LOOKAHEAD_L = 1.75
 PAPER_BEST_RMSE_M = 0.0893  # Table II: ALOS with amplitude control at 1.75 L

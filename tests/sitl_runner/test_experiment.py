@@ -36,14 +36,17 @@ def paper_like(spec: RunSpec) -> float:
     return base - 0.01 * (spec.guidance == "alos") - 0.005 * spec.amp_control
 
 
-def test_grid_is_the_papers_on_both_models_and_both_waters() -> None:
+def test_grid_is_the_papers_in_both_waters_on_the_models_asked() -> None:
     specs = experiment.grid_specs(ExperimentSettings(seeds=2))
-    assert len(specs) == 12 * 2 * 2 * 2
+    assert len(specs) == 12 * 2 * 2  # by default the full model only
+    assert {s.plant_model for s in specs} == {"full"}
+    both = experiment.grid_specs(ExperimentSettings(seeds=2, plant_models=("paper", "full")))
+    assert len(both) == 12 * 2 * 2 * 2 and {s.plant_model for s in both} == {"paper", "full"}
     keys = {(s.lookahead_L, s.guidance, s.amp_control) for s in specs}
     assert keys == {
         (la, g, a) for la in (1.5, 1.75, 2.0) for g in ("los", "alos") for a in (False, True)
     }
-    assert {s.plant_model for s in specs} == {"paper", "full"}
+    assert {s.plant_model for s in specs} == {"full"}
     assert {s.current_n_mps for s in specs} == {(0.0, 0.0), (0.0, 0.05)}  # across the path
     assert {s.seed for s in specs} == {0, 1} and {s.feedback for s in specs} == {"ekf"}
     assert ExperimentSettings().seeds == 5
@@ -83,7 +86,7 @@ def test_pairing_removes_the_seed_noise_a_comparison_of_means_would_keep() -> No
 
 
 def test_table2_shows_the_paper_beside_ours_per_model_and_water() -> None:
-    s = ExperimentSettings(seeds=2, feedback="truth")
+    s = ExperimentSettings(seeds=2, feedback="truth", plant_models=("paper", "full"))
     results = [fake(spec, paper_like(spec)) for spec in experiment.grid_specs(s)]
     md = experiment.table2_markdown(experiment.cells(results), s)
     rows = [line for line in md.splitlines() if line.startswith("| Adaptive LOS with")]
