@@ -43,6 +43,7 @@ from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step
 FloatArray = npt.NDArray[np.float64]
 EVENT_QUEUE_LEN = 32
 MAX_TICK_DT_S = 0.5  # a gap longer than this is treated as a pause, not integrated
+STILL = (0.0,) * N_BODY_JOINTS  # the CPG's targets for a still body [rad]
 
 
 class Severity(IntEnum):
@@ -377,8 +378,7 @@ class Controller:
             heading_error = self._circling * 0.5 * math.pi  # as for a course at right angles
             command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping))
             return Steering(None, heading_error, command)
-        still = np.zeros(N_BODY_JOINTS)
-        return Steering(None, math.nan, cpg.CpgCommand(still, still))
+        return Steering(None, math.nan, cpg.CpgCommand(STILL, STILL))
 
     def _follow(self, nav: NavState, time_usec: int, dt: float, cfg: ControllerConfig) -> Steering:
         """Guidance along the mission (eq. 7–12) and the mapping of its heading error; the

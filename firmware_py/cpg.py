@@ -23,105 +23,134 @@ turning comes from the body alone as in the paper.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-
-import numpy as np
-import numpy.typing as npt
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 from firmware_py.angles import TWO_PI
 from firmware_py.joints import N_BODY_JOINTS
 
-FloatArray = npt.NDArray[np.float64]
 N = N_BODY_JOINTS
 
 
 @dataclass(frozen=True)
 class CpgConfig:
     """CPG constants, SI units. Typical ranges: f 0.2–2 Hz, a and b 5–50 s⁻¹,
-    ω 1–20 s⁻¹, lag 0–π/2 rad per joint."""
+    ω 1–20 s⁻¹, lag 0–π/2 rad per joint. The coupling is a chain: ω_ij = ω for the
+    neighbours j = i ± 1 and 0 otherwise, Δφ_i,i+1 = −lag and Δφ_i+1,i = +lag."""
 
     freq_hz: float = 0.6  # f_i, all joints [Hz]; Table I
     amp_gain: float = 20.0  # a [1/s]
     offset_gain: float = 20.0  # b [1/s]
     coupling: float = 8.0  # ω between neighbours [1/s]
     lag_rad: float = TWO_PI / 4.0  # phase lag of each joint behind the one ahead [rad]
-    weights: FloatArray = field(init=False, repr=False)  # ω_ij, shape (7, 7)
-    lags: FloatArray = field(init=False, repr=False)  # Δφ_ij = desired φ_j − φ_i, (7, 7)
 
     def __post_init__(self) -> None:
         for name in ("freq_hz", "amp_gain", "offset_gain", "coupling", "lag_rad"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"CPG {name} must be ≥ 0 and finite, got {value}")
-        weights = np.zeros((N, N))
-        lags = np.zeros((N, N))
-        for i in range(N - 1):
-            weights[i, i + 1] = weights[i + 1, i] = self.coupling
-            lags[i, i + 1] = -self.lag_rad  # joint i+1 runs behind joint i
-            lags[i + 1, i] = self.lag_rad
-        weights.setflags(write=False)
-        lags.setflags(write=False)
-        object.__setattr__(self, "weights", weights)
-        object.__setattr__(self, "lags", lags)
+
+
+Joints = tuple[float, ...]  # one value per body joint J1–J7, head to fluke
 
 
 @dataclass(frozen=True)
 class CpgState:
-    phase_rad: FloatArray  # φ_i, wrapped to [0, 2π) [rad]
-    amp_rad: FloatArray  # r_i [rad]
-    amp_rate: FloatArray  # dr_i/dt [rad/s]
-    offset_rad: FloatArray  # χ_i [rad]
-    offset_rate: FloatArray  # dχ_i/dt [rad/s]
+    """The oscillators' state, one float per joint in each field (scalar maths: at seven
+    joints a Python float beats a numpy array, docs/performance.md)."""
+
+    phase_rad: Joints  # φ_i, wrapped to [0, 2π) [rad]
+    amp_rad: Joints  # r_i [rad]
+    amp_rate: Joints  # dr_i/dt [rad/s]
+    offset_rad: Joints  # χ_i [rad]
+    offset_rate: Joints  # dχ_i/dt [rad/s]
 
     @staticmethod
     def initial(cfg: CpgConfig) -> CpgState:
         """At rest (no amplitude, no offset) with the phases already locked to the lag
         pattern, so that starting to swim has no phase transient."""
-        phase = np.mod(-cfg.lag_rad * np.arange(N, dtype=np.float64), TWO_PI)
-        zeros = np.zeros(N)
-        return CpgState(phase, zeros, zeros.copy(), zeros.copy(), zeros.copy())
+        phase = tuple((-cfg.lag_rad * i) % TWO_PI for i in range(N))
+        zeros = (0.0,) * N
+        return CpgState(phase, zeros, zeros, zeros, zeros)
 
-    def angles_rad(self) -> FloatArray:
-        """θ_i = χ_i + r_i sin φ_i [rad], shape (7,)."""
-        return self.offset_rad + self.amp_rad * np.sin(self.phase_rad)
+    def angles_rad(self) -> Joints:
+        """θ_i = χ_i + r_i sin φ_i [rad], one per joint."""
+        return tuple(
+            x + r * math.sin(p)
+            for x, r, p in zip(self.offset_rad, self.amp_rad, self.phase_rad, strict=True)
+        )
 
 
 @dataclass(frozen=True)
 class CpgCommand:
-    amp_target_rad: FloatArray  # R̄_i, shape (7,) [rad]
-    offset_target_rad: FloatArray  # X̄_i, shape (7,) [rad]
+    amp_target_rad: Sequence[float]  # R̄_i, 7 values [rad]
+    offset_target_rad: Sequence[float]  # X̄_i, 7 values [rad]
 
 
-def _derivative(y: FloatArray, cmd: CpgCommand, cfg: CpgConfig) -> FloatArray:
-    phase, amp, amp_rate, offset, offset_rate = y.reshape(5, N)
-    diff = phase[None, :] - phase[:, None] - cfg.lags  # φ_j − φ_i − Δφ_ij
-    a, b = cfg.amp_gain, cfg.offset_gain
-    out = np.empty_like(y)
-    out[0:N] = TWO_PI * cfg.freq_hz + np.sum(cfg.weights * np.sin(diff), axis=1)
-    out[N : 2 * N] = amp_rate
-    out[2 * N : 3 * N] = a * (0.25 * a * (cmd.amp_target_rad - amp) - amp_rate)
-    out[3 * N : 4 * N] = offset_rate
-    out[4 * N : 5 * N] = b * (0.25 * b * (cmd.offset_target_rad - offset) - offset_rate)
-    return out
+def _phase_rates(phase: Sequence[float], cfg: CpgConfig) -> list[float]:
+    """dφ_i/dt = 2π f + Σ_j ω_ij sin(φ_j − φ_i − Δφ_ij) along the chain: the pull of the
+    joint ahead (j = i − 1, Δφ = +lag), then that of the joint behind (j = i + 1,
+    Δφ = −lag); the two ends have one neighbour each."""
+    w, lag, base = cfg.coupling, cfg.lag_rad, TWO_PI * cfg.freq_hz
+    sin = math.sin
+    rates = []
+    for i in range(N):
+        ahead = w * sin((phase[i - 1] - phase[i]) - lag) if i > 0 else 0.0
+        behind = w * sin((phase[i + 1] - phase[i]) + lag) if i < N - 1 else 0.0
+        rates.append(base + (ahead + behind))
+    return rates
+
+
+def _phase_step(phase: Joints, h: float, cfg: CpgConfig) -> Joints:
+    """One RK4 step of the coupled phases over ``h`` [s], wrapped to [0, 2π)."""
+    half = 0.5 * h
+    k1 = _phase_rates(phase, cfg)
+    k2 = _phase_rates([p + half * k for p, k in zip(phase, k1, strict=True)], cfg)
+    k3 = _phase_rates([p + half * k for p, k in zip(phase, k2, strict=True)], cfg)
+    k4 = _phase_rates([p + h * k for p, k in zip(phase, k3, strict=True)], cfg)
+    sixth = h / 6.0
+    return tuple(
+        (p + sixth * (((d1 + 2.0 * d2) + 2.0 * d3) + d4)) % TWO_PI
+        for p, d1, d2, d3, d4 in zip(phase, k1, k2, k3, k4, strict=True)
+    )
+
+
+def _settle_step(
+    x: Joints, rate: Joints, target: Sequence[float], gain: float, h: float
+) -> tuple[Joints, Joints]:
+    """One RK4 step over ``h`` [s] of d²x/dt² = g (g/4 (x̄ − x) − dx/dt) for each joint, the
+    critically damped law of the amplitudes (g = a) and of the offsets (g = b): the values
+    and rates (x, dx/dt) after it. Each joint is a system of its own."""
+    q, half, sixth = 0.25 * gain, 0.5 * h, h / 6.0
+    xs, rates = [], []
+    for x1, v1, goal in zip(x, rate, target, strict=True):
+        a1 = gain * (q * (goal - x1) - v1)
+        x2, v2 = x1 + half * v1, v1 + half * a1
+        a2 = gain * (q * (goal - x2) - v2)
+        x3, v3 = x1 + half * v2, v1 + half * a2
+        a3 = gain * (q * (goal - x3) - v3)
+        x4, v4 = x1 + h * v3, v1 + h * a3
+        a4 = gain * (q * (goal - x4) - v4)
+        xs.append(x1 + sixth * (((v1 + 2.0 * v2) + 2.0 * v3) + v4))
+        rates.append(v1 + sixth * (((a1 + 2.0 * a2) + 2.0 * a3) + a4))
+    return tuple(xs), tuple(rates)
 
 
 def step(state: CpgState, cmd: CpgCommand, dt_s: float, cfg: CpgConfig) -> CpgState:
     """Advance eq. (13) by ``dt_s`` [s] with one classical RK4 step.
 
     At the 50 Hz tick a·dt = 0.4, where RK4's error on the double pole is below 1e-4 of the
-    step change; dt = 0 returns the state unchanged.
+    step change; dt = 0 returns the state unchanged. The phases are one coupled system; each
+    joint's amplitude and offset is a system of its own (scalar maths, one joint at a time).
     """
     if not (math.isfinite(dt_s) and dt_s >= 0.0):
         raise ValueError(f"dt must be ≥ 0 and finite, got {dt_s}")
     if dt_s == 0.0:
         return state
-    y = np.concatenate(
-        (state.phase_rad, state.amp_rad, state.amp_rate, state.offset_rad, state.offset_rate)
+    amp, amp_rate = _settle_step(
+        state.amp_rad, state.amp_rate, cmd.amp_target_rad, cfg.amp_gain, dt_s
     )
-    k1 = _derivative(y, cmd, cfg)
-    k2 = _derivative(y + 0.5 * dt_s * k1, cmd, cfg)
-    k3 = _derivative(y + 0.5 * dt_s * k2, cmd, cfg)
-    k4 = _derivative(y + dt_s * k3, cmd, cfg)
-    y = y + (dt_s / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    phase, amp, amp_rate, offset, offset_rate = y.reshape(5, N)
-    return CpgState(np.mod(phase, TWO_PI), amp, amp_rate, offset, offset_rate)
+    offset, offset_rate = _settle_step(
+        state.offset_rad, state.offset_rate, cmd.offset_target_rad, cfg.offset_gain, dt_s
+    )
+    return CpgState(_phase_step(state.phase_rad, dt_s, cfg), amp, amp_rate, offset, offset_rate)

@@ -10,12 +10,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-import numpy.typing as npt
-
 from firmware_py.joints import FLUKE_JOINTS, N_BODY_JOINTS, YAW_JOINTS, index
 
-FloatArray = npt.NDArray[np.float64]
+Joints = tuple[float, ...]  # one value per body joint J1–J7 [rad]
+_FLUKE = tuple(j in FLUKE_JOINTS for j in range(1, N_BODY_JOINTS + 1))  # eq. (15) scales these
+_YAW = tuple(index(j) for j in YAW_JOINTS)  # where eq. (14)'s three offsets go
 
 
 @dataclass(frozen=True)
@@ -63,8 +62,8 @@ def fluke_gain(heading_error_rad: float, cfg: MappingConfig) -> float:
 
 def cpg_targets(
     heading_error_rad: float, cfg: MappingConfig, amplitude_error_rad: float | None = None
-) -> tuple[FloatArray, FloatArray]:
-    """Targets of the body CPG for one heading error: (R̄, X̄), each shape (7,) [rad].
+) -> tuple[Joints, Joints]:
+    """Targets of the body CPG for one heading error: (R̄, X̄), 7 values each [rad].
 
     Amplitudes of the fluke joints J5–J7 follow eq. (15) and the other joints keep their
     configured amplitude; offsets of the yaw joints J1, J3, J4 follow eq. (14), the pitch
@@ -76,11 +75,11 @@ def cpg_targets(
     amp_input = heading_error_rad if amplitude_error_rad is None else amplitude_error_rad
     if not math.isfinite(amp_input):
         raise ValueError(f"amplitude input must be finite, got {amp_input}")
-    amplitude = np.array(cfg.amp_max_rad, dtype=np.float64)
     gain = fluke_gain(amp_input, cfg)
-    for joint in FLUKE_JOINTS:
-        amplitude[index(joint)] *= gain
-    offset = np.zeros(N_BODY_JOINTS)
-    for joint, value in zip(YAW_JOINTS, yaw_offsets(heading_error_rad, cfg), strict=True):
-        offset[index(joint)] = value
-    return amplitude, offset
+    amplitude = tuple(
+        a * gain if fluke else a for a, fluke in zip(cfg.amp_max_rad, _FLUKE, strict=True)
+    )
+    offset = [0.0] * N_BODY_JOINTS
+    for i, value in zip(_YAW, yaw_offsets(heading_error_rad, cfg), strict=True):
+        offset[i] = value
+    return amplitude, tuple(offset)

@@ -37,7 +37,7 @@ def test_amplitude_and_offset_follow_the_time_constant_the_gains_imply(gain: flo
         expected = critically_damped(t, tau)
         np.testing.assert_allclose(state.amp_rad, expected * target_amp, atol=2e-3 * 1.05)
         np.testing.assert_allclose(state.offset_rad, expected * target_ofs, atol=2e-3 * 1.05)
-        peak = max(peak, float(np.max(state.amp_rad / np.maximum(target_amp, 1e-12))))
+        peak = max(peak, float(np.max(np.divide(state.amp_rad, np.maximum(target_amp, 1e-12)))))
     assert peak <= 1.0 + 1e-6  # critically damped: never overshoots
     np.testing.assert_allclose(state.amp_rad, target_amp, rtol=0.01)
 
@@ -47,7 +47,7 @@ def test_phase_lags_lock_from_a_disturbed_start() -> None:
     rng = np.random.default_rng(3)
     locked = cpg.CpgState.initial(cfg)
     disturbed = cpg.CpgState(
-        phase_rad=locked.phase_rad + rng.uniform(-1.0, 1.0, 7),
+        phase_rad=tuple(np.add(locked.phase_rad, rng.uniform(-1.0, 1.0, 7))),
         amp_rad=locked.amp_rad,
         amp_rate=locked.amp_rate,
         offset_rad=locked.offset_rad,
@@ -58,7 +58,7 @@ def test_phase_lags_lock_from_a_disturbed_start() -> None:
     lags = [wrap_pi(state.phase_rad[i + 1] - state.phase_rad[i]) for i in range(6)]
     np.testing.assert_allclose(lags, -cfg.lag_rad, atol=1e-3)
     # and once locked every oscillator runs at 2πf
-    before = state.phase_rad.copy()
+    before = state.phase_rad
     state = cpg.step(state, zero, DT, cfg)
     advance = [wrap_pi(a - b) for a, b in zip(state.phase_rad, before, strict=True)]
     np.testing.assert_allclose(advance, 2 * math.pi * cfg.freq_hz * DT, rtol=1e-4)
@@ -72,7 +72,7 @@ def test_output_is_offset_plus_amplitude_times_sine() -> None:
         cfg,
         3.0,
     )
-    expected = state.offset_rad + state.amp_rad * np.sin(state.phase_rad)
+    expected = np.add(state.offset_rad, np.multiply(state.amp_rad, np.sin(state.phase_rad)))
     np.testing.assert_allclose(state.angles_rad(), expected)
     angles = []
     for _ in range(round(1 / cfg.freq_hz / DT)):
@@ -96,4 +96,4 @@ def test_dt_zero_and_bad_dt() -> None:
 def test_phases_stay_bounded_over_a_long_run() -> None:
     cfg = cpg.CpgConfig()
     state = run(cpg.CpgState.initial(cfg), cpg.CpgCommand(np.zeros(7), np.zeros(7)), cfg, 600)
-    assert np.all((state.phase_rad >= 0) & (state.phase_rad < 2 * math.pi))
+    assert all(0.0 <= p < 2 * math.pi for p in state.phase_rad)
