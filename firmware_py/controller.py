@@ -22,9 +22,6 @@ from collections import deque
 from dataclasses import dataclass, replace
 from enum import IntEnum
 
-import numpy as np
-import numpy.typing as npt
-
 from firmware_py import cpg
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
 from firmware_py.ekf import EkfEstimator
@@ -40,10 +37,11 @@ from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
 from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step, steer_step
 
-FloatArray = npt.NDArray[np.float64]
 EVENT_QUEUE_LEN = 32
 MAX_TICK_DT_S = 0.5  # a gap longer than this is treated as a pause, not integrated
 STILL = (0.0,) * N_BODY_JOINTS  # the CPG's targets for a still body [rad]
+FLIPPERS_AT_TRIM = (0.0,) * (N_JOINTS - N_BODY_JOINTS)  # J8, J9 are not driven [rad]
+NEUTRAL = (0.0,) * N_JOINTS  # every joint at its trim [rad]
 
 
 class Severity(IntEnum):
@@ -91,7 +89,7 @@ class TickReport:
     nav: NavState
     guidance: GuidanceOutput | None  # None when not following
     heading_error_rad: float  # wrap(χ_d − ψ or χ, LOS_FEEDBACK); NaN when not following
-    joint_angles_rad: FloatArray  # commanded θ for joints 1–9 before servo limits
+    joint_angles_rad: tuple[float, ...]  # commanded θ for joints 1–9 before servo limits
     pwm_us: tuple[int, ...]
     on_course: bool = False  # steered on the course over ground (LOS_FEEDBACK = course)
 
@@ -410,17 +408,16 @@ class Controller:
 
     def _gait(
         self, behaviour: Behaviour, command: cpg.CpgCommand, dt: float, cfg: ControllerConfig
-    ) -> tuple[FloatArray, tuple[int, ...]]:
+    ) -> tuple[tuple[float, ...], tuple[int, ...]]:
         """Stages 4–5 — the CPG (eq. 13) towards ``command`` and the servo mapping: the joint
         angles commanded (joints 1–9) and the pulses. NEUTRAL restarts the CPG and sends
         every servo its trim."""
-        angles = np.zeros(N_JOINTS)  # flippers (J8, J9) held at trim
         if behaviour is Behaviour.NEUTRAL:
             self._cpg = cpg.CpgState.initial(cfg.cpg)
-            self._servo = ServoState(angles, self._servo.clamped, self._servo.faults)
-            return angles, neutral_pulses(cfg.servo)
+            self._servo = ServoState(NEUTRAL, self._servo.clamped, self._servo.faults)
+            return NEUTRAL, neutral_pulses(cfg.servo)
         self._cpg = cpg.step(self._cpg, command, dt, cfg.cpg)
-        angles[:N_BODY_JOINTS] = self._cpg.angles_rad()
+        angles = self._cpg.angles_rad() + FLIPPERS_AT_TRIM
         self._servo, pwm = servo_step(self._servo, angles, dt, cfg.servo)
         return angles, pwm
 

@@ -13,15 +13,13 @@ command and is counted as a fault.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-
-import numpy as np
-import numpy.typing as npt
 
 from firmware_py.joints import N_JOINTS
 
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
+Channels = tuple[float, ...]  # one value per channel 1–9
+Counts = tuple[int, ...]  # one count per channel 1–9
 
 
 @dataclass(frozen=True)
@@ -45,75 +43,75 @@ class ServoChannel:
 class ServoConfig:
     channels: tuple[ServoChannel, ...] = (ServoChannel(),) * N_JOINTS
     us_per_deg: float = 10.0  # [µs/deg], the nominal servo of docs/interface.md
-    # Derived once here so that the tick does no per-channel Python work:
-    lo_rad: FloatArray = field(init=False, repr=False)  # lowest angle the pulses allow [rad]
-    hi_rad: FloatArray = field(init=False, repr=False)  # highest angle [rad]
-    slew_radps: FloatArray = field(init=False, repr=False)  # [rad/s], 0 = unlimited
-    us_per_rad: FloatArray = field(init=False, repr=False)  # signed by reversal [µs/rad]
-    trim_us: FloatArray = field(init=False, repr=False)
-    min_us: FloatArray = field(init=False, repr=False)
-    max_us: FloatArray = field(init=False, repr=False)
+    # Derived once here, one value per channel, so that the tick does no per-channel lookup:
+    lo_rad: Channels = field(init=False, repr=False)  # lowest angle the pulses allow [rad]
+    hi_rad: Channels = field(init=False, repr=False)  # highest angle [rad]
+    slew_radps: Channels = field(init=False, repr=False)  # [rad/s], 0 = unlimited
+    us_per_rad: Channels = field(init=False, repr=False)  # signed by reversal [µs/rad]
 
     def __post_init__(self) -> None:
         if len(self.channels) != N_JOINTS:
             raise ValueError(f"servo output needs {N_JOINTS} channels")
         if not (math.isfinite(self.us_per_deg) and self.us_per_deg > 0.0):
             raise ValueError(f"µs per degree must be positive, got {self.us_per_deg}")
-        chans = self.channels
-        sign = np.array([-1.0 if ch.reversed else 1.0 for ch in chans])
-        us_per_rad = sign * math.degrees(1.0) * self.us_per_deg
-        trim = np.array([ch.trim_us for ch in chans], dtype=np.float64)
-        pmin = np.array([ch.min_us for ch in chans], dtype=np.float64)
-        pmax = np.array([ch.max_us for ch in chans], dtype=np.float64)
-        ends = np.stack(((pmin - trim) / us_per_rad, (pmax - trim) / us_per_rad))
+        us_per_rad = tuple(
+            (-1.0 if ch.reversed else 1.0) * math.degrees(1.0) * self.us_per_deg
+            for ch in self.channels
+        )
+        ends = [
+            ((ch.min_us - ch.trim_us) / k, (ch.max_us - ch.trim_us) / k)
+            for ch, k in zip(self.channels, us_per_rad, strict=True)
+        ]
         derived = {
-            "lo_rad": ends.min(axis=0),
-            "hi_rad": ends.max(axis=0),
-            "slew_radps": np.radians([ch.slew_dps for ch in chans]),
+            "lo_rad": tuple(min(e) for e in ends),
+            "hi_rad": tuple(max(e) for e in ends),
+            "slew_radps": tuple(math.radians(ch.slew_dps) for ch in self.channels),
             "us_per_rad": us_per_rad,
-            "trim_us": trim,
-            "min_us": pmin,
-            "max_us": pmax,
         }
-        for name, array in derived.items():
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
+        for name, values in derived.items():
+            object.__setattr__(self, name, values)
 
 
 @dataclass(frozen=True)
 class ServoState:
-    angle_cmd_rad: FloatArray  # last commanded angle per channel after limits [rad], (9,)
-    clamped: IntArray  # per channel: commands clamped to a mechanical limit [count]
-    faults: IntArray  # per channel: non-finite commands held [count]
+    angle_cmd_rad: Channels  # last commanded angle per channel after limits [rad]
+    clamped: Counts  # per channel: commands clamped to a mechanical limit [count]
+    faults: Counts  # per channel: non-finite commands held [count]
 
     @staticmethod
     def initial() -> ServoState:
-        return ServoState(
-            np.zeros(N_JOINTS), np.zeros(N_JOINTS, np.int64), np.zeros(N_JOINTS, np.int64)
-        )
+        return ServoState((0.0,) * N_JOINTS, (0,) * N_JOINTS, (0,) * N_JOINTS)
 
 
 def servo_step(
-    state: ServoState, angles_rad: FloatArray, dt_s: float, cfg: ServoConfig
+    state: ServoState, angles_rad: Sequence[float], dt_s: float, cfg: ServoConfig
 ) -> tuple[ServoState, tuple[int, ...]]:
-    """Map 9 joint angles [rad] to 9 pulses [µs] through limits and slew over ``dt_s`` [s]."""
-    if angles_rad.shape != (N_JOINTS,):
-        raise ValueError(f"servo output needs {N_JOINTS} angles, got shape {angles_rad.shape}")
-    finite = np.isfinite(angles_rad)
-    target = np.where(finite, angles_rad, state.angle_cmd_rad)
-    clamped_now = finite & ((target < cfg.lo_rad) | (target > cfg.hi_rad))
-    target = np.clip(target, cfg.lo_rad, cfg.hi_rad)
-    step_max = cfg.slew_radps * dt_s
-    delta = np.clip(target - state.angle_cmd_rad, -step_max, step_max)
-    command = np.where(cfg.slew_radps > 0.0, state.angle_cmd_rad + delta, target)
-    raw = np.clip(np.rint(cfg.trim_us + cfg.us_per_rad * command), cfg.min_us, cfg.max_us)
-    pulses = tuple(int(p) for p in raw)
-    new_state = ServoState(
-        angle_cmd_rad=command,
-        clamped=state.clamped + clamped_now,
-        faults=state.faults + ~finite,
-    )
-    return new_state, pulses
+    """Map 9 joint angles [rad] to 9 pulses [µs] through limits and slew over ``dt_s`` [s].
+
+    Channel by channel in scalar maths (nine values: a numpy operation would cost more in
+    dispatch than its arithmetic); clamps are ``min(max(x, lo), hi)``, ``np.clip``'s own
+    definition, and the pulse is rounded half to even as ``np.rint`` does.
+    """
+    if len(angles_rad) != N_JOINTS:
+        raise ValueError(f"servo output needs {N_JOINTS} angles, got shape ({len(angles_rad)},)")
+    commands, pulses, clamped, faults = [], [], list(state.clamped), list(state.faults)
+    for i, (angle, ch) in enumerate(zip(angles_rad, cfg.channels, strict=True)):
+        previous, lo, hi = state.angle_cmd_rad[i], cfg.lo_rad[i], cfg.hi_rad[i]
+        if math.isfinite(angle):
+            target = float(angle)
+            clamped[i] += target < lo or target > hi
+        else:
+            target = previous  # held
+            faults[i] += 1
+        target = min(max(target, lo), hi)
+        slew = cfg.slew_radps[i]
+        if slew > 0.0:
+            step_max = slew * dt_s
+            target = previous + min(max(target - previous, -step_max), step_max)
+        commands.append(target)
+        pulse = round(ch.trim_us + cfg.us_per_rad[i] * target)
+        pulses.append(min(max(pulse, ch.min_us), ch.max_us))
+    return ServoState(tuple(commands), tuple(clamped), tuple(faults)), tuple(pulses)
 
 
 def neutral_pulses(cfg: ServoConfig) -> tuple[int, ...]:

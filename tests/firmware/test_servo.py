@@ -55,7 +55,7 @@ def test_nan_holds_the_previous_command_and_counts_a_fault() -> None:
     angles[3] = math.nan
     state, pwm = servo_step(state, angles, 0.02, cfg)
     assert pwm[3] == 1600 and pwm[0] == 1700
-    assert state.faults[3] == 1 and state.faults.sum() == 1
+    assert state.faults[3] == 1 and sum(state.faults) == 1
 
 
 @given(st.lists(st.floats(-10, 10), min_size=9, max_size=9))
