@@ -424,10 +424,8 @@ class Controller:
     def _failsafe_checks(self, nav: NavState, cfg: ControllerConfig) -> None:
         """The failsafes the tick decides before it steers: estimator health, the end of a
         plant reset, and the resumption of a mission the sensor failsafe stopped."""
-        if isinstance(self.estimator, EkfEstimator):
-            health = self.estimator.health
-            if not health.healthy:
-                self.raise_failsafe(f"estimator: {health.reason}", FailsafeKind.ESTIMATOR)
+        if isinstance(self.estimator, EkfEstimator) and self.estimator.divergence:
+            self.raise_failsafe(f"estimator: {self.estimator.divergence}", FailsafeKind.ESTIMATOR)
         if not nav.valid:
             return
         if FailsafeKind.RESET in self.failsafes:

@@ -52,6 +52,12 @@ class EkfEstimator:
     def __init__(self, config: EkfConfig | None = None) -> None:
         self.kf = PlanarEKF()
         self._divergences = 0
+        # each measurement's z, h(x) and GPS Jacobian, filled in place every tick
+        self._z1, self._hx1 = np.zeros((1, 1)), np.zeros((1, 1))
+        self._z2, self._hx2 = np.zeros((2, 1)), np.zeros((2, 1))
+        self._h_gps = np.zeros((2, N_STATES))
+        self._finite_x = np.zeros((N_STATES, 1), dtype=bool)
+        self._finite_p = np.zeros((N_STATES, N_STATES), dtype=bool)
         self.configure(config if config is not None else EkfConfig())
         self.reset()
 
@@ -65,6 +71,7 @@ class EkfEstimator:
             1: gate_threshold(config.gate_sigma, 1),
             2: gate_threshold(config.gate_sigma, 2),
         }
+        self._q_dt_s = math.nan  # the step the filter's Q is for (process_noise)
 
     def reset(self) -> None:
         """Forget everything but the tuning: wait for a new fix and heading."""
@@ -88,6 +95,12 @@ class EkfEstimator:
     @property
     def valid(self) -> bool:
         return self.initialised and not self._reason
+
+    @property
+    def divergence(self) -> str:
+        """Why the filter was found diverged, "" while healthy: ``health.reason`` without
+        building the rest of the report (the tick asks every time)."""
+        return self._reason
 
     @property
     def health(self) -> EkfHealth:
@@ -164,16 +177,16 @@ class EkfEstimator:
     def _nav(self, time_usec: int) -> NavState:
         if not self.valid:
             return NavState.invalid(time_usec)
-        x = self.kf.x
-        psi, u, v = float(x[Ix.PSI, 0]), float(x[Ix.U, 0]), float(x[Ix.V, 0])
+        x = self.kf.x.ravel().tolist()  # the state as floats, in one call
+        psi, u, v = x[Ix.PSI], x[Ix.U], x[Ix.V]
         c, s = math.cos(psi), math.sin(psi)
         known = max(self._sigma(Ix.U), self._sigma(Ix.V)) <= self.config.velocity_sigma_max_mps
         return NavState(
             time_usec=time_usec,
-            x_m=float(x[Ix.X, 0]),
-            y_m=float(x[Ix.Y, 0]),
+            x_m=x[Ix.X],
+            y_m=x[Ix.Y],
             psi_rad=psi,
-            r_radps=float(x[Ix.R, 0]),
+            r_radps=x[Ix.R],
             valid=True,
             vn_mps=u * c - v * s if known else math.nan,
             ve_mps=u * s + v * c if known else math.nan,
@@ -217,9 +230,11 @@ class EkfEstimator:
         h = dt_s / n
         kf = self.kf
         kf.dt_s = h
-        kf.Q = process_noise(h, self.config)
+        if h != self._q_dt_s:  # (in lockstep: once; Q depends on the step alone)
+            kf.Q = process_noise(h, self.config)
+            self._q_dt_s = h
         for _ in range(n):
-            kf.F = process_jacobian(kf.x, h)  # at the prior, before predict_x moves x
+            process_jacobian(kf.x, h, out=kf.F)  # at the prior, before predict_x moves x
             kf.predict()
 
     # -- stages 2 and 3: fusion ----------------------------------------------------------------
@@ -242,10 +257,10 @@ class EkfEstimator:
     ) -> bool:
         """Gate one measurement and, if it passes, let filterpy fuse it (Joseph form)."""
         kf = self.kf
-        y = residual(z, hx)
-        nis = _nis(y, h @ kf.P @ h.T + r)
+        y, s = kf.innovate(z, h, hx, r, residual)
+        nis = _nis(y, s)
         threshold = self._gate[len(z)]
-        channel.innovation = tuple(float(e) for e in y[:, 0])
+        channel.innovation = tuple(y.ravel().tolist())
         channel.nis = nis
         channel.test_ratio = nis / threshold
         if not nis <= threshold:  # also refuses a NaN NIS
@@ -260,9 +275,9 @@ class EkfEstimator:
                     f"{(self._time_usec - channel.rejecting_since_usec) * 1e-6:.1f} s"
                 )
             return False
-        kf.update_with(z, h, hx, r, residual)
+        kf.update_with(h, r)
         kf.x[Ix.PSI, 0] = wrap_pi(float(kf.x[Ix.PSI, 0]))
-        kf.P = 0.5 * (kf.P + kf.P.T)
+        kf.symmetrise()
         channel.accepted += 1
         channel.rejecting_since_usec = None
         return True
@@ -271,29 +286,17 @@ class EkfEstimator:
         if not math.isfinite(gyro_radps):
             self.gyro.invalid += 1
             return
-        x = self.kf.x
-        self._fuse(
-            self.gyro,
-            np.array([[gyro_radps]]),
-            _H_GYRO,
-            gyro_model(x),
-            self._r_gyro,
-            _subtract,
-        )
+        self._z1[0, 0] = gyro_radps
+        hx = gyro_model(self.kf.x, out=self._hx1)
+        self._fuse(self.gyro, self._z1, _H_GYRO, hx, self._r_gyro, _subtract)
 
     def _fuse_heading(self, psi_rad: float) -> None:
         if not math.isfinite(psi_rad):
             self.heading.invalid += 1
             return
-        x = self.kf.x
-        self._fuse(
-            self.heading,
-            np.array([[wrap_pi(psi_rad)]]),
-            _H_HEADING,
-            heading_model(x),
-            self._r_heading,
-            heading_residual,
-        )
+        self._z1[0, 0] = wrap_pi(psi_rad)
+        hx = heading_model(self.kf.x, out=self._hx1)
+        self._fuse(self.heading, self._z1, _H_HEADING, hx, self._r_heading, heading_residual)
 
     def _fuse_fix(self, fix: PositionFix, now_usec: int) -> None:
         """Gate and fuse one fix; after a long dead reckoning, only a confirmed one."""
@@ -324,15 +327,11 @@ class EkfEstimator:
 
     def _fuse_one_fix(self, fix: PositionFix, now_usec: int) -> None:
         age_s = max(0.0, (now_usec - fix.time_usec) * 1e-6)
-        x = self.kf.x
-        if self._fuse(
-            self.gps,
-            np.array([[fix.x_m], [fix.y_m]]),
-            gps_jacobian(x, age_s),
-            gps_model(x, age_s),
-            self._r_gps,
-            _subtract,
-        ):
+        x, z = self.kf.x, self._z2
+        z[0, 0], z[1, 0] = fix.x_m, fix.y_m
+        h = gps_jacobian(x, age_s, out=self._h_gps)
+        hx = gps_model(x, age_s, out=self._hx2)
+        if self._fuse(self.gps, z, h, hx, self._r_gps, _subtract):
             self._last_fix_usec = fix.time_usec
 
     def _fixes_agree(self, first: PositionFix, second: PositionFix) -> bool:
@@ -371,10 +370,11 @@ class EkfEstimator:
         if self._reason:
             return
         x, p = self.kf.x, self.kf.P
-        if not (np.isfinite(x).all() and np.isfinite(p).all()):
+        finite_x = np.isfinite(x, out=self._finite_x).all()
+        if not (finite_x and np.isfinite(p, out=self._finite_p).all()):
             self._diverged("non-finite state or covariance")
             return
-        if not bool((np.diag(p) > 0.0).all()):
+        if not p.diagonal().min() > 0.0:  # (finite, so a NaN cannot pass here)
             self._diverged("covariance not positive definite")
             return
         if full:

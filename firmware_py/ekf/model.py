@@ -1,12 +1,18 @@
 """The EKF's models: the state (``Ix``), the kinematic process model and the GPS, compass
-and gyro measurement models with their Jacobians — pure functions of a (7, 1) state column,
-equations in the package docstring."""
+and gyro measurement models with their Jacobians — functions of a (7, 1) state column,
+equations in the package docstring.
+
+Each returns a new array, or, given ``out``, writes its result into that array and returns
+it: the estimator passes the filter's own arrays, so that a tick allocates none (the same
+arithmetic either way). A Jacobian's ``out`` must hold the same matrix's structure from
+before (identity / zero elsewhere): only the entries that depend on the state are written.
+"""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from enum import IntEnum
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -32,26 +38,29 @@ class Ix(IntEnum):
 N_STATES = len(Ix)
 
 
-def process_model(x: FloatArray, dt_s: float) -> FloatArray:
-    """f(x, dt): the state after ``dt_s`` [s] (ψ wrapped)."""
+def process_model(x: FloatArray, dt_s: float, out: FloatArray | None = None) -> FloatArray:
+    """f(x, dt): the state after ``dt_s`` [s] (ψ wrapped); ``out`` may be ``x`` itself."""
     psi, u, v, r = float(x[Ix.PSI, 0]), float(x[Ix.U, 0]), float(x[Ix.V, 0]), float(x[Ix.R, 0])
     psi_m = psi + 0.5 * r * dt_s
     c, s = math.cos(psi_m), math.sin(psi_m)
-    out = x.copy()
+    if out is None:
+        out = x.copy()
+    elif out is not x:
+        np.copyto(out, x)
     out[Ix.X, 0] += dt_s * (u * c - v * s)
     out[Ix.Y, 0] += dt_s * (u * s + v * c)
     out[Ix.PSI, 0] = wrap_pi(psi + dt_s * r)
     return out
 
 
-def process_jacobian(x: FloatArray, dt_s: float) -> FloatArray:
-    """F = ∂f/∂x at (x, dt), (7, 7)."""
+def process_jacobian(x: FloatArray, dt_s: float, out: FloatArray | None = None) -> FloatArray:
+    """F = ∂f/∂x at (x, dt), (7, 7): the identity but for nine entries."""
     psi, u, v, r = float(x[Ix.PSI, 0]), float(x[Ix.U, 0]), float(x[Ix.V, 0]), float(x[Ix.R, 0])
     psi_m = psi + 0.5 * r * dt_s
     c, s = math.cos(psi_m), math.sin(psi_m)
     v_n = u * c - v * s  # north velocity at the midpoint heading [m/s]
     v_e = u * s + v * c  # east velocity [m/s]
-    f = np.eye(N_STATES)
+    f = np.eye(N_STATES) if out is None else out
     f[Ix.X, Ix.PSI] = -dt_s * v_e
     f[Ix.X, Ix.U] = dt_s * c
     f[Ix.X, Ix.V] = -dt_s * s
@@ -73,23 +82,21 @@ def process_noise(dt_s: float, cfg: EkfConfig) -> FloatArray:
     return q
 
 
-def gps_model(x: FloatArray, age_s: float = 0.0) -> FloatArray:
+def gps_model(x: FloatArray, age_s: float = 0.0, out: FloatArray | None = None) -> FloatArray:
     """h_gps: where the state puts the vehicle ``age_s`` [s] before now, (2, 1) [m]."""
     psi, u, v = float(x[Ix.PSI, 0]), float(x[Ix.U, 0]), float(x[Ix.V, 0])
     c, s = math.cos(psi), math.sin(psi)
-    return np.array(
-        [
-            [float(x[Ix.X, 0]) - age_s * (u * c - v * s)],
-            [float(x[Ix.Y, 0]) - age_s * (u * s + v * c)],
-        ]
-    )
+    hx = np.empty((2, 1)) if out is None else out
+    hx[0, 0] = float(x[Ix.X, 0]) - age_s * (u * c - v * s)
+    hx[1, 0] = float(x[Ix.Y, 0]) - age_s * (u * s + v * c)
+    return hx
 
 
-def gps_jacobian(x: FloatArray, age_s: float = 0.0) -> FloatArray:
+def gps_jacobian(x: FloatArray, age_s: float = 0.0, out: FloatArray | None = None) -> FloatArray:
     """H_gps = ∂h_gps/∂x, (2, 7)."""
     psi, u, v = float(x[Ix.PSI, 0]), float(x[Ix.U, 0]), float(x[Ix.V, 0])
     c, s = math.cos(psi), math.sin(psi)
-    h = np.zeros((2, N_STATES))
+    h = np.zeros((2, N_STATES)) if out is None else out
     h[0, Ix.X] = h[1, Ix.Y] = 1.0
     h[0, Ix.PSI] = age_s * (u * s + v * c)
     h[0, Ix.U] = -age_s * c
@@ -108,9 +115,11 @@ _H_GYRO[0, Ix.R] = _H_GYRO[0, Ix.BG] = 1.0
 _H_GYRO.setflags(write=False)
 
 
-def heading_model(x: FloatArray) -> FloatArray:
+def heading_model(x: FloatArray, out: FloatArray | None = None) -> FloatArray:
     """h_psi = ψ, (1, 1) [rad]."""
-    return np.array([[float(x[Ix.PSI, 0])]])
+    hx = np.empty((1, 1)) if out is None else out
+    hx[0, 0] = x[Ix.PSI, 0]
+    return hx
 
 
 def heading_jacobian(x: FloatArray) -> FloatArray:
@@ -118,9 +127,11 @@ def heading_jacobian(x: FloatArray) -> FloatArray:
     return _H_HEADING
 
 
-def gyro_model(x: FloatArray) -> FloatArray:
+def gyro_model(x: FloatArray, out: FloatArray | None = None) -> FloatArray:
     """h_gyro = r + b_g, (1, 1) [rad/s]."""
-    return np.array([[float(x[Ix.R, 0]) + float(x[Ix.BG, 0])]])
+    hx = np.empty((1, 1)) if out is None else out
+    hx[0, 0] = float(x[Ix.R, 0]) + float(x[Ix.BG, 0])
+    return hx
 
 
 def gyro_jacobian(x: FloatArray) -> FloatArray:
@@ -128,9 +139,11 @@ def gyro_jacobian(x: FloatArray) -> FloatArray:
     return _H_GYRO
 
 
-def heading_residual(z: FloatArray, hx: FloatArray) -> FloatArray:
+def heading_residual(z: FloatArray, hx: FloatArray, out: FloatArray | None = None) -> FloatArray:
     """z − h(x) for angles, wrapped to (−π, π] (filterpy's ``residual=`` hook)."""
-    return np.array([[wrap_pi(float(z[0, 0]) - float(hx[0, 0]))]])
+    y = np.empty((1, 1)) if out is None else out
+    y[0, 0] = wrap_pi(float(z[0, 0]) - float(hx[0, 0]))
+    return y
 
 
 def _nis(y: FloatArray, s: FloatArray) -> float:
@@ -146,8 +159,13 @@ def _nis(y: FloatArray, s: FloatArray) -> float:
     return (d * e0 * e0 - (b + c) * e0 * e1 + a * e1 * e1) / det
 
 
-def _subtract(z: FloatArray, hx: FloatArray) -> FloatArray:
-    return z - hx
+def _subtract(z: FloatArray, hx: FloatArray, out: FloatArray | None = None) -> FloatArray:
+    return np.subtract(z, hx, out=out)
 
 
-Residual = Callable[[FloatArray, FloatArray], FloatArray]
+class Residual(Protocol):
+    """z − h(x) for one measurement type (filterpy's ``residual=`` hook), into ``out``."""
+
+    def __call__(
+        self, z: FloatArray, hx: FloatArray, out: FloatArray | None = None
+    ) -> FloatArray: ...

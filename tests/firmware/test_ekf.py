@@ -682,26 +682,38 @@ def test_on_the_plants_own_sensor_stream() -> None:
     assert err[t > 30.0].max() < 0.6 and rms(err[t > 32.0]) < GPS_SIGMA_M
 
 
-@pytest.mark.parametrize("dim", [1, 2])
-def test_update_with_gives_filterpys_update_bit_for_bit(dim: int) -> None:
-    """PlanarEKF.update_with is filterpy's update without its overhead: same state, same
-    covariance, to the last bit, for random states, covariances and measurements."""
+def test_predict_and_update_give_filterpys_bit_for_bit() -> None:
+    """PlanarEKF's predict, innovate and update_with are filterpy's predict and update
+    without their overhead, into the filter's own arrays: same state, same covariance, to
+    the last bit, for random states, covariances and measurements, one filter kept through
+    predictions and updates of both sizes in turn (as the estimator uses it)."""
+    from filterpy.kalman import ExtendedKalmanFilter
+
     from firmware_py.ekf import PlanarEKF
 
-    rng = np.random.default_rng(dim)
-    for _ in range(300):
+    rng = np.random.default_rng(1)
+    ours, theirs = PlanarEKF(), PlanarEKF()
+    for i in range(600):
+        dim = 1 + i % 2
         a = rng.normal(size=(7, 7))
         p = a @ a.T + 0.1 * np.eye(7)
         x = rng.normal(size=(7, 1))
+        f = np.eye(7) + 0.1 * rng.normal(size=(7, 7))
+        q = np.diag(rng.uniform(1e-6, 1e-2, size=7))
+        for kf in (ours, theirs):
+            kf.x, kf.P, kf.F, kf.Q, kf.dt_s = x.copy(), p.copy(), f.copy(), q.copy(), 0.02
+        ours.predict()
+        ExtendedKalmanFilter.predict(theirs)
+        assert np.array_equal(ours.x, theirs.x) and np.array_equal(ours.P, theirs.P)
+        assert np.array_equal(ours.P_prior, theirs.P_prior)
         h = rng.normal(size=(dim, 7))
         r = np.diag(rng.uniform(1e-4, 1e-1, size=dim))
         z = rng.normal(size=(dim, 1))
-        hx = h @ x
-        ours, theirs = PlanarEKF(), PlanarEKF()
-        for kf in (ours, theirs):
-            kf.x, kf.P = x.copy(), p.copy()
-        ours.update_with(z, h, hx, r, np.subtract)
+        hx = h @ ours.x
+        ours.innovate(z, h, hx, r, np.subtract)
+        ours.update_with(h, r)
         theirs.update(z, lambda _x, h=h: h, lambda _x, hx=hx: hx, R=r, residual=np.subtract)
         assert np.array_equal(ours.x, theirs.x)
         assert np.array_equal(ours.P, theirs.P)
         assert np.array_equal(ours.K, theirs.K) and np.array_equal(ours.y, theirs.y)
+        assert np.array_equal(ours.x_post, theirs.x_post)
