@@ -4,9 +4,9 @@ written into the filter's own arrays."""
 from __future__ import annotations
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 from scipy.linalg import inv as _scipy_inv  # what filterpy's update inverts S with
 
+from firmware_py.ekf.filterpy_ekf import ExtendedKalmanFilter  # without the rest of filterpy
 from firmware_py.ekf.model import N_STATES, FloatArray, Residual, process_model
 
 
