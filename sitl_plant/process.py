@@ -595,6 +595,10 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
             parser.error("--clock-start must be a positive number of seconds")
         initial = replace(initial, time_usec=round(args.clock_start * 1e6))
     plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=initial)
+    # One step of a throw-away copy, servos at trim: numba loads the compiled step from its
+    # cache on the first call (0.1–0.2 s), which belongs to start-up, before "listening".
+    trim = np.full(len(plant.state.theta_rad), 1500.0)
+    plant_step(plant.state, trim, plant.config.control_period_s, plant.config)
     for name in ("peer_timeout", "startup_timeout", "resend"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):

@@ -4,7 +4,10 @@ The control tick only formats its row and hands it over; a writer thread of the 
 writes the rows to the file (issue 14, item 10: no file I/O beside the tick, as an
 autopilot's logger writes its buffer from a lower-priority thread). The hand-over is a
 bounded queue: if the disk falls that far behind, rows are dropped and counted
-(``dropped``), never allowed to grow memory or to block the tick. Columns:
+(``dropped``), never allowed to grow memory or to block the tick. The writer is woken once
+per ``BATCH_ROWS`` rows, not for every row: a thread woken 50 times a second competes with
+the control loop for the interpreter lock at every tick (in lockstep it showed as 0.2 ms
+more per step, docs/performance.md). Columns:
 
     time_usec, mode, x_m, y_m, psi_rad, valid, xte_m, course_rad, beta_rad, segment
 """
@@ -21,6 +24,7 @@ from firmware_py.controller import TickReport
 
 HEADER = "time_usec,mode,x_m,y_m,psi_rad,valid,xte_m,course_rad,beta_rad,segment\n"
 QUEUE_ROWS = 50_000  # 1000 s of rows at 50 Hz waiting for the disk, at most (~5 MB)
+BATCH_ROWS = 50  # rows handed to the writer at a time (1 s at 50 Hz)
 
 
 def format_row(r: TickReport) -> str:
@@ -58,12 +62,13 @@ class FlightLog:
                 self.dropped += 1
                 return
             self._rows.append(row)
-            self._cond.notify()
+            if len(self._rows) >= BATCH_ROWS:
+                self._cond.notify()
 
     def _run(self) -> None:
         while True:
             with self._cond:
-                self._cond.wait_for(lambda: bool(self._rows) or self._closing)
+                self._cond.wait_for(lambda: len(self._rows) >= BATCH_ROWS or self._closing)
                 rows = list(self._rows)
                 self._rows.clear()
                 closing = self._closing
