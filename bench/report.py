@@ -57,6 +57,13 @@ def markdown(r: dict[str, Any]) -> str:
             lambda: f"{v('plant_step_us_p50')} / {v('plant_step_us_p99')} µs",
         ),
         (
+            "a process ready for its first frame: firmware / plant / sweep worker",
+            lambda: (
+                f"{v('process_ready_fw_s', 2)} / {v('process_ready_plant_s', 2)} / "
+                f"{v('process_ready_worker_s', 2)} s"
+            ),
+        ),
+        (
             "compiling the plant once (empty cache); loading it in each process",
             lambda: f"{v('plant_compile_s', 1)} s; {v('plant_cache_load_s', 2)} s",
         ),

@@ -11,7 +11,8 @@ complete, a mission that must come back as it was uploaded) can fail. Sections, 
 
     speed     plant_compile_s, plant_cache_load_s, rtf_inprocess, rtf_lockstep_zenoh, the
               time split of a lockstep step, tick_us_*, plant_step_us_*, ekf_us_*
-                                                                           (bench/speed.py)
+                                                                           (bench/speed.py);
+              process_ready_s and its parts: firmware, plant, sweep worker (bench/startup.py)
     realtime  rt_period_dev_us_* idle and with the other core loaded, and the largest
               steady real-time speed-up                                  (bench/realtime.py)
     sweep     sweep12_wall_s serial and on all cores; runs per minute for 12, 48, 192 runs
@@ -34,7 +35,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import memory, realtime, speed, sweep, upload
+from bench import memory, realtime, speed, startup, sweep, upload
 from bench.common import SPEC, Figures, machine
 from bench.report import markdown
 
@@ -89,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
             speed.rtf_inprocess(args.repeat),
             speed.lockstep(args.repeat),
             speed.costs(args.repeat),
+            startup.measure(args.repeat),
         ),
         "realtime": lambda: run_realtime(args, results),
         "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling(args.repeat)),
