@@ -11,6 +11,9 @@ the per-call costs of the firmware's tick and the plant's step.
                           publishing), the firmware (its control loop's work: the tick,
                           encoding and publishing the answer) and transport (the rest: Zenoh
                           both ways, the firmware's decoding and waking up)
+    step_cpu_*_us         CPU time per lockstep step of the plant and of the firmware process,
+                          every thread (Zenoh's own included): unlike the split, it does not
+                          grow when other work on the machine takes the cores
     tick_us_p50/p99/max   one full control tick (estimator, guidance, mapping, CPG, servos,
                           and encoding the answer), as the firmware's scheduler times it,
                           against the 20 ms period (``tick_period_fraction_p99``)
@@ -75,6 +78,10 @@ def lockstep(repeat: int) -> Figures:
                 "step_split_plant_physics_us": float(plant["step_us_mean"]),
                 "step_split_firmware_us": fw_us,
                 "step_split_transport_us": step_us - plant_us - fw_us,
+                # CPU time per step of each process, all its threads (Zenoh's included):
+                # what the step costs whatever else the machine runs
+                "step_cpu_plant_us": float(plant["stepping_cpu_s"]) / steps * 1e6,
+                "step_cpu_firmware_us": float(fw["loop_cpu_s"]) / steps * 1e6,
                 # a frame resent after 0.2 s without an answer (a stalled process on a busy
                 # machine): lockstep stays deterministic, but the run's time includes the wait
                 "lockstep_frames_dropped": float(r.frames_dropped),

@@ -103,6 +103,7 @@ class RunReport:
     # the part of it spent waiting for the firmware's answers (time split of a step)
     stepping_wall_s: float = math.nan
     waiting_s: float = math.nan
+    stepping_cpu_s: float = math.nan  # CPU of all the process's threads over that time [s]
     period_us_p99: float = math.nan  # real time: wall period between steps
     overruns: int = 0  # real time: steps that started more than a period late
     error: str = ""
@@ -286,7 +287,7 @@ class PlantRunner:
     # -- lockstep -------------------------------------------------------------------------
     def run_lockstep(self) -> RunReport:
         start = self.clock()
-        released = math.nan
+        released = released_cpu = math.nan
         steps = 0
         error = ""
         try:
@@ -296,7 +297,7 @@ class PlantRunner:
                 pwm = self._exchange(payload, sample.time_usec, steps)
                 if pwm is not None and steps == 0:
                     pwm = self._hold(payload, sample.time_usec, pwm)
-                    released = self.clock()
+                    released, released_cpu = self.clock(), time.process_time()
                 if pwm is None:
                     break  # stopped while waiting
                 self._step(pwm)
@@ -308,6 +309,7 @@ class PlantRunner:
         return self._report(
             "lockstep", end - start, steps, error,
             stepping_wall_s=end - released, waiting_s=self._waiting_s,
+            stepping_cpu_s=time.process_time() - released_cpu,
         )  # fmt: skip
 
     def _hold(self, payload: bytes, frame_usec: int, pwm: np.ndarray) -> np.ndarray | None:

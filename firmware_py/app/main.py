@@ -197,6 +197,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         flush=True,
     )
     inputs = InputWait(zlink, gcs, storage)
+    loop_cpu_s = time.process_time()  # the CPU of every thread of the process, from here
     try:
         if args.realtime:
             run_realtime(vehicle, zlink, stop, args.speedup, inputs)
@@ -209,6 +210,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stats = vehicle.stats()
         stats["zenoh"] = zlink.counters()  # "overflowed": sensor payloads the ring dropped
         stats["gcs_link"] = {"received": gcs.received, "sent": gcs.sent, "errors": gcs.send_errors}
+        stats["loop_cpu_s"] = time.process_time() - loop_cpu_s  # after start-up [s]
         if args.stats_json is not None:
             args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
         vehicle.close()
