@@ -2,8 +2,8 @@
 
     python -m bench.run [--out bench/results.json] [--repeat 3] [--only SECTION ...] [--quick]
 
-Each figure is measured ``--repeat`` times (the one-hour memory run and the speed-up
-search once); the JSON holds the median under the figure's name, as a number, and
+Each figure is measured ``--repeat`` times (the one-hour memory run, the speed-up search
+and the sweep scaling once); the JSON holds the median under the figure's name, as a number, and
 ``<name>_spread`` = {min, max, n} beside it, and names the machine (``machine``) and its
 load average before each section (``load_avg``). These are measurements, never pass/fail:
 CI does not run them, and only correctness checks inside them (a mission that must
@@ -16,7 +16,7 @@ complete, a mission that must come back as it was uploaded) can fail. Sections, 
     realtime  rt_period_dev_us_* idle and with the other core loaded, and the largest
               steady real-time speed-up                                  (bench/realtime.py)
     sweep     sweep12_wall_s serial and on all cores; runs per minute for 12, 48, 192 runs
-              (shortened missions)                                          (bench/sweep.py)
+              (shortened missions, measured once)                           (bench/sweep.py)
     upload    upload10_s, upload100_s, upload1000_s over UDP loopback       (bench/upload.py)
     memory    rss_growth_mb and the peak resident memory of both processes over one
               simulated hour in lockstep                                   (bench/memory.py)
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
             startup.measure(args.repeat),
         ),
         "realtime": lambda: run_realtime(args, results),
-        "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling(args.repeat)),
+        "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling()),
         "upload": lambda: upload.measure(args.repeat),
         "memory": lambda: run_memory(args, results),
     }

@@ -5,7 +5,9 @@ scales as the grid grows (``sitl_runner.batch.run_many``, in-process runs).
     sweep12_wall_s          the same grid on all cores (worker processes, start-up included)
     sweep_runs_per_min_N    N = 12, 48, 192 runs on all cores: the grid repeated with N / 12
                             seeds, each mission SHORTENED to ``SCALING_TIMEOUT_S`` simulated
-                            seconds (``RunSpec.timeout_s``) so that 192 runs stay affordable
+                            seconds (``RunSpec.timeout_s``) so that 192 runs stay affordable;
+                            measured once, not ``--repeat`` times (each figure is already the
+                            mean of N runs; three repeats were 5 of make bench's 17 minutes)
 """
 
 from __future__ import annotations
@@ -48,12 +50,12 @@ def grid(repeat: int) -> Figures:
 PAPER_GRID = ExperimentSettings(seeds=1, plant_models=("full",), cross_currents_mps=(0.0,))
 
 
-def scaling(repeat: int) -> Figures:
+def scaling() -> Figures:
     figures = Figures()
-    note = f"missions shortened to {SCALING_TIMEOUT_S:g} s simulated (RunSpec.timeout_s)"
+    note = f"missions shortened to {SCALING_TIMEOUT_S:g} s simulated (RunSpec.timeout_s), once"
     for n in SCALING_RUNS:
         specs = grid_specs(replace(PAPER_GRID, seeds=n // 12, timeout_s=SCALING_TIMEOUT_S))
-        walls = [_wall(specs, jobs=0) for _ in range(repeat)]
+        walls = [_wall(specs, jobs=0)]
         figures.add(f"sweep_runs_per_min_{n}", [60.0 * n / w for w in walls], note=note)
         figures.add(f"sweep_wall_s_{n}", walls, note=note)
     figures.values["sweep_scaling_timeout_s"] = SCALING_TIMEOUT_S
