@@ -3,8 +3,10 @@
 Built on ``filterpy.kalman.ExtendedKalmanFilter``. filterpy's ``predict`` is linear
 (x ← F x), so the nonlinear process model is supplied by overriding ``predict_x`` and F is
 set to its Jacobian before every prediction; the update is filterpy's, which already uses
-the Joseph form P = (I − KH) P (I − KH)ᵀ + K R Kᵀ (run by ``PlanarEKF.update_with``: the same
-algebra without filterpy's per-call overhead, docs/performance.md). Around it this module
+the Joseph form P = (I − KH) P (I − KH)ᵀ + K R Kᵀ (run by ``PlanarEKF.innovate`` and
+``update_with``: the same algebra without filterpy's per-call overhead, into the filter's own
+arrays, docs/performance.md). filterpy's EKF module is loaded alone, without the rest of
+filterpy and scipy.stats (``filterpy_ekf``). Around it this module
 adds what the vehicle needs: chi-square innovation gating per measurement type, heading
 residuals wrapped to (−π, π], dead reckoning through GPS dropouts, and a divergence monitor
 whose verdict the controller turns into the estimator failsafe.
