@@ -2,8 +2,8 @@
 
     python -m bench.run [--out bench/results.json] [--repeat 3] [--only SECTION ...] [--quick]
 
-Each figure is measured ``--repeat`` times (the one-hour memory run and the speed-up
-search once); the JSON holds the median under the figure's name, as a number, and
+Each figure is measured ``--repeat`` times (the one-hour memory run, the speed-up search
+and the sweep scaling once); the JSON holds the median under the figure's name, as a number, and
 ``<name>_spread`` = {min, max, n} beside it, and names the machine (``machine``) and its
 load average before each section (``load_avg``). These are measurements, never pass/fail:
 CI does not run them, and only correctness checks inside them (a mission that must
@@ -11,11 +11,12 @@ complete, a mission that must come back as it was uploaded) can fail. Sections, 
 
     speed     plant_compile_s, plant_cache_load_s, rtf_inprocess, rtf_lockstep_zenoh, the
               time split of a lockstep step, tick_us_*, plant_step_us_*, ekf_us_*
-                                                                           (bench/speed.py)
+                                                                           (bench/speed.py);
+              process_ready_s and its parts: firmware, plant, sweep worker (bench/startup.py)
     realtime  rt_period_dev_us_* idle and with the other core loaded, and the largest
               steady real-time speed-up                                  (bench/realtime.py)
     sweep     sweep12_wall_s serial and on all cores; runs per minute for 12, 48, 192 runs
-              (shortened missions)                                          (bench/sweep.py)
+              (shortened missions, measured once)                           (bench/sweep.py)
     upload    upload10_s, upload100_s, upload1000_s over UDP loopback       (bench/upload.py)
     memory    rss_growth_mb and the peak resident memory of both processes over one
               simulated hour in lockstep                                   (bench/memory.py)
@@ -34,7 +35,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import memory, realtime, speed, sweep, upload
+from bench import memory, realtime, speed, startup, sweep, upload
 from bench.common import SPEC, Figures, machine
 from bench.report import markdown
 
@@ -89,9 +90,10 @@ def main(argv: list[str] | None = None) -> int:
             speed.rtf_inprocess(args.repeat),
             speed.lockstep(args.repeat),
             speed.costs(args.repeat),
+            startup.measure(args.repeat),
         ),
         "realtime": lambda: run_realtime(args, results),
-        "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling(args.repeat)),
+        "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling()),
         "upload": lambda: upload.measure(args.repeat),
         "memory": lambda: run_memory(args, results),
     }

@@ -103,6 +103,7 @@ class RunReport:
     # the part of it spent waiting for the firmware's answers (time split of a step)
     stepping_wall_s: float = math.nan
     waiting_s: float = math.nan
+    stepping_cpu_s: float = math.nan  # CPU of all the process's threads over that time [s]
     period_us_p99: float = math.nan  # real time: wall period between steps
     overruns: int = 0  # real time: steps that started more than a period late
     error: str = ""
@@ -286,7 +287,7 @@ class PlantRunner:
     # -- lockstep -------------------------------------------------------------------------
     def run_lockstep(self) -> RunReport:
         start = self.clock()
-        released = math.nan
+        released = released_cpu = math.nan
         steps = 0
         error = ""
         try:
@@ -296,7 +297,7 @@ class PlantRunner:
                 pwm = self._exchange(payload, sample.time_usec, steps)
                 if pwm is not None and steps == 0:
                     pwm = self._hold(payload, sample.time_usec, pwm)
-                    released = self.clock()
+                    released, released_cpu = self.clock(), time.process_time()
                 if pwm is None:
                     break  # stopped while waiting
                 self._step(pwm)
@@ -308,6 +309,7 @@ class PlantRunner:
         return self._report(
             "lockstep", end - start, steps, error,
             stepping_wall_s=end - released, waiting_s=self._waiting_s,
+            stepping_cpu_s=time.process_time() - released_cpu,
         )  # fmt: skip
 
     def _hold(self, payload: bytes, frame_usec: int, pwm: np.ndarray) -> np.ndarray | None:
@@ -595,6 +597,10 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
             parser.error("--clock-start must be a positive number of seconds")
         initial = replace(initial, time_usec=round(args.clock_start * 1e6))
     plant = Plant(scenario.plant_config(), seed=scenario.seed, initial=initial)
+    # One step of a throw-away copy, servos at trim: numba loads the compiled step from its
+    # cache on the first call (0.1–0.2 s), which belongs to start-up, before "listening".
+    trim = np.full(len(plant.state.theta_rad), 1500.0)
+    plant_step(plant.state, trim, plant.config.control_period_s, plant.config)
     for name in ("peer_timeout", "startup_timeout", "resend"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):
