@@ -127,6 +127,7 @@ class Controller:
         self._beat_mean = BeatMeanVelocity()
         self._last_time_usec: int | None = None
         self._nav = NavState.invalid()
+        self._gait_command: cpg.CpgCommand | None = None  # command_gait: targets from outside
         self.last: TickReport | None = None
 
     # -- configuration --------------------------------------------------------------------
@@ -209,6 +210,24 @@ class Controller:
         segment = max(waypoint - 1, 0)
         self._guidance = GuidanceState(segment=segment, beta_hat_rad=self._guidance.beta_hat_rad)
         return ""
+
+    def command_gait(self, command: cpg.CpgCommand | None) -> None:
+        """Drive the CPG to ``command`` instead of the mapping's targets (eq. 14–15) while the
+        mission is followed; None gives the mapping back. For steering from below the
+        guidance — a learning agent's gait (``robodolphin_gym``'s Gait-v0), a test — with
+        the rest of the tick as in flight: guidance still runs (the mission's progress, the
+        fence's course), and the CPG, the servo mapping and the failsafes act on these
+        targets as on the mapping's. Amplitudes R̄ ≥ 0 and offsets X̄ of joints 1–7 [rad],
+        each shape (7,) and finite; HOLD, FAILSAFE and STANDBY ignore them."""
+        if command is not None:
+            amp, offset = command.amp_target_rad, command.offset_target_rad
+            if amp.shape != (N_BODY_JOINTS,) or offset.shape != (N_BODY_JOINTS,):
+                raise ValueError(f"gait targets need shape ({N_BODY_JOINTS},) each")
+            if not (np.all(np.isfinite(amp)) and np.all(np.isfinite(offset))):
+                raise ValueError("gait targets must be finite")
+            if np.any(amp < 0.0):
+                raise ValueError("gait amplitudes must be ≥ 0")
+        self._gait_command = command
 
     @property
     def failsafe_reason(self) -> str:
@@ -399,9 +418,11 @@ class Controller:
         self._steering, errors = steer_step(
             self._steering, guidance, self.mission, nav, dt, cfg.steering
         )
-        command = cpg.CpgCommand(
-            *cpg_targets(errors.heading_error_rad, cfg.mapping, errors.amplitude_error_rad)
-        )
+        command = self._gait_command
+        if command is None:
+            command = cpg.CpgCommand(
+                *cpg_targets(errors.heading_error_rad, cfg.mapping, errors.amplitude_error_rad)
+            )
         if guidance.finished:
             self.mission_completed_usec = time_usec
             self.say(Severity.INFO, "mission complete")
