@@ -29,7 +29,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 
 typecheck: $(STAMP)
-	$(VENV)/bin/mypy firmware_py sitl_plant groundstation sitl_runner mavzenoh bench
+	$(VENV)/bin/mypy firmware_py sitl_plant groundstation sitl_runner mavzenoh robodolphin_gym bench
 
 unit: plant
 	$(VENV)/bin/pytest
