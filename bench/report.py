@@ -100,6 +100,10 @@ def markdown(r: dict[str, Any]) -> str:
             "resident memory growth over that run (after 10 % warm-up): firmware / plant",
             lambda: f"{v('rss_fw_growth_mb', 2)} / {v('rss_plant_growth_mb', 2)} MB",
         ),
+        (
+            "Gymnasium PathFollow-v0 steps per second (0.5 s each): one env / one per core",
+            lambda: f"{rng('gym_steps_per_s')} / {rng('gym_vec_steps_per_s')}",
+        ),
     ]
     m = r.get("machine", {})
     lines = [

@@ -19,6 +19,8 @@ complete, a mission that must come back as it was uploaded) can fail. Sections, 
     upload    upload10_s, upload100_s, upload1000_s over UDP loopback       (bench/upload.py)
     memory    rss_growth_mb and the peak resident memory of both processes over one
               simulated hour in lockstep                                   (bench/memory.py)
+    gym       gym_steps_per_s, gym_vec_steps_per_s: robodolphin/PathFollow-v0 alone and
+              one copy per core in AsyncVectorEnv                             (bench/gym_steps.py)
 
 It also writes ``bench/results.md``, the table that the README's Benchmarks section shows.
 """
@@ -34,11 +36,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import memory, realtime, speed, sweep, upload
+from bench import gym_steps, memory, realtime, speed, sweep, upload
 from bench.common import SPEC, Figures, machine
 from bench.report import markdown
 
-SECTIONS = ("speed", "realtime", "sweep", "upload", "memory")
+SECTIONS = ("speed", "realtime", "sweep", "upload", "memory", "gym")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -94,6 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling(args.repeat)),
         "upload": lambda: upload.measure(args.repeat),
         "memory": lambda: run_memory(args, results),
+        "gym": lambda: gym_steps.measure(args.repeat),
     }
     for name in SECTIONS:
         if name not in sections:

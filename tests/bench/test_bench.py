@@ -59,3 +59,9 @@ def test_the_table_names_the_machine_and_shows_missing_figures_as_dashes() -> No
     assert "2-core Test CPU" in table
     assert "| real-time factor, in-process (the paper's mission) | 25.0 (24.0–26.0) |" in table
     assert "0.200 s" in table and "–" in table
+
+
+def test_the_table_shows_the_gym_throughput() -> None:
+    results = {"gym_steps_per_s": 55.9, "gym_vec_steps_per_s": 101.2, "repeat": 1}
+    assert "PathFollow-v0 steps per second" in markdown(results)
+    assert "| 56 / 101 |" in markdown(results)
