@@ -209,3 +209,14 @@ def test_plant_model_and_current_reach_the_plant() -> None:
         assert env.episode.sim.scenario.plant_model == kwargs.get("plant_model", "full")
     assert not np.allclose(tracks["full"], tracks["paper"])
     assert tracks["current"][-1, 1] > tracks["full"][-1, 1] + 0.05  # carried east
+
+
+def test_evaluation_scores_a_policy_on_held_out_seeds() -> None:
+    from robodolphin_gym.evaluate import fixed_lookahead, score, table
+
+    env = PathFollowEnv(time_limit_s=2.0)
+    scores = score(env, fixed_lookahead(1.75), "fixed", [10_000, 10_001])
+    assert [e.seed for e in scores.episodes] == [10_000, 10_001]
+    assert not any(e.completed for e in scores.episodes)  # 2 s is no whole mission
+    assert all(0.0 <= e.rmse_m < 0.5 and e.mission_s == pytest.approx(2.0) for e in scores.episodes)
+    assert "| fixed |" in table([scores]) and "0/2" in table([scores])
