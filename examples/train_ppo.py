@@ -13,7 +13,7 @@ own reward is used unchanged. The trained policy (deterministic) is then flown o
 missions (reset seeds 10 000–10 009) beside the fixed-Δ defaults (the paper's 1.5, 1.75,
 2 L).
 
-    python examples/train_ppo.py --out results/gym-ppo --timesteps 30000
+    python examples/train_ppo.py --out results/gym-ppo --timesteps 30000 [--train-budget-s 600]
 
 Writes ``learning_curve.png`` (training episodes' return and tracking RMSE against
 environment steps), ``ppo_pathfollow.zip`` (the policy), ``results.json`` and
@@ -23,6 +23,7 @@ environment steps), ``ppo_pathfollow.zip`` (the policy), ``results.json`` and
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -57,11 +58,13 @@ def wrapped(**env_kwargs: Any) -> gym.Env[Any, Any]:
 
 
 class Curve(BaseCallback):
-    """Each finished training episode: (environment steps, return, RMSE, completed)."""
+    """Each finished training episode: (environment steps, return, RMSE, completed); stops
+    training once ``deadline`` (a ``time.perf_counter()`` value) has passed."""
 
-    def __init__(self) -> None:
+    def __init__(self, deadline: float = math.inf) -> None:
         super().__init__()
         self.rows: list[tuple[int, float, float, bool]] = []
+        self.deadline = deadline
 
     def _on_step(self) -> bool:
         for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
@@ -70,7 +73,7 @@ class Curve(BaseCallback):
                     (self.num_timesteps, float(info["episode"]["r"]), float(info["rmse_m"]),
                      bool(info["completed"]))
                 )  # fmt: skip
-        return True
+        return time.perf_counter() < self.deadline
 
 
 def plot(rows: list[tuple[int, float, float, bool]], path: Path, default_rmse: float) -> None:
@@ -103,6 +106,9 @@ def main() -> None:
     parser.add_argument("--held-out", type=int, default=len(HELD_OUT_SEEDS))
     parser.add_argument("--plant-model", default="full", choices=("full", "paper"))
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--train-budget-s", type=float, default=math.inf, help="stop training after this wall time"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)  # the cores are for the simulators
@@ -113,16 +119,17 @@ def main() -> None:
         vec_env_cls=SubprocVecEnv,
     )  # fmt: skip
     model = PPO(
-        "MlpPolicy", venv, n_steps=512, batch_size=128, n_epochs=10, gamma=0.99,
+        "MlpPolicy", venv, n_steps=256, batch_size=128, n_epochs=10, gamma=0.99,
         learning_rate=3e-4, policy_kwargs={"net_arch": [64, 64], "log_std_init": -1.0},
         seed=args.seed, verbose=0,
     )  # fmt: skip
-    curve = Curve()
+    curve = Curve(deadline=t0 + args.train_budget_s)
     model.learn(total_timesteps=args.timesteps, callback=curve)
     venv.close()
     train_s = time.perf_counter() - t0
     model.save(args.out / "ppo_pathfollow.zip")
-    print(f"trained {args.timesteps} steps, {len(curve.rows)} episodes in {train_s:.0f} s")
+    trained = model.num_timesteps
+    print(f"trained {trained} steps, {len(curve.rows)} episodes in {train_s:.0f} s")
 
     seeds = HELD_OUT_SEEDS[: args.held_out]
     eval_env = wrapped(**env_kwargs)
@@ -135,7 +142,8 @@ def main() -> None:
     (args.out / "results.md").write_text(text + "\n")
     write(
         args.out / "results.json", rows,
-        timesteps=args.timesteps, envs=args.envs, plant_model=args.plant_model,
+        timesteps=trained, timesteps_asked=args.timesteps, envs=args.envs,
+        plant_model=args.plant_model,
         train_wall_s=train_s, wall_s=wall_s, training_episodes=curve.rows,
     )  # fmt: skip
     print(f"wrote {args.out} in {wall_s:.0f} s")
