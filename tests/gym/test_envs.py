@@ -220,3 +220,14 @@ def test_evaluation_scores_a_policy_on_held_out_seeds() -> None:
     assert not any(e.completed for e in scores.episodes)  # 2 s is no whole mission
     assert all(0.0 <= e.rmse_m < 0.5 and e.mission_s == pytest.approx(2.0) for e in scores.episodes)
     assert "| fixed |" in table([scores]) and "0/2" in table([scores])
+
+
+def test_docs_show_the_spaces_the_code_declares() -> None:
+    from pathlib import Path
+
+    from robodolphin_gym.envs import AMP_SCALE, LOOKAHEAD, MAP_K
+    from robodolphin_gym.observe import markdown
+
+    doc = (Path(__file__).parents[2] / "docs" / "gym.md").read_text()
+    for fields in (FIRMWARE_VIEW, (LOOKAHEAD, MAP_K, AMP_SCALE), GAIT_ACTIONS):
+        assert markdown(fields) in doc
