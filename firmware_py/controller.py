@@ -217,15 +217,17 @@ class Controller:
         the rest of the tick as in flight: guidance still runs (the mission's progress, the
         fence's course), and the CPG, the servo mapping and the failsafes act on these
         targets as on the mapping's. Amplitudes R̄ ≥ 0 and offsets X̄ of joints 1–7 [rad],
-        each shape (7,) and finite; HOLD, FAILSAFE and STANDBY ignore them."""
+        7 finite values each; HOLD, FAILSAFE and STANDBY ignore them."""
         if command is not None:
-            amp, offset = command.amp_target_rad, command.offset_target_rad
-            if amp.shape != (N_BODY_JOINTS,) or offset.shape != (N_BODY_JOINTS,):
+            amp = tuple(float(a) for a in command.amp_target_rad)
+            offset = tuple(float(x) for x in command.offset_target_rad)
+            if len(amp) != N_BODY_JOINTS or len(offset) != N_BODY_JOINTS:
                 raise ValueError(f"gait targets need shape ({N_BODY_JOINTS},) each")
-            if not (np.all(np.isfinite(amp)) and np.all(np.isfinite(offset))):
+            if not all(math.isfinite(v) for v in (*amp, *offset)):
                 raise ValueError("gait targets must be finite")
-            if np.any(amp < 0.0):
+            if any(a < 0.0 for a in amp):
                 raise ValueError("gait amplitudes must be ≥ 0")
+            command = cpg.CpgCommand(amp, offset)  # floats, as the tick's own targets are
         self._gait_command = command
 
     @property

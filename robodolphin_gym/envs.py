@@ -156,7 +156,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         path_rng = np.random.default_rng(int(rng.integers(SEED_SPAN)))
         self._episode = Episode(replace(self.spec_template, seed=sensor_seed), self.path, path_rng)
         self._ticks_per_step = max(1, round(self.decision_period_s / self._episode.period_s))
-        self._previous_angles = self._episode.report.joint_angles_rad[:N_BODY_JOINTS].copy()
+        self._previous_angles = np.array(self._episode.report.joint_angles_rad[:N_BODY_JOINTS])
         self._over = False
         return self._observe(), self._info(math.nan)
 
@@ -173,9 +173,9 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         errors = []
         for _ in range(self._ticks_per_step):
             error = episode.tick()
-            angles = episode.report.joint_angles_rad[:N_BODY_JOINTS]
+            angles = np.array(episode.report.joint_angles_rad[:N_BODY_JOINTS])
             rates = (angles - self._previous_angles) / episode.period_s
-            self._previous_angles = angles.copy()
+            self._previous_angles = angles
             effort = float(np.sum(rates**2)) / EFFORT_REF
             reward -= episode.period_s * (
                 w.time_cost + error / w.error_scale_m + w.effort_weight * effort
@@ -206,7 +206,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         truth = np.asarray(episode.sim.truth)
         _, x, y, psi = truth[-1]
         geom = BodyGeometry.from_params(episode.controller.params.values())
-        points = body_points(episode.report.joint_angles_rad.tolist(), geom)
+        points = body_points(list(episode.report.joint_angles_rad), geom)
         spine = to_ned(points.spine, x, y, psi)
         outline = hull_outline(spine, points.spine_stations_m, geom)
         return self._view.frame(episode.path_xy, truth[:, 1:3], outline)
@@ -321,5 +321,5 @@ class GaitEnv(DolphinEnv):
 
     def apply(self, action: FloatArray, episode: Episode) -> None:
         episode.controller.command_gait(
-            cpg.CpgCommand(action[:N_BODY_JOINTS].copy(), action[N_BODY_JOINTS:].copy())
+            cpg.CpgCommand(action[:N_BODY_JOINTS].tolist(), action[N_BODY_JOINTS:].tolist())
         )
