@@ -3,35 +3,50 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
+# MAVProxy for the stock-GCS test, outside .venv's site-packages (see $(TEST_STAMP))
+TOOLS  := $(VENV)/tools
 
 .PHONY: venv plant test lint typecheck unit run bench soak clean
 
-venv: $(STAMP)
+# `make venv`: everything a developer uses (the project, its test extras, the GCS tools).
+venv: $(TEST_STAMP)
 
-# Re-install whenever the project's dependencies change.
+# The project alone: what `make run` and `make bench` need, and all they install, so the
+# main job's install is consistent (pip prints no resolver ERROR). Re-installed whenever
+# the project's dependencies change.
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
-	# MAVProxy for the stock-ground-station tests, without opencv-python and vtk (~850 MB
-	# that only its map and camera modules use; the tests load neither).
-	$(PY) -m pip install --quiet --no-deps 'mavproxy>=1.8.75,<1.9'
-	$(PY) -m pip install --quiet pynmeagps defusedxml pyserial
+	$(PY) -m pip install --quiet -e .
 	touch $(STAMP)
+
+# The test extras, and the stock ground station that tests/integration/test_stock_gcs.py
+# runs: MAVProxy goes into its own directory (TOOLS, on the test's PYTHONPATH only), not
+# into .venv, because it is installed without its declared dependencies — opencv-python
+# and vtk (~850 MB) serve only its map and camera modules, which the test loads neither
+# of — and a package with missing dependencies inside .venv makes every later pip command
+# there print a resolver ERROR. --no-deps on one command also spares that check here.
+$(TEST_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test]'
+	rm -rf $(TOOLS)
+	$(PY) -m pip install --quiet --no-deps --target $(TOOLS) \
+	    'mavproxy>=1.8.75,<1.9' pynmeagps defusedxml pyserial
+	touch $(TEST_STAMP)
 
 # Compile the plant into numba's cache (sitl_plant/compile.py) before anything runs it, so
 # no test, run or benchmark pays the compilation (≈ 30 s once; ≈ 1 s when it is cached).
 plant: $(STAMP)
 	$(PY) -m sitl_plant.compile
 
-lint: $(STAMP)
+lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
-typecheck: $(STAMP)
+typecheck: $(TEST_STAMP)
 	$(VENV)/bin/mypy firmware_py sitl_plant groundstation sitl_runner mavzenoh bench
 
-unit: plant
+unit: plant $(TEST_STAMP)
 	$(VENV)/bin/pytest
 
 # The test command of the README and of .ci/run.
@@ -46,7 +61,7 @@ bench: plant
 
 # Three simulated hours of missions in lockstep with a ground station (README,
 # "Reliability"); about 25 minutes here. Figures → bench/soak.json.
-soak: $(STAMP)
+soak: $(TEST_STAMP)
 	$(VENV)/bin/pytest -m soak -s tests/soak
 
 clean:

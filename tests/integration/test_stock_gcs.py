@@ -52,6 +52,9 @@ pytestmark = pytest.mark.timeout(150)
 HOME = (47.397742, 8.545594, 488.0)  # the firmware's default HOME_* parameters
 RADIUS_M = 0.3  # acceptance radius, param2 of every waypoint
 REPO = Path(__file__).resolve().parents[2]
+# MAVProxy lives outside .venv's site-packages (installed without its GUI dependencies, see
+# the Makefile's test install); ROBODOLPHIN_TOOLS names another such directory.
+MAVPROXY_DIR = Path(os.environ.get("ROBODOLPHIN_TOOLS", REPO / ".venv" / "tools"))
 # MAVProxy's default module list without "terrain" (its SRTM downloader goes online)
 MAVPROXY_MODULES = (
     "log,signing,wp,rally,fence,ftp,param,relay,tuneopt,arm,mode,calibration,rc,auxopt,misc,"
@@ -337,11 +340,23 @@ def read_wpl(path: Path) -> list[tuple[int, int, float, float]]:
     return [(int(r[2]), int(r[3]), float(r[8]), float(r[9])) for r in rows]
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("MAVProxy") is None,
-    reason="MAVProxy is not installed (pip install mavproxy, part of the test extra)",
-)
+def mavproxy_env(home: Path) -> dict[str, str]:
+    """``quiet_env`` with MAVProxy's directory first on the path; the test fails in CI and
+    is skipped elsewhere when it is missing (``make venv`` installs it)."""
+    if not (MAVPROXY_DIR / "MAVProxy").is_dir():
+        message = f"MAVProxy is not installed in {MAVPROXY_DIR} (make venv installs it)"
+        if os.environ.get("CI"):
+            pytest.fail(message)
+        pytest.skip(message)
+    env = quiet_env(home)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(MAVPROXY_DIR), str(REPO), *filter(None, [env.get("PYTHONPATH")])]
+    )
+    return env
+
+
 def test_mavproxy_loads_the_sine_mission_and_flies_it(vehicle: Vehicle, tmp_path: Path) -> None:
+    env = mavproxy_env(tmp_path)
     t0 = time.monotonic()
     mp = Child(
         [
@@ -352,7 +367,7 @@ def test_mavproxy_loads_the_sine_mission_and_flies_it(vehicle: Vehicle, tmp_path
         ],
         tmp_path / "mavproxy.out",
         cwd=tmp_path,
-        env=quiet_env(tmp_path),
+        env=env,
     )  # fmt: skip
     try:
         out = mp.output
