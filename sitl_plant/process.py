@@ -47,6 +47,7 @@ from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
+from sitl_plant.sensors import SensorSample
 from sitl_plant.state import TruthState
 
 
@@ -64,6 +65,11 @@ class PeerTimeout(RuntimeError):
 COPIES_TRACKED = 16  # lockstep: recent frames whose copies and answers are counted
 
 
+# Real time: a run whose pace stays below this fraction of the asked speed-up did not keep
+# up (the machine is too busy for it); the plant says so on exit and in its stats.
+KEPT_UP_FRACTION = 0.9
+
+
 @dataclass
 class FrameCounters:
     frames_sent: int = 0  # sensor frames published, resends included
@@ -73,6 +79,10 @@ class FrameCounters:
     answers: int = 0  # answers to the frame being stepped, applied
     answers_late: int = 0  # answers to an older frame (lockstep: a duplicate; real time:
     # the frame before, still applied when nothing newer has come — one frame of latency)
+    answers_repeated: int = 0  # real time: the frame applied already, answered again (the
+    # firmware's timer ticked twice before the next frame reached it)
+    answers_stale: int = 0  # real time: answers older than the one applied already, not
+    # applied (the firmware answers in order, so none unless stamps are misread)
     answers_unexpected: int = 0  # answers naming a frame not yet sent
     answers_while_paused: int = 0  # answers to the first frame while held at t = 0
     missed: int = 0  # real time: steps with no answer newer than the last one applied
@@ -105,6 +115,10 @@ class RunReport:
     waiting_s: float = math.nan
     period_us_p99: float = math.nan  # real time: wall period between steps
     overruns: int = 0  # real time: steps that started more than a period late
+    # real time: simulated seconds per wall second from the firmware's first answer on
+    # (``rtf`` counts from the process's clock start), and whether it held the speed-up
+    pace: float = math.nan
+    kept_up: bool = True
     error: str = ""
     final_truth: dict[str, float] = field(default_factory=dict)
 
@@ -387,10 +401,20 @@ class PlantRunner:
                 else:
                     self.counters.startup_resends += 1
                 last_sent = now
+        return None
 
     # -- real time ------------------------------------------------------------------------
     def run_realtime(self) -> RunReport:
+        """Step on the wall clock with the latest answer. The clock starts at the
+        firmware's first answer (``_first_answer``): a firmware still importing or
+        connecting is start-up, not steps missed. ``pace`` in the report is the simulated
+        time per wall second reached from then on, ``kept_up`` whether it held the asked
+        speed-up (``KEPT_UP_FRACTION``)."""
         period_s = self.plant.config.control_period_s / self.options.speedup
+        try:
+            first = self._first_answer()
+        except PeerTimeout as exc:
+            return self._report("realtime", 0.0, 0, str(exc), kept_up=False)
         start = self.clock()
         next_step = start
         pwm = np.zeros(9)  # 0 µs: every servo holds until the firmware speaks
@@ -406,7 +430,7 @@ class PlantRunner:
             if last_start is not None:
                 periods.add((now - last_start) * 1e6)
             last_start = now
-            sample = self.plant.sample()
+            sample, first = first or self.plant.sample(), None  # the first frame, answered
             self._publish(self.encoder.sensors(sample), steps)
             next_step += period_s
             fresh = False  # an answer newer than the one applied last came this period
@@ -426,19 +450,55 @@ class PlantRunner:
                             self.counters.answers += 1
                         else:
                             self.counters.answers_late += 1  # for the frame before
+                    elif stamp == last_applied_usec:
+                        self.counters.answers_repeated += 1  # its timer ticked again first
                     else:
-                        self.counters.answers_late += 1  # older than what we hold
+                        self.counters.answers_stale += 1  # older than what we hold
             if not fresh and last_applied_usec >= 0:
                 self.counters.missed += 1
             self._step(pwm)
             steps += 1
+        wall_s = self.clock() - start
+        pace = (self.plant.state.t_s - self._start_s) / wall_s if wall_s > 0 else math.nan
         return self._report(
             "realtime",
-            self.clock() - start,
+            wall_s,
             steps,
             period_us_p99=periods.percentile(99),
             overruns=overruns,
+            pace=pace,
+            kept_up=pace >= KEPT_UP_FRACTION * self.options.speedup,
         )
+
+    def _first_answer(self) -> SensorSample | None:
+        """Real time, before the clock starts: offer the first frame (again every
+        ``resend_s``) until the firmware answers it, and return its sample for the first
+        step (None if stopped); PeerTimeout after ``startup_timeout_s``. Its answers are
+        not counted: no step has run."""
+        sample = self.plant.sample()
+        payload = self.encoder.sensors(sample)
+        self.link.send(self.keys[0], payload)
+        self.counters.frames_sent += 1
+        since = last_sent = self.clock()
+        while not self.stop():
+            item = self.link.recv(self.options.resend_s)
+            if item is not None and any(
+                answers_frame(a.time_usec, sample.time_usec) for a in self._answers(item[1])
+            ):
+                return sample
+            now = self.clock()
+            if now - since > self.options.startup_timeout_s:
+                raise PeerTimeout(
+                    f"no answer from the firmware within {self.options.startup_timeout_s:g} s "
+                    "of wall clock after start: did dolphin-fw start (same --sysid, Zenoh "
+                    "endpoint)?"
+                )
+            if now - last_sent >= self.options.resend_s:
+                self.link.send(self.keys[0], payload)
+                self.counters.frames_sent += 1
+                self.counters.startup_resends += 1
+                last_sent = now
+        return None
 
 
 # -- the command line of `dolphin-plant run` ---------------------------------------------------
@@ -639,6 +699,14 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         f"dropped {c.dropped}, late {c.answers_late}",
         flush=True,
     )
+    if not report.kept_up and not report.error:
+        print(
+            f"dolphin-plant: warning: real time ×{args.speedup:g} not kept: ×{report.pace:.2f} "
+            f"reached, {report.overruns} of {report.steps} steps started late — the machine "
+            "is too busy for this speed-up (lower --speedup, or run in lockstep)",
+            file=sys.stderr,
+            flush=True,
+        )
     if report.error:
         print(f"dolphin-plant: error: {report.error}", file=sys.stderr, flush=True)
         return EXIT_PEER_TIMEOUT
