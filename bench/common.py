@@ -137,7 +137,7 @@ def loopback_config(run_dir: Path, **settings: Any) -> tuple[SitlConfig, str]:
     config = SitlConfig(
         run_dir=run_dir,
         zenoh_port=0,  # a free one (SitlProcesses.start)
-        gcs_url=f"udpout:127.0.0.1:{gcs_port}",
+        gcs_urls=(f"udpout:127.0.0.1:{gcs_port}",),
         **settings,
     )
     return config, f"udpin:127.0.0.1:{gcs_port}"

@@ -11,12 +11,22 @@ URLs as pymavlink spells them: ``udpin:HOST:PORT`` (listen; can answer only once
 vehicle has spoken), ``udpout:HOST:PORT`` (send first), ``tcp:HOST:PORT`` (connect),
 ``tcpin:HOST:PORT`` (accept one client). The host is whatever the user names — loopback by
 default everywhere — but broadcast and multicast are refused.
+
+Two tools never share a ``udpin`` port: the kernel would split the vehicle's datagrams
+between their sockets, and each would see gaps (the monitor counted 4–8 % lost on loopback
+beside a burst of commands). A port another program holds is refused with a message. The
+vehicle has an output per tool instead (``dolphin-fw --gcs``, repeatable): ``DEFAULT_URL``
+(14550) for the live views — monitor, record, web — and for stock ground stations,
+``COMMAND_URL`` (14551) for the one-shot commands, as ArduPilot's SITL users keep 14550
+for their GCS and 14551 for a second tool.
 """
 
 from __future__ import annotations
 
+import errno
 import ipaddress
 import os
+import socket
 import time
 from collections.abc import Callable, Iterable
 from typing import Any, Literal, Protocol
@@ -26,6 +36,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import development as mavlink  # common + standard modes
 
 __all__ = [
+    "COMMAND_URL",
     "DEFAULT_URL",
     "GCS_COMPONENT",
     "GCS_SYSTEM",
@@ -44,7 +55,8 @@ MavMessage = Any  # a pymavlink MAVLink_message (pymavlink is untyped)
 Direction = Literal["rx", "tx"]
 PacketHook = Callable[[bytes, Direction], None]  # raw packet, received or sent
 
-DEFAULT_URL = "udpin:127.0.0.1:14550"
+DEFAULT_URL = "udpin:127.0.0.1:14550"  # the live views (monitor, record, web)
+COMMAND_URL = "udpin:127.0.0.1:14551"  # one-shot commands: the vehicle's second output
 GCS_SYSTEM = 255  # the usual ground-station system id
 GCS_COMPONENT = 190  # MAV_COMP_ID_MISSIONPLANNER
 SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
@@ -102,6 +114,26 @@ def parse_url(url: str) -> tuple[str, str, int]:
     return scheme, host, int(port)
 
 
+def refuse_taken_port(host: str, port: int) -> None:
+    """OSError if another socket holds UDP ``host:port``. pymavlink binds ``udpin`` with
+    SO_REUSEADDR, which would let a second tool share the port and the kernel split the
+    vehicle's datagrams between them; a probe bound without it fails where one is bound."""
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        probe.bind((host, port))
+    except OSError as exc:
+        if exc.errno != errno.EADDRINUSE:
+            raise
+        raise OSError(
+            exc.errno,
+            f"UDP {host}:{port} is taken by another program (another ground-station tool?); "
+            "two on one port split the vehicle's packets between them — give each its own "
+            "(dolphin-fw --gcs, repeatable)",
+        ) from None
+    finally:
+        probe.close()
+
+
 class UdpTransport:
     """A pymavlink connection (UDP or TCP) as a ``MavTransport``, with packet hooks.
 
@@ -126,7 +158,9 @@ class UdpTransport:
         clock: Callable[[], float] = time.monotonic,
         signing_key: bytes | None = None,
     ) -> None:
-        scheme, host, _port = parse_url(url)
+        scheme, host, port = parse_url(url)
+        if scheme == "udpin":
+            refuse_taken_port(host, port)
         self.url = url
         self.hooks: list[PacketHook] = list(hooks)
         self._clock = clock

@@ -277,7 +277,7 @@ def analyse_tlog(
         chosen = before[-1] if before else (after[0] if after else None)
         if chosen is None:
             mission_source = "none"
-            notes.append("no mission in the log (pass one with --wpl)")
+            notes.append("no mission in the log (pass one with --mission)")
         else:
             items, mission_source = chosen[1], chosen[2]
 

@@ -152,7 +152,14 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     )
     _scenario_args(p)
     _steering_args(p)
-    p.add_argument("--mission", type=Path, metavar="FILE", help="QGC WPL 110 mission file")
+    p.add_argument(
+        "--mission",
+        "--wpl",
+        dest="mission",
+        type=Path,
+        metavar="FILE",
+        help="QGC WPL 110 mission file (--wpl: the same option, as dolphin-gcs once named it)",
+    )
     p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed")
     p.add_argument(
         "--inprocess", action="store_true", help="step firmware and plant in one process"
@@ -205,14 +212,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     launch.add_argument(
         "--instance", type=int, default=0, metavar="N",
-        help="vehicle N of several (ArduPilot's -I): sysid 1+N, GCS port 14550+10N, Zenoh "
-        "port 7450+10N, run directory dolphin-sitl-N; explicit options below win",
+        help="vehicle N of several (ArduPilot's -I): sysid 1+N, GCS ports 14550+10N and "
+        "14551+10N, Zenoh port 7450+10N, run directory dolphin-sitl-N; explicit options "
+        "below win",
     )  # fmt: skip
     launch.add_argument("--sysid", type=int, help="MAVLink system id (default 1 + N)")
     launch.add_argument(
         "--gcs",
-        help="the firmware's ground-station link (default udpout:127.0.0.1:14550+10N; a GCS "
-        "listens on udpin there)",
+        action="append",
+        metavar="URL",
+        help="a ground-station output of the firmware, repeatable, each with the same stream "
+        "(default udpout:127.0.0.1:14550+10N for a live view or a stock GCS and "
+        "udpout:127.0.0.1:14551+10N for dolphin-gcs commands; a GCS listens on udpin there)",
     )
     launch.add_argument("--zenoh-port", type=int, help="plant's Zenoh port (default 7450+10N)")
     launch.add_argument("--run-dir", type=Path, help="logs and firmware state (dolphin-sitl-N)")
@@ -544,6 +555,32 @@ def cmd_tune(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     return 0
 
 
+def where_to_connect(gcs_urls: Sequence[str]) -> str:
+    """What to run against the vehicle's outputs: the first for a live view or a stock GCS,
+    the second for dolphin-gcs's commands — each tool on a port of its own, so that none
+    takes the datagrams another waits for."""
+    ports = [int(url.rsplit(":", 1)[-1]) for url in gcs_urls]
+
+    def at(port: int, default: int) -> str:
+        return "" if port == default else f" --connect udpin:127.0.0.1:{port}"
+
+    live = ports[0]
+    lines = [
+        f"  connect a ground station on UDP port {live}: `dolphin-gcs monitor{at(live, 14550)}`"
+        f", `dolphin-gcs web{at(live, 14550)}` or `mavproxy.py --master udpin:127.0.0.1:{live}`"
+    ]
+    if len(ports) > 1:
+        command = ports[1]
+        lines.append(
+            f"  commands on UDP port {command}: `dolphin-gcs upload{at(command, 14551)}`, "
+            "then arm, start, param get …"
+        )
+    else:
+        lines.append("  (one output: one ground-station tool at a time; --gcs adds more)")
+    lines += [f"  another ground station on UDP port {port}" for port in ports[2:]]
+    return "\n".join(lines)
+
+
 def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         x, y, psi = (float(v) for v in args.start.split(","))
@@ -569,13 +606,13 @@ def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         run_dir=args.run_dir if args.run_dir is not None else default.run_dir,
         sysid=args.sysid if args.sysid is not None else default.sysid,
         zenoh_port=args.zenoh_port if args.zenoh_port is not None else default.zenoh_port,
-        gcs_url=args.gcs if args.gcs is not None else default.gcs_url,
+        gcs_urls=tuple(args.gcs) if args.gcs else default.gcs_urls,
         realtime=not args.lockstep,
         speedup=args.speedup,
         scenario=scenario,
         **_fleet_options(args),
     )
-    args.gcs, args.sysid, args.run_dir = config.gcs_url, config.sysid, config.run_dir
+    args.sysid, args.run_dir = config.sysid, config.run_dir
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
@@ -587,13 +624,11 @@ def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         print(f"dolphin-sitl: {exc}", file=sys.stderr)
         procs.stop()
         return 1
-    port = args.gcs.rsplit(":", 1)[-1]
     timing = "lockstep" if args.lockstep else f"real time ×{args.speedup:g}"
     print(
         f"dolphin-sitl: vehicle {args.sysid} running ({timing}); logs and state in "
-        f"{args.run_dir}\n"
-        f"  connect a ground station on UDP port {port}: `dolphin-gcs monitor`, or "
-        f"`mavproxy.py --master udpin:127.0.0.1:{port}`\n  Ctrl-C stops both processes.",
+        f"{args.run_dir}\n{where_to_connect(config.gcs_urls)}\n"
+        "  Ctrl-C stops both processes.",
         flush=True,
     )
     try:

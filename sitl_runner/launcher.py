@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO
 
+from firmware_py.app.udp import DEFAULT_GCS
 from sitl_plant.process import EXIT_ADDRESS_IN_USE, LISTENING_BANNER
 from sitl_plant.scenario import Scenario
 
@@ -45,7 +46,7 @@ class SitlConfig:
     run_dir: Path  # logs, stats, truth and the firmware's state directory go here
     sysid: int = 1
     zenoh_port: int = 7450  # 0: a free one, chosen again if another process takes it first
-    gcs_url: str = "udpout:127.0.0.1:14550"  # the firmware's ground-station link
+    gcs_urls: tuple[str, ...] = DEFAULT_GCS  # the firmware's ground-station outputs
     realtime: bool = False
     speedup: float = 1.0
     scenario: Scenario = field(default_factory=Scenario)
@@ -124,7 +125,7 @@ class SitlConfig:
         cmd = [
             sys.executable, "-m", "firmware_py.app.main",
             "--sysid", str(self.sysid),
-            "--gcs", self.gcs_url,
+            *(arg for url in self.gcs_urls for arg in ("--gcs", url)),
             "--zenoh-connect", self.zenoh_router or self.zenoh_endpoint(),
             *(("--zenoh-mode", "client") if self.zenoh_router else ()),
             "--state-dir", str(self.firmware_state_dir),

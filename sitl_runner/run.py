@@ -327,7 +327,7 @@ def run_processes(
     config = SitlConfig(
         run_dir=run_dir,
         zenoh_port=0,  # a free one (SitlProcesses.start)
-        gcs_url=f"udpout:127.0.0.1:{gcs_port}",
+        gcs_urls=(f"udpout:127.0.0.1:{gcs_port}",),
         scenario=spec.scenario(),
         fw_params=spec.firmware_params(),
         duration_s=spec.timeout_s,

@@ -1,10 +1,13 @@
 """dolphin-fw — the robodolphin firmware as a process.
 
-    dolphin-fw [--sysid 1] [--gcs udpout:127.0.0.1:14550] [--zenoh-connect tcp/127.0.0.1:7450]
+    dolphin-fw [--sysid 1] [--gcs udpout:127.0.0.1:14550 --gcs udpout:127.0.0.1:14551]
+               [--zenoh-connect tcp/127.0.0.1:7450]
                [--state-dir DIR] [--lockstep | --realtime [--speedup X]] [--param NAME=VALUE]
                [--signing-key FILE]
 
-Talks MAVLink 2 to a ground station over UDP and to the plant over Zenoh (docs/interface.md,
+Talks MAVLink 2 to ground stations over UDP (every ``--gcs`` output gets the same stream:
+by default 14550 for a live view or a stock GCS and 14551 for ``dolphin-gcs`` commands, as
+ArduPilot's SITL does) and to the plant over Zenoh (docs/interface.md,
 mavzenoh/keys.py). In lockstep (default) the control loop runs once per sensor frame on the
 frame's clock; in real time it runs on its own fixed-rate timer with the latest frame. The
 link loop (ground station, telemetry) runs at 50 Hz of wall clock in both. Parameters and
@@ -27,7 +30,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from firmware_py.app.udp import UdpLink, UdpUrl
+from firmware_py.app.udp import DEFAULT_GCS, UdpLinks, UdpUrl
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
@@ -36,7 +39,6 @@ from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from mavzenoh.config import is_loopback
 
-DEFAULT_GCS = "udpout:127.0.0.1:14550"
 # Input handled per pass of the main loop, so that a flood on either link cannot starve the
 # control tick (tests/integration/test_byte_flood.py): what does not fit waits for the next
 # pass — and under a flood the bounded queues drop it (the kernel's UDP buffer, the Zenoh ring).
@@ -56,8 +58,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1–255)")
     parser.add_argument(
         "--gcs",
-        default=DEFAULT_GCS,
-        help="ground-station link: udpout:HOST:PORT (we speak first) or udpin:HOST:PORT",
+        action="append",
+        metavar="URL",
+        help="a ground-station link: udpout:HOST:PORT (we speak first) or udpin:HOST:PORT; "
+        "repeatable, each gets the same stream and is obeyed alike "
+        f"(default: {' and '.join(DEFAULT_GCS)})",
     )
     add_zenoh_arguments(parser, default_role="connect")
     parser.add_argument(
@@ -138,7 +143,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not (math.isfinite(args.sensor_liveness) and args.sensor_liveness > 0):
         parser.error("--sensor-liveness must be a positive number of seconds")
     try:
-        gcs_url = UdpUrl.parse(args.gcs, allow_remote=args.allow_remote)
+        allow = args.allow_remote
+        gcs_urls = [UdpUrl.parse(url, allow_remote=allow) for url in args.gcs or DEFAULT_GCS]
         endpoints = endpoints_from_args(args, "connect", args.allow_remote)
     except ValueError as exc:
         parser.error(str(exc))
@@ -160,7 +166,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         signal.signal(sig, lambda *_: stop.set())
 
     overrides, errors = parse_param_overrides(args.param)
-    gcs = UdpLink(gcs_url)
+    try:
+        gcs = UdpLinks(gcs_urls)
+    except OSError as exc:
+        print(f"dolphin-fw: error: --gcs: {exc}", file=sys.stderr)
+        return 2
     storage = WriterThread()  # saves off the loop's thread, acknowledged once on disk
     zlink = FrameLink(endpoints, [keys.servo], [keys.sensors])
     vehicle = Vehicle(
@@ -192,7 +202,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
     signed = ", signed" if signing_key is not None else ""
     print(
-        f"dolphin-fw: sysid {args.sysid}, {mode}; ground station {args.gcs}{signed}; "
+        f"dolphin-fw: sysid {args.sysid}, {mode}; ground stations "
+        f"{', '.join(args.gcs or DEFAULT_GCS)}{signed}; "
         f"Zenoh {', '.join(endpoints.connect + endpoints.listen)}; state {args.state_dir}",
         flush=True,
     )
@@ -209,6 +220,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stats = vehicle.stats()
         stats["zenoh"] = zlink.counters()  # "overflowed": sensor payloads the ring dropped
         stats["gcs_link"] = {"received": gcs.received, "sent": gcs.sent, "errors": gcs.send_errors}
+        stats["gcs_links"] = gcs.counters()
         if args.stats_json is not None:
             args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
         vehicle.close()
@@ -242,15 +254,16 @@ class InputWait:
     over Zenoh or a datagram from the ground station (one ``select`` on both, as an MCU's
     main loop sleeps until its next timer or receive interrupt)."""
 
-    def __init__(self, zlink: FrameLink, gcs: UdpLink, storage: WriterThread) -> None:
+    def __init__(self, zlink: FrameLink, gcs: UdpLinks, storage: WriterThread) -> None:
         self._zlink = zlink
-        self._gcs_fd = gcs.fileno()
+        self._gcs_fds = gcs.filenos()
         self._storage_fd = storage.wakeup_fd()  # a save finished: its ACK is due
         # select(2), not epoll: epoll's timeout is in whole milliseconds (Python rounds it
         # up), which would make every timed wake-up of a 20 ms loop up to 1 ms late.
         self._selector = selectors.SelectSelector()
         self._selector.register(zlink.wakeup_fd(), selectors.EVENT_READ)
-        self._selector.register(self._gcs_fd, selectors.EVENT_READ)
+        for fd in self._gcs_fds:
+            self._selector.register(fd, selectors.EVENT_READ)
         self._selector.register(self._storage_fd, selectors.EVENT_READ)
 
     def wait(self, timeout_s: float) -> bool:
@@ -261,7 +274,7 @@ class InputWait:
         if len(self._zlink.queue):
             return False
         events = self._selector.select(max(0.0, timeout_s))
-        return any(key.fd in (self._gcs_fd, self._storage_fd) for key, _ in events)
+        return any(key.fd in self._gcs_fds or key.fd == self._storage_fd for key, _ in events)
 
     def close(self) -> None:
         self._selector.close()

@@ -6,16 +6,25 @@ link does). ``udpin:HOST:PORT`` binds HOST:PORT and replies to the last sender w
 datagram held a valid packet (with signing: a verified one) — the caller says so with
 ``trust_last_sender`` after parsing, so that a stray or forged datagram cannot take the
 telemetry and the replies away from the ground station. Never broadcast.
+
+A vehicle has several ground-station outputs (``UdpLinks``), as ArduPilot's SITL has
+14550 and 14551: everything it sends goes out on every one — one MAVLink stream, one
+sequence counter — and what arrives on any is obeyed, so that a live view and a command
+line tool (or MAVProxy, or QGroundControl) each have a port of their own and neither takes
+datagrams meant for the other.
 """
 
 from __future__ import annotations
 
 import ipaddress
 import socket
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 MAX_DATAGRAM = 65_535
+# The vehicle's ground-station outputs unless it is told others: 14550 for a live view or a
+# stock ground station, 14551 for dolphin-gcs's one-shot commands (groundstation/link.py).
+DEFAULT_GCS = ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14551")
 
 
 @dataclass(frozen=True)
@@ -102,3 +111,67 @@ class UdpLink:
 
     def close(self) -> None:
         self.sock.close()
+
+
+class UdpLinks:
+    """Several ground-station links as one: ``send`` goes out on each, ``recv_all`` reads
+    each in turn, and ``trust_last_sender`` applies to the link of the datagram just
+    yielded (each udpin link replies to its own ground station)."""
+
+    def __init__(self, urls: Sequence[UdpUrl]) -> None:
+        if not urls:
+            raise ValueError("at least one ground-station link is needed")
+        self.links: list[UdpLink] = []
+        try:
+            for url in urls:
+                self.links.append(UdpLink(url))
+        except OSError:
+            self.close()
+            raise
+        self._last: UdpLink | None = None
+
+    @property
+    def sent(self) -> int:
+        return sum(link.sent for link in self.links)
+
+    @property
+    def received(self) -> int:
+        return sum(link.received for link in self.links)
+
+    @property
+    def send_errors(self) -> int:
+        return sum(link.send_errors for link in self.links)
+
+    def filenos(self) -> list[int]:
+        """The sockets, for a loop that waits on them."""
+        return [link.fileno() for link in self.links]
+
+    def send(self, data: bytes) -> None:
+        for link in self.links:
+            link.send(data)
+
+    def recv_all(self, limit: int = 256) -> Iterator[bytes]:
+        """The datagrams waiting now on every link, at most ``limit`` reads on each."""
+        for link in self.links:
+            self._last = link
+            yield from link.recv_all(limit)
+
+    def trust_last_sender(self) -> None:
+        if self._last is not None:
+            self._last.trust_last_sender()
+
+    def counters(self) -> list[dict[str, object]]:
+        """Per link: its URL and what it sent, received and failed to send."""
+        return [
+            {
+                "url": f"{link.url.mode}:{link.url.host}:{link.url.port}",
+                "received": link.received,
+                "sent": link.sent,
+                "errors": link.send_errors,
+            }
+            for link in self.links
+        ]
+
+    def close(self) -> None:
+        for link in self.links:
+            link.close()

@@ -1,6 +1,6 @@
 """dolphin-gcs — the ground station on the command line.
 
-    dolphin-gcs upload [--wpl FILE | --amplitude A --periods N --length L --points n]
+    dolphin-gcs upload [--mission FILE | --amplitude A --periods N --length L --points n]
     dolphin-gcs download FILE | clear | arm | disarm | mode NAME | start
     dolphin-gcs param get NAME… | param set NAME VALUE | param list [--filter TEXT]
     dolphin-gcs monitor [--once] | record FILE.tlog [--duration S] [--until-complete]

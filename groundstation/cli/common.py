@@ -14,7 +14,7 @@ from typing import Any, Protocol, TextIO
 
 from firmware_py.comms.geo import Home
 from groundstation.client import CommandError, GcsError, StatusText, VehicleClient, VehicleTimeout
-from groundstation.link import DEFAULT_URL, UdpTransport, read_signing_key
+from groundstation.link import COMMAND_URL, DEFAULT_URL, UdpTransport, read_signing_key
 from groundstation.tlog import TlogWriter
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_TIMEOUT = 0, 1, 2, 3
@@ -46,8 +46,10 @@ def connect(args: argparse.Namespace, tlog: TlogWriter | None = None) -> Iterato
             transport = UdpTransport(
                 args.connect, hooks=[tlog.hook] if tlog else [], signing_key=key
             )
-        except (ValueError, OSError) as exc:
+        except ValueError as exc:
             raise UsageError(f"--connect {args.connect}: {exc}") from None
+        except OSError as exc:
+            raise UsageError(f"--connect {args.connect}: {exc.strerror or exc}") from None
         stack.callback(transport.close)
         client = VehicleClient(transport, args.sysid, args.compid)
         if args.verbose:
@@ -55,7 +57,13 @@ def connect(args: argparse.Namespace, tlog: TlogWriter | None = None) -> Iterato
         try:
             client.wait_heartbeat(args.timeout)
         except VehicleTimeout as exc:
-            raise VehicleTimeout(f"{exc} on {args.connect}") from None
+            hint = ""
+            if args.connect == COMMAND_URL:
+                hint = (
+                    " (commands listen on the vehicle's second output; for a vehicle that "
+                    f"sends only to 14550 pass --connect {DEFAULT_URL})"
+                )
+            raise VehicleTimeout(f"{exc} on {args.connect}{hint}") from None
         yield Session(client, transport, tlog)
 
 
@@ -165,17 +173,20 @@ def command_adder(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> A
 
 
 # -- the parser ------------------------------------------------------------------------------
-def connection_options(tlog: bool = True) -> argparse.ArgumentParser:
+def connection_options(tlog: bool = True, url: str = COMMAND_URL) -> argparse.ArgumentParser:
     """The options every vehicle command shares (a parent parser); ``tlog=False`` leaves
-    out ``--tlog`` for a command that gives it another meaning (``web``)."""
+    out ``--tlog`` for a command that gives it another meaning (``web``). ``url``: the
+    default ``--connect`` — the commands' port, or ``DEFAULT_URL`` for a live view."""
     p = argparse.ArgumentParser(add_help=False)
     g = p.add_argument_group("connection")
     g.add_argument(
         "--connect",
-        default=DEFAULT_URL,
+        default=url,
         metavar="URL",
         help="MAVLink link: udpin:HOST:PORT (listen), udpout:HOST:PORT, tcp:HOST:PORT "
-        "(default %(default)s)",
+        "(default %(default)s: "
+        + ("live views and stock GCSs on 14550" if url == DEFAULT_URL else "commands on 14551")
+        + ", one tool a port, each a --gcs output of dolphin-fw)",
     )
     g.add_argument(
         "--sysid", type=int, default=None, help="the vehicle's system id (default: the first heard)"

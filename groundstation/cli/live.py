@@ -15,9 +15,10 @@ from groundstation.cli.common import (
     _home_arg,
     _positive,
     connect,
+    connection_options,
 )
 from groundstation.client import GcsError
-from groundstation.link import mavlink
+from groundstation.link import DEFAULT_URL, mavlink
 from groundstation.tlog import TlogWriter
 
 NO_MISSION_TOTAL = 65535  # MISSION_CURRENT.total without a mission
@@ -105,7 +106,9 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def register(add: Adder, conn: argparse.ArgumentParser) -> None:
-    """Add monitor and record to ``dolphin-gcs`` (``conn``: the connection options)."""
+    """Add monitor and record to ``dolphin-gcs`` (``conn``: the connection options of the
+    commands; these live views listen on their own default port, ``DEFAULT_URL``)."""
+    conn = connection_options(url=DEFAULT_URL)
     p = add(
         "monitor",
         cmd_monitor,

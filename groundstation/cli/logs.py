@@ -25,10 +25,10 @@ if TYPE_CHECKING:
 
 
 def _given_mission(args: argparse.Namespace) -> list[Waypoint] | None:
-    if args.wpl is None:
+    if args.mission is None:
         return None
     try:
-        return read_wpl(args.wpl)
+        return read_wpl(args.mission)
     except (OSError, WplError) as exc:
         raise UsageError(str(exc)) from None
 
@@ -108,7 +108,13 @@ def _log_options() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("log", type=Path, metavar="LOG", help="a .tlog file")
     p.add_argument(
-        "--wpl", type=Path, metavar="FILE", help="compare with this mission instead of the log's"
+        "--mission",
+        "--wpl",
+        dest="mission",
+        type=Path,
+        metavar="FILE",
+        help="compare with this QGC WPL 110 mission instead of the log's (--wpl: the same "
+        "option, its older name)",
     )
     p.add_argument(
         "--home",

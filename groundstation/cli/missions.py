@@ -36,15 +36,15 @@ from groundstation.mission import (
 
 def cmd_upload(args: argparse.Namespace) -> int:
     items: list[Waypoint] = []
-    if args.wpl is not None:  # read before connecting: a bad file is a usage error at once
+    if args.mission is not None:  # read before connecting: a bad file is a usage error at once
         try:
-            items = read_wpl(args.wpl)
+            items = read_wpl(args.mission)
         except (OSError, WplError) as exc:
             raise UsageError(str(exc)) from None
     with connect(args) as s:
         c = s.client
-        if args.wpl is not None:
-            source = str(args.wpl)
+        if args.mission is not None:
+            source = str(args.mission)
         else:
             home = _vehicle_home(c, args.home)
             if args.origin is None or args.heading is None:
@@ -112,7 +112,14 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
         "failure the vehicle keeps its previous mission.",
         parents=[conn],
     )
-    p.add_argument("--wpl", type=Path, metavar="FILE", help="upload this QGC WPL 110 file")
+    p.add_argument(
+        "--mission",
+        "--wpl",
+        dest="mission",
+        type=Path,
+        metavar="FILE",
+        help="upload this QGC WPL 110 file (--wpl: the same option, its older name)",
+    )
     sine = p.add_argument_group("sinusoidal path (eq. 16; defaults: the paper's)")
     sine.add_argument(
         "--amplitude",

@@ -24,7 +24,7 @@ from groundstation.cli.common import (
     connection_options,
     signing_key_arg,
 )
-from groundstation.link import parse_url
+from groundstation.link import DEFAULT_URL, parse_url
 
 DEFAULT_PORT = 8080
 
@@ -77,7 +77,7 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
         "link, guidance and health live, with upload/arm/start/hold/parameter controls; or "
         "a recorded .tlog replayed with a time slider (--tlog). Page and WebSocket "
         "messages: docs/web.md.",
-        parents=[connection_options(tlog=False)],
+        parents=[connection_options(tlog=False, url=DEFAULT_URL)],
     )
     p.add_argument(
         "--port", type=int, default=DEFAULT_PORT, help="HTTP port (default %(default)s; 0: any)"

@@ -4,12 +4,13 @@ a socket that keeps failing cannot hold the loop (issue 14, items 4 and 5)."""
 
 from __future__ import annotations
 
+import itertools
 import select
 import socket
 
 import pytest
 
-from firmware_py.app.udp import UdpLink, UdpUrl
+from firmware_py.app.udp import UdpLink, UdpLinks, UdpUrl
 from firmware_py.app.vehicle import Vehicle, VehicleOptions
 from firmware_py.comms.codec import mavlink
 from tests.support import free_port
@@ -87,3 +88,51 @@ def test_recv_all_gives_up_on_a_socket_that_keeps_failing() -> None:
         assert failing.reads <= 32 and link.send_errors == failing.reads
     finally:
         real.close()
+
+
+def test_every_output_gets_the_same_stream_and_each_is_obeyed() -> None:
+    """Two ground stations on outputs of their own (dolphin-fw --gcs twice): both receive
+    every packet with one sequence counter, and a PARAM_REQUEST_READ from either one is
+    answered — on both outputs, as all the vehicle sends."""
+    live, command = gcs_socket(), gcs_socket()
+    links = UdpLinks(
+        [UdpUrl.parse(f"udpout:127.0.0.1:{sock.getsockname()[1]}") for sock in (live, command)]
+    )
+    vehicle = Vehicle(
+        VehicleOptions(), send_gcs=links.send, send_servo=lambda _: None,
+        recv_gcs=links.recv_all, trust_gcs_sender=links.trust_last_sender,
+    )  # fmt: skip
+    try:
+        for now in (1.0, 1.5, 2.0):
+            vehicle.service_link(now)
+        rx = mavlink.MAVLink(None)
+        seen = {}
+        for name, sock in (("live", live), ("command", command)):
+            sock.settimeout(0.2)
+            seqs = []
+            with pytest.raises(TimeoutError):
+                while True:
+                    for msg in rx.parse_buffer(sock.recvfrom(65535)[0]) or []:
+                        seqs.append(msg.get_seq())
+            seen[name] = seqs
+        assert seen["live"] and seen["live"] == seen["command"]
+        assert all((b - a) % 256 == 1 for a, b in itertools.pairwise(seen["live"]))
+
+        tx = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+        ask = mavlink.MAVLink_param_request_read_message(1, 1, b"VEH_LENGTH", -1).pack(tx)
+        command.sendto(bytes(ask), links.links[1].sock.getsockname())
+        for _ in range(10):
+            select.select(links.filenos(), [], [], 1.0)
+            vehicle.service_gcs_input(2.5)
+            if links.received:
+                break
+        assert links.counters()[1]["received"] == 1 and links.counters()[0]["received"] == 0
+        for sock in (live, command):
+            sock.settimeout(2.0)
+            names = []
+            while "PARAM_VALUE" not in names:
+                names += [m.get_type() for m in rx.parse_buffer(sock.recvfrom(65535)[0]) or []]
+    finally:
+        live.close()
+        command.close()
+        links.close()

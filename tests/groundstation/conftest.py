@@ -15,12 +15,14 @@ from groundstation.link import UdpTransport
 from sitl_runner.launcher import SitlConfig, SitlProcesses, free_udp_port
 
 CONNECT_TIMEOUT_S = 30.0  # process start-up on a shared machine
+PAUSED_BUDGET_S = 200.0  # simulated seconds a paused vehicle runs once released (a mission: ~80)
 
 
 @dataclass
 class SitlVehicle:
     procs: SitlProcesses
-    url: str  # where the ground station listens: udpin:127.0.0.1:PORT
+    url: str  # where a live view listens (the firmware's first output): udpin:127.0.0.1:PORT
+    command_url: str  # where one-shot commands listen: the second output
 
     @contextlib.contextmanager
     def client(self) -> Iterator[VehicleClient]:
@@ -32,17 +34,17 @@ class SitlVehicle:
 
 
 def _sitl(tmp_path: Path, **settings: object) -> Iterator[SitlVehicle]:
-    port = free_udp_port()
+    ports = (free_udp_port(), free_udp_port())  # as dolphin-sitl's 14550 and 14551
     config = SitlConfig(
         run_dir=tmp_path / "sitl",
         zenoh_port=0,  # a free one (SitlProcesses.start)
-        gcs_url=f"udpout:127.0.0.1:{port}",
+        gcs_urls=tuple(f"udpout:127.0.0.1:{port}" for port in ports),
         **settings,  # type: ignore[arg-type]
     )
     procs = SitlProcesses(config)
     procs.start()
     try:
-        yield SitlVehicle(procs, f"udpin:127.0.0.1:{port}")
+        yield SitlVehicle(procs, *(f"udpin:127.0.0.1:{port}" for port in ports))
     finally:
         procs.stop()
 
@@ -54,7 +56,8 @@ def sitl_vehicle(tmp_path: Path) -> Iterator[SitlVehicle]:
 
 
 @pytest.fixture
-def sitl_vehicle_realtime(tmp_path: Path) -> Iterator[SitlVehicle]:
-    """Real time ×5: a mission takes a known wall time (≈ 12 s), so a test can run several
-    commands one after another while it is under way, however fast the machine is."""
-    yield from _sitl(tmp_path, realtime=True, speedup=5.0)
+def sitl_vehicle_paused(tmp_path: Path) -> Iterator[SitlVehicle]:
+    """Lockstep with the plant holding t = 0 until ``procs.release()``: a test runs its
+    commands while the simulated clock stands still, then lets the mission fly as fast as
+    the CPU allows, within the plant's budget of simulated time (``PAUSED_BUDGET_S``)."""
+    yield from _sitl(tmp_path, start_paused=True, duration_s=PAUSED_BUDGET_S)

@@ -23,6 +23,7 @@ VEHICLE_COMMANDS = [
     ["param", "get"], ["param", "set"], ["param", "list"], ["monitor"], ["record"],
 ]  # fmt: skip
 LOG_COMMANDS = [["report"], ["plot"]]
+LIVE_VIEWS = [["monitor"], ["record"]]  # on the vehicle's first output; commands on its second
 
 
 @pytest.mark.parametrize("words", [*VEHICLE_COMMANDS, *LOG_COMMANDS, ["param"], []])
@@ -33,15 +34,31 @@ def test_every_command_has_help(words: list[str], capsys: pytest.CaptureFixture[
     out = capsys.readouterr().out
     assert out.startswith(f"usage: dolphin-gcs {' '.join(words)}".rstrip())
     if words in VEHICLE_COMMANDS:
-        assert "--connect URL" in out and "udpin:127.0.0.1:14550" in out and "--timeout" in out
+        port = 14550 if words in LIVE_VIEWS else 14551
+        assert "--connect URL" in out and f"udpin:127.0.0.1:{port}" in out and "--timeout" in out
 
 
 def test_upload_help_shows_the_papers_defaults(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         main(["upload", "--help"])
     out = " ".join(capsys.readouterr().out.split())
-    for text in ("--wpl FILE", "(default 0.5)", "(default 3)", "(default 10.0)", "(default 31;"):
+    for text in ("--mission FILE, --wpl FILE", "(default 0.5)", "(default 3)", "(default 10.0)"):
         assert text in out
+
+
+def test_the_mission_file_is_mission_everywhere_and_wpl_its_alias(tmp_path: Path) -> None:
+    from groundstation.cli import build_parser
+    from sitl_runner.cli import build_parser as sitl_parser
+
+    f = str(tmp_path / "m.waypoints")
+    for parser, words in (
+        (build_parser(), ["upload"]),
+        (build_parser(), ["report", "x.tlog"]),
+        (build_parser(), ["plot", "x.tlog", "-o", "x.png"]),
+        (sitl_parser(), ["run"]),
+    ):
+        for option in ("--mission", "--wpl"):
+            assert parser.parse_args([*words, option, f]).mission == Path(f)
 
 
 @pytest.mark.parametrize(
@@ -63,7 +80,7 @@ def test_bad_input_exits_2_with_one_line(
     bad.write_text("not a mission\n")
     for argv in (
         ["monitor", "--connect", "udpin:127.0.0.255:14550"],
-        ["upload", "--wpl", str(bad)],
+        ["upload", "--mission", str(bad)],
         ["report", str(tmp_path / "missing.tlog")],
     ):
         assert main(argv) == 2
@@ -98,7 +115,7 @@ def test_report_with_a_given_mission_and_home(
 
     test_a_given_mission_replaces_the_logs(tmp_path)  # writes m.wpl
     log = run_log(tmp_path / "run.tlog")
-    argv = ["report", str(log), "--json", "--wpl", str(tmp_path / "m.wpl")]
+    argv = ["report", str(log), "--json", "--mission", str(tmp_path / "m.wpl")]
     assert main([*argv, "--home", "47.397742,8.545594,488"]) == 0
     assert json.loads(capsys.readouterr().out)["mission_source"] == "given"
 

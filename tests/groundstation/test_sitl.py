@@ -5,6 +5,7 @@ the dolphin-gcs command — recorded, reported and plotted."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import time
@@ -15,7 +16,8 @@ import pytest
 from groundstation.cli import main
 from groundstation.client import MissionError, ParamError
 from groundstation.mission import Waypoint, read_wpl
-from tests.groundstation.conftest import CONNECT_TIMEOUT_S, SitlVehicle
+from tests.groundstation.conftest import CONNECT_TIMEOUT_S, PAUSED_BUDGET_S, SitlVehicle
+from tests.support import wait_for
 
 
 def test_mission_round_trip_and_refusals_keep_the_old_mission(sitl_vehicle: SitlVehicle) -> None:
@@ -64,19 +66,27 @@ def test_parameters(sitl_vehicle: SitlVehicle) -> None:
         assert {v.name: v.value for v in values}["LOS_DELTA_L"] == 2.0
 
 
+HANG_GUARD_S = 240.0  # wall seconds before a lockstep flight is taken for hung
+
+
+@pytest.mark.timeout(300)
 def test_a_flight_with_the_command(
-    sitl_vehicle_realtime: SitlVehicle, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    sitl_vehicle_paused: SitlVehicle, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    sitl_vehicle = sitl_vehicle_realtime
-    conn = ["--connect", sitl_vehicle.url, "--timeout", str(CONNECT_TIMEOUT_S)]
+    """The whole flight from the command line, in lockstep: the commands run while the
+    plant holds t = 0, then ``record`` follows the mission to its end as fast as the CPU
+    allows — bounded by the plant's simulated budget, not by a guess of wall time."""
+    sitl_vehicle = sitl_vehicle_paused
+    live = ["--connect", sitl_vehicle.url, "--timeout", str(CONNECT_TIMEOUT_S)]
+    conn = ["--connect", sitl_vehicle.command_url, "--timeout", str(CONNECT_TIMEOUT_S)]
     log = tmp_path / "run.tlog"
 
-    def gcs(*argv: str, code: int = 0) -> str:
-        assert main([*argv, *conn]) == code, capsys.readouterr()
+    def gcs(*argv: str, code: int = 0, at: list[str] = conn) -> str:
+        assert main([*argv, *at]) == code, capsys.readouterr()
         out = capsys.readouterr()
         return out.out + out.err
 
-    assert "mode      STANDBY   armed no" in gcs("monitor", "--once")
+    assert "mode      STANDBY   armed no" in gcs("monitor", "--once", at=live)
     assert "refused (FAILED)" in gcs("start", code=1)  # disarmed
     assert "mission uploaded: 31 items" in gcs("upload", "--radius", "0.3", "--tlog", str(log))
     # the installed console script, as a user runs it
@@ -89,9 +99,32 @@ def test_a_flight_with_the_command(
     assert len(read_wpl(wpl)) == 31
     assert "armed" in gcs("arm", "--tlog", str(log))
     assert "mission started" in gcs("start", "--tlog", str(log))
-    assert "mode      AUTO   armed yes" in gcs("monitor", "--once")
-    out = gcs("record", str(log), "--append", "--until-complete", "--duration", "90")
-    assert "mission complete" in out
+    assert "mode      AUTO   armed yes" in gcs("monitor", "--once", at=live)
+    out_file = tmp_path / "record.out"
+    with out_file.open("w") as out_handle:
+        record = subprocess.Popen(
+            [str(script), "record", str(log), "--append", "--until-complete", *live],
+            stdout=out_handle, stderr=subprocess.STDOUT, text=True,
+        )  # fmt: skip
+    try:
+        wait_for(lambda: "recording to" in out_file.read_text() or record.poll() is not None,
+                 60.0, "record to read the mission and parameters")  # fmt: skip
+        sitl_vehicle.procs.release()  # now the simulated clock runs
+        # A hang guard only: the budget that matters is the plant's simulated one.
+        wait_for(
+            lambda: record.poll() is not None or sitl_vehicle.procs.plant_finished(),
+            HANG_GUARD_S,
+            "the mission to end or the plant's simulated budget to run out",
+        )
+    finally:
+        if record.poll() is None:
+            record.terminate()
+            record.wait(timeout=10)
+    out = out_file.read_text()
+    assert "mission complete" in out, (
+        f"no mission complete within the plant's {PAUSED_BUDGET_S:g} simulated seconds "
+        f"(plant: {sitl_vehicle.procs.log_tail('plant', 3)}):\n{out}"
+    )
 
     assert main(["report", str(log), "--json"]) == 0
     figures = json.loads(capsys.readouterr().out)
@@ -110,3 +143,60 @@ def test_a_flight_with_the_command(
         f"flight: RMSE {figures['rmse_m']:.3f} m, MAE {figures['mae_m']:.3f} m from "
         f"{figures['samples']} reported positions over {figures['duration_s']:.1f} s"
     )
+
+
+LINK_LINE = re.compile(r"link\s+(\d+) received, (\d+) lost")
+
+
+@pytest.mark.timeout(300)
+def test_a_monitor_beside_a_burst_of_commands_loses_nothing(
+    sitl_vehicle_paused: SitlVehicle, tmp_path: Path
+) -> None:
+    """``dolphin-gcs monitor`` runs on the vehicle's first output while one-shot commands
+    (upload, download, param get/set, arm, mode, start, disarm) go to the second, each in a
+    process of its own as a user runs them: the monitor sees every packet the vehicle sent
+    — no gap in the sequence numbers — and a command pointed at the monitor's port is
+    refused at once instead of taking its packets (issue 18)."""
+    script = Path(sys.executable).parent / "dolphin-gcs"
+    live = ["--connect", sitl_vehicle_paused.url, "--timeout", str(CONNECT_TIMEOUT_S)]
+    conn = ["--connect", sitl_vehicle_paused.command_url, "--timeout", str(CONNECT_TIMEOUT_S)]
+    out_file = tmp_path / "monitor.out"
+
+    def link_lines() -> list[tuple[int, int]]:
+        return [(int(a), int(b)) for a, b in LINK_LINE.findall(out_file.read_text())]
+
+    def gcs(*argv: str, at: list[str] = conn) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([str(script), *argv, *at], capture_output=True, text=True,
+                              timeout=120)  # fmt: skip
+
+    with out_file.open("w") as handle:
+        monitor = subprocess.Popen(
+            [str(script), "monitor", "--rate", "5", *live], stdout=handle, stderr=subprocess.STDOUT
+        )
+    try:
+        wait_for(lambda: link_lines() or monitor.poll() is not None, 60.0, "the monitor's view")
+        taken = gcs("param", "get", "LOS_DELTA_L", at=live)  # on the monitor's port
+        assert taken.returncode == 2 and "is taken by another program" in taken.stderr
+        burst = [
+            ("upload", "--radius", "0.3"),
+            ("download", str(tmp_path / "m.waypoints")),
+            ("param", "get", "LOS_DELTA_L", "WP_SWITCH"),
+            ("param", "set", "LOS_DELTA_L", "2.0"),
+            ("arm",),
+            ("mode", "HOLD"),
+            ("start",),
+            ("param", "set", "LOS_DELTA_L", "1.75"),
+            ("disarm",),
+        ]
+        for argv in burst * 2:
+            done = gcs(*argv)
+            assert done.returncode == 0, (argv, done.stdout, done.stderr)
+        during = len(link_lines())
+        wait_for(lambda: len(link_lines()) > during + 1, 30.0, "a view after the burst")
+        assert monitor.poll() is None, out_file.read_text()
+    finally:
+        monitor.terminate()
+        monitor.wait(timeout=10)
+    received, lost = link_lines()[-1]
+    print(f"monitor beside {2 * len(burst)} commands: {received} packets received, {lost} lost")
+    assert received > 100 and lost == 0, out_file.read_text()[-2000:]

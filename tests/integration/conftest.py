@@ -22,7 +22,7 @@ class Sitl:
         config = SitlConfig(
             run_dir=self.tmp_path / name,
             zenoh_port=0,  # a free one (SitlProcesses.start)
-            gcs_url=f"udpout:127.0.0.1:{gcs_port}",
+            gcs_urls=(f"udpout:127.0.0.1:{gcs_port}",),
             **settings,  # type: ignore[arg-type]
         )
         procs = SitlProcesses(config)

@@ -88,7 +88,7 @@ def test_a_byte_flood_on_both_inputs_changes_nothing_and_the_loop_keeps_its_rate
     config = SitlConfig(
         run_dir=tmp_path / "flood",
         zenoh_port=0,  # a free one (SitlProcesses.start)
-        gcs_url=f"udpout:127.0.0.1:{port}",
+        gcs_urls=(f"udpout:127.0.0.1:{port}",),
         realtime=True,
     )
     procs = SitlProcesses(config)

@@ -25,7 +25,7 @@ def start(tmp_path: Any, name: str, **settings: Any) -> tuple[SitlProcesses, Gro
     config = SitlConfig(
         run_dir=tmp_path / name,
         zenoh_port=0,  # a free one (SitlProcesses.start)
-        gcs_url=f"udpout:127.0.0.1:{port}",
+        gcs_urls=(f"udpout:127.0.0.1:{port}",),
         start_paused=True,
         **settings,
     )

@@ -100,7 +100,7 @@ def test_three_vehicles_through_one_router_flown_by_one_ground_station(
             config = SitlConfig(
                 run_dir=tmp_path / f"vehicle-{n}",
                 sysid=1 + n,
-                gcs_url=f"udpout:127.0.0.1:{port}",
+                gcs_urls=(f"udpout:127.0.0.1:{port}",),
                 zenoh_router=router,
                 zenoh_acl=True,
                 scenario=Scenario(ideal_sensors=True),

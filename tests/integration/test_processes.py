@@ -32,7 +32,7 @@ def test_two_vehicles_on_one_zenoh_router_do_not_hear_each_other(tmp_path) -> No
                 sysid=sysid,
                 zenoh_port=router_port,
                 zenoh_router=router_endpoint,
-                gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+                gcs_urls=(f"udpout:127.0.0.1:{free_udp_port()}",),
                 duration_s=15.0,
             )
             procs = SitlProcesses(config)
@@ -63,7 +63,7 @@ def test_the_plant_stops_with_a_clear_error_when_the_firmware_goes_silent(tmp_pa
     config = SitlConfig(
         run_dir=tmp_path / "silent",
         zenoh_port=0,
-        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        gcs_urls=(f"udpout:127.0.0.1:{free_udp_port()}",),
         peer_timeout_s=2.0,
     )
     procs = SitlProcesses(config)
@@ -86,8 +86,9 @@ def test_the_plant_stops_with_a_clear_error_when_the_firmware_goes_silent(tmp_pa
 def _launcher(tmp_path, *extra: str) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "sitl_runner.cli", "--run-dir", str(tmp_path / "sitl"),
-         "--zenoh-port", str(free_tcp_port()), "--gcs",
-         f"udpout:127.0.0.1:{free_udp_port()}", *extra],
+         "--zenoh-port", str(free_tcp_port()),
+         "--gcs", f"udpout:127.0.0.1:{free_udp_port()}",
+         "--gcs", f"udpout:127.0.0.1:{free_udp_port()}", *extra],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip
 
@@ -99,6 +100,7 @@ def test_dolphin_sitl_says_where_to_connect_and_stops_cleanly_on_ctrl_c(tmp_path
         first = launcher.stdout.readline()
         assert "running (real time ×2)" in first
         assert "connect a ground station on UDP port" in launcher.stdout.readline()
+        assert "commands on UDP port" in launcher.stdout.readline()  # the second --gcs
         wait_for(lambda: (tmp_path / "sitl" / "truth.csv").exists(), 60.0, "the plant to run")
         launcher.send_signal(signal.SIGINT)
         out, _ = launcher.communicate(timeout=30)
@@ -131,7 +133,7 @@ def test_plant_and_firmware_over_tls_limited_to_their_key_space(tmp_path) -> Non
     config = SitlConfig(
         run_dir=tmp_path / "tls",
         zenoh_port=0,
-        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        gcs_urls=(f"udpout:127.0.0.1:{free_udp_port()}",),
         duration_s=3.0,
         zenoh_acl=True,
         zenoh_tls=(certs["ca"], certs["cert"], certs["key"]),
@@ -161,7 +163,7 @@ def test_a_plant_alone_ends_with_the_peer_timeout_code(tmp_path, paused: bool) -
     if paused:  # a firmware that answers, so that the plant reaches its hold
         config = SitlConfig(
             run_dir=tmp_path, zenoh_port=free_tcp_port(), start_paused=True,
-            gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+            gcs_urls=(f"udpout:127.0.0.1:{free_udp_port()}",),
         )  # fmt: skip
         cmd[cmd.index("--zenoh-listen") + 1] = config.zenoh_endpoint()
         firmware = subprocess.Popen(config.fw_command(), stdout=subprocess.DEVNULL)
@@ -190,7 +192,7 @@ def test_a_zenoh_port_taken_after_it_was_chosen_is_chosen_again(tmp_path, monkey
     monkeypatch.setattr(launcher, "free_tcp_port", lambda: offered.pop() if offered else real())
     config = SitlConfig(
         run_dir=tmp_path, zenoh_port=0, duration_s=2.0,
-        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        gcs_urls=(f"udpout:127.0.0.1:{free_udp_port()}",),
     )  # fmt: skip
     try:
         with SitlProcesses(config) as procs:
@@ -210,7 +212,7 @@ def test_real_time_across_the_32_bit_wrap_of_the_answer_stamp(tmp_path) -> None:
     start_s = 4294.967296 - 4.0
     config = SitlConfig(
         run_dir=tmp_path, zenoh_port=0, realtime=True, duration_s=8.0, clock_start_s=start_s,
-        gcs_url=f"udpout:127.0.0.1:{free_udp_port()}",
+        gcs_urls=(f"udpout:127.0.0.1:{free_udp_port()}",),
     )  # fmt: skip
     with SitlProcesses(config) as procs:
         wait_for(procs.plant_finished, 60.0, "the plant to run its 8 s")
@@ -219,7 +221,21 @@ def test_real_time_across_the_32_bit_wrap_of_the_answer_stamp(tmp_path) -> None:
     plant = json.loads(config.plant_stats.read_text())
     c = plant["counters"]
     assert plant["steps"] == 400 and plant["sim_s"] > 4294.967296 + 3.9
-    # latest-sample semantics on a shared machine: a few late or missed, not half the run
-    assert c["answers"] >= 0.8 * plant["steps"], c
-    assert c["missed"] + c["answers_late"] <= 0.2 * plant["steps"], c
+    # What the bug did: every answer after the wrap looked older than the one applied —
+    # stale, never applied, each of those steps missed (with the comparison undone: 200
+    # stale, 200 missed of 400). What a shared machine does: the firmware's timer ticks at
+    # its own phase, so an answer may name the frame before (late, applied: latest-sample
+    # semantics) or the same frame again (repeated), and jitter near the period's boundary
+    # leaves some steps without a new one (missed: 78 of 400 in one run beside a busy
+    # core). The old flake was both: the firmware's start-up counted against the steps
+    # (now the plant's clock starts at its first answer), and a ratio of late answers
+    # that depends on that phase.
+    after_wrap = plant["steps"] * 4.0 / 8.0
+    figures = f"{c}; pace ×{plant['pace']:.2f} (kept up: {plant['kept_up']}), " + (
+        f"{plant['overruns']} late steps, period p99 {plant['period_us_p99']:.0f} µs"
+    )
+    print(figures)
+    assert c["answers_stale"] == 0, figures
+    assert c["answers"] + c["answers_late"] > after_wrap, figures
+    assert c["missed"] < 0.75 * after_wrap, figures
     assert c["answers_unexpected"] == 0

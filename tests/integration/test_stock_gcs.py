@@ -166,7 +166,7 @@ class Vehicle:
             SitlConfig(
                 run_dir=tmp_path / "sitl",
                 zenoh_port=0,  # a free one (SitlProcesses.start)
-                gcs_url=f"udpout:127.0.0.1:{self.tap.port}",
+                gcs_urls=(f"udpout:127.0.0.1:{self.tap.port}",),
                 # These tests are about the protocols. The sine mission ends 0.2 m from the
                 # east wall: gliding on in HOLD, the robot may trip the pool fence there,
                 # which then refuses the MISSION_START the tests send after the end

@@ -183,7 +183,7 @@ def test_the_page_flies_and_replays_the_mission(browser: object, tmp_path: Path)
     driver = browser
     port = free_udp_port()
     procs = SitlProcesses(
-        SitlConfig(run_dir=tmp_path / "sitl", zenoh_port=0, gcs_url=f"udpout:127.0.0.1:{port}")
+        SitlConfig(run_dir=tmp_path / "sitl", zenoh_port=0, gcs_urls=(f"udpout:127.0.0.1:{port}",))
     )
     procs.start()
     tlog = tmp_path / "web.tlog"

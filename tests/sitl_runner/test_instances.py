@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from firmware_py.app.udp import DEFAULT_GCS
 from sitl_runner.cli import build_parser
 from sitl_runner.instances import instance
 
@@ -19,7 +20,8 @@ def test_instance_n_moves_sysid_ports_and_run_dir() -> None:
     assert (two.sysid, two.gcs_port, two.zenoh_port, two.run_dir) == (
         3, 14570, 7470, Path("dolphin-sitl-2")
     )  # fmt: skip
-    assert two.gcs_url == "udpout:127.0.0.1:14570"
+    assert two.gcs_urls == ("udpout:127.0.0.1:14570", "udpout:127.0.0.1:14571")
+    assert instance(0).gcs_urls == DEFAULT_GCS  # dolphin-fw's own default
     moved = instance(2, gcs_base=40000, zenoh_base=41000)  # tests put fleets on free ports
     assert (moved.gcs_port, moved.zenoh_port) == (40020, 41020)
     for bad in (-1, 201):

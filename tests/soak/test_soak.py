@@ -50,7 +50,7 @@ def test_three_simulated_hours_of_missions_with_the_ground_station_connected(
     config = SitlConfig(
         run_dir=tmp_path,
         zenoh_port=0,  # a free one (SitlProcesses.start)
-        gcs_url=f"udpout:127.0.0.1:{gcs_port}",
+        gcs_urls=(f"udpout:127.0.0.1:{gcs_port}",),
         scenario=Scenario(seed=3, open_water=True),  # missions chain on, the pool would end
         fw_params={"FENCE_ENABLE": 0.0},
         duration_s=SIM_S,
