@@ -33,6 +33,9 @@ from firmware_py.joints import N_BODY_JOINTS
 
 FloatArray = npt.NDArray[np.float64]
 N = N_BODY_JOINTS
+# The longest RK4 step [s]: the 50 Hz tick's, with room for a timer a little late; a·h stays
+# ≤ 0.5 at a = 20 s⁻¹, far inside RK4's stability limit (≈ 2.8) on the double pole.
+MAX_STEP_S = 0.025
 
 
 @dataclass(frozen=True)
@@ -106,10 +109,14 @@ def _derivative(y: FloatArray, cmd: CpgCommand, cfg: CpgConfig) -> FloatArray:
 
 
 def step(state: CpgState, cmd: CpgCommand, dt_s: float, cfg: CpgConfig) -> CpgState:
-    """Advance eq. (13) by ``dt_s`` [s] with one classical RK4 step.
+    """Advance eq. (13) by ``dt_s`` [s] with classical RK4 steps of at most
+    ``MAX_STEP_S``.
 
     At the 50 Hz tick a·dt = 0.4, where RK4's error on the double pole is below 1e-4 of the
-    step change; dt = 0 returns the state unchanged.
+    step change: one step. A longer tick (real time on a busy machine: a late timer, or a
+    speed-up) is split into equal substeps, because one RK4 step is unstable on the double
+    pole beyond a·dt ≈ 2.8 (dt ≈ 0.14 s at a = 20 s⁻¹) — it made the amplitudes ring and
+    the body thrash (issue 18). dt = 0 returns the state unchanged.
     """
     if not (math.isfinite(dt_s) and dt_s >= 0.0):
         raise ValueError(f"dt must be ≥ 0 and finite, got {dt_s}")
@@ -118,10 +125,13 @@ def step(state: CpgState, cmd: CpgCommand, dt_s: float, cfg: CpgConfig) -> CpgSt
     y = np.concatenate(
         (state.phase_rad, state.amp_rad, state.amp_rate, state.offset_rad, state.offset_rate)
     )
-    k1 = _derivative(y, cmd, cfg)
-    k2 = _derivative(y + 0.5 * dt_s * k1, cmd, cfg)
-    k3 = _derivative(y + 0.5 * dt_s * k2, cmd, cfg)
-    k4 = _derivative(y + dt_s * k3, cmd, cfg)
-    y = y + (dt_s / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    n = max(1, math.ceil(dt_s / MAX_STEP_S - 1e-9))
+    h = dt_s / n
+    for _ in range(n):
+        k1 = _derivative(y, cmd, cfg)
+        k2 = _derivative(y + 0.5 * h * k1, cmd, cfg)
+        k3 = _derivative(y + 0.5 * h * k2, cmd, cfg)
+        k4 = _derivative(y + h * k3, cmd, cfg)
+        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     phase, amp, amp_rate, offset, offset_rate = y.reshape(5, N)
     return CpgState(np.mod(phase, TWO_PI), amp, amp_rate, offset, offset_rate)

@@ -97,3 +97,18 @@ def test_phases_stay_bounded_over_a_long_run() -> None:
     cfg = cpg.CpgConfig()
     state = run(cpg.CpgState.initial(cfg), cpg.CpgCommand(np.zeros(7), np.zeros(7)), cfg, 600)
     assert np.all((state.phase_rad >= 0) & (state.phase_rad < 2 * math.pi))
+
+
+def test_a_long_step_stays_stable_and_agrees_with_short_ones() -> None:
+    # Issue 18: one RK4 step over a late real-time tick (0.3 s: a·dt = 6 at a = 20 s⁻¹) is
+    # beyond RK4's stability limit; the amplitudes rang and the body thrashed. Substeps
+    # keep a long step on the same trajectory as the ticks it stands for.
+    cfg = cpg.CpgConfig()
+    cmd = cpg.CpgCommand(np.radians([0.0, 0, 0, 0, 20, 40, 60]), np.zeros(7))
+    start = cpg.CpgState.initial(cfg)
+    long = cpg.step(start, cmd, 0.3, cfg)
+    short = start
+    for _ in range(12):
+        short = cpg.step(short, cmd, 0.025, cfg)
+    np.testing.assert_allclose(long.amp_rad, short.amp_rad, atol=1e-12)
+    assert np.all(long.amp_rad <= np.radians(60) * 1.05)  # no overshoot from the step itself
