@@ -47,7 +47,6 @@ from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
-from sitl_plant.sensors import SensorSample
 from sitl_plant.state import TruthState
 
 
@@ -86,6 +85,7 @@ class FrameCounters:
     answers_unexpected: int = 0  # answers naming a frame not yet sent
     answers_while_paused: int = 0  # answers to the first frame while held at t = 0
     missed: int = 0  # real time: steps with no answer newer than the last one applied
+    startup_steps: int = 0  # real time: steps before the firmware's first answer
     bad_packets: int = 0  # undecodable bytes on the servo key
     other_system: int = 0  # answers from another system id: ignored
     link_overflowed: int = 0  # answers the receive queue dropped (the loop fell behind)
@@ -405,16 +405,13 @@ class PlantRunner:
 
     # -- real time ------------------------------------------------------------------------
     def run_realtime(self) -> RunReport:
-        """Step on the wall clock with the latest answer. The clock starts at the
-        firmware's first answer (``_first_answer``): a firmware still importing or
-        connecting is start-up, not steps missed. ``pace`` in the report is the simulated
-        time per wall second reached from then on, ``kept_up`` whether it held the asked
-        speed-up (``KEPT_UP_FRACTION``)."""
+        """Step on the wall clock with the latest answer. Steps before the firmware's
+        first answer are start-up (``startup_steps``: a firmware still importing or
+        connecting), neither answered nor missed. ``pace`` in the report is the simulated
+        time per wall second reached, ``kept_up`` whether it held the asked speed-up
+        (``KEPT_UP_FRACTION``). The clock does not wait for the first answer: the firmware
+        needs fresh frames from its first tick on, or its estimator starts on a stale one."""
         period_s = self.plant.config.control_period_s / self.options.speedup
-        try:
-            first = self._first_answer()
-        except PeerTimeout as exc:
-            return self._report("realtime", 0.0, 0, str(exc), kept_up=False)
         start = self.clock()
         next_step = start
         pwm = np.zeros(9)  # 0 µs: every servo holds until the firmware speaks
@@ -430,7 +427,7 @@ class PlantRunner:
             if last_start is not None:
                 periods.add((now - last_start) * 1e6)
             last_start = now
-            sample, first = first or self.plant.sample(), None  # the first frame, answered
+            sample = self.plant.sample()
             self._publish(self.encoder.sensors(sample), steps)
             next_step += period_s
             fresh = False  # an answer newer than the one applied last came this period
@@ -454,7 +451,9 @@ class PlantRunner:
                         self.counters.answers_repeated += 1  # its timer ticked again first
                     else:
                         self.counters.answers_stale += 1  # older than what we hold
-            if not fresh and last_applied_usec >= 0:
+            if last_applied_usec < 0:
+                self.counters.startup_steps += 1
+            elif not fresh:
                 self.counters.missed += 1
             self._step(pwm)
             steps += 1
@@ -469,36 +468,6 @@ class PlantRunner:
             pace=pace,
             kept_up=pace >= KEPT_UP_FRACTION * self.options.speedup,
         )
-
-    def _first_answer(self) -> SensorSample | None:
-        """Real time, before the clock starts: offer the first frame (again every
-        ``resend_s``) until the firmware answers it, and return its sample for the first
-        step (None if stopped); PeerTimeout after ``startup_timeout_s``. Its answers are
-        not counted: no step has run."""
-        sample = self.plant.sample()
-        payload = self.encoder.sensors(sample)
-        self.link.send(self.keys[0], payload)
-        self.counters.frames_sent += 1
-        since = last_sent = self.clock()
-        while not self.stop():
-            item = self.link.recv(self.options.resend_s)
-            if item is not None and any(
-                answers_frame(a.time_usec, sample.time_usec) for a in self._answers(item[1])
-            ):
-                return sample
-            now = self.clock()
-            if now - since > self.options.startup_timeout_s:
-                raise PeerTimeout(
-                    f"no answer from the firmware within {self.options.startup_timeout_s:g} s "
-                    "of wall clock after start: did dolphin-fw start (same --sysid, Zenoh "
-                    "endpoint)?"
-                )
-            if now - last_sent >= self.options.resend_s:
-                self.link.send(self.keys[0], payload)
-                self.counters.frames_sent += 1
-                self.counters.startup_resends += 1
-                last_sent = now
-        return None
 
 
 # -- the command line of `dolphin-plant run` ---------------------------------------------------

@@ -215,12 +215,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_lockstep(vehicle, zlink, stop, inputs)
         if vehicle.period_error:
             print(f"dolphin-fw: error: {vehicle.period_error}", file=sys.stderr, flush=True)
+        if vehicle.pace_warnings:
+            loop = vehicle.control.report()
+            print(
+                f"dolphin-fw: warning: real time ×{args.speedup:g} not kept: "
+                f"{loop.long_loops} of {loop.loops} control periods ran long (the machine is "
+                "too busy for this speed-up: lower --speedup, or run in lockstep)",
+                file=sys.stderr,
+                flush=True,
+            )
     finally:
         inputs.close()
         stats = vehicle.stats()
         stats["zenoh"] = zlink.counters()  # "overflowed": sensor payloads the ring dropped
         stats["gcs_link"] = {"received": gcs.received, "sent": gcs.sent, "errors": gcs.send_errors}
         stats["gcs_links"] = gcs.counters()
+        stats["pace_warnings"] = vehicle.pace_warnings  # real time: windows not kept
         if args.stats_json is not None:
             args.stats_json.write_text(json.dumps(stats, indent=1, default=float))
         vehicle.close()
@@ -316,6 +326,7 @@ def run_realtime(
             vehicle.service_gcs_input(now)
         if now >= next_link:
             vehicle.service_link(now)
+            vehicle.check_realtime_pace(now, speedup)
             next_link = next_deadline(next_link, link_period, now)
 
 

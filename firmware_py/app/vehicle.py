@@ -48,6 +48,11 @@ from firmware_py.scheduler import Scheduler, Task
 
 LINK_HZ = 50
 SIGNING_NOTICE_S = 10.0  # at most one STATUSTEXT about rejected unsigned messages per this
+# Real time: over each window of wall time, more than this fraction of control periods
+# longer than 1.2 × nominal means the machine does not keep the asked speed-up; the vehicle
+# says so (STATUSTEXT WARNING) instead of flying on a clock it cannot hold.
+PACE_WINDOW_S = 5.0
+PACE_LATE_FRACTION = 0.1
 CONTROL_BUDGET_US = 5_000  # the tick measures ~0.3 ms; 5 ms leaves room on a loaded CPU
 SendBytes = Callable[[bytes], None]
 RecvBytes = Callable[[], Iterable[bytes]]
@@ -166,6 +171,8 @@ class Vehicle:
         self._last_frame_s: float | None = None
         self._sensor_lost = False
         self._gcs_lost = False
+        self._pace_window: tuple[float, int, int] | None = None  # (wall s, loops, long loops)
+        self.pace_warnings = 0
 
     # -- wiring ---------------------------------------------------------------------------
     def send(self, msg: MavMessage) -> None:
@@ -268,6 +275,26 @@ class Vehicle:
                 self._sensor_lost = False
                 self.controller.on_sensor_back()
         return frames
+
+    def check_realtime_pace(self, now_s: float, speedup: float) -> None:
+        """Real time, on the link loop [s, wall clock]: once per ``PACE_WINDOW_S``, warn
+        when more than ``PACE_LATE_FRACTION`` of the window's control periods ran long —
+        the machine is too busy for this speed-up."""
+        loops, late = self.control.report().loops, self.control.long_loops
+        if self._pace_window is None:
+            self._pace_window = (now_s, loops, late)
+            return
+        since_s, loops0, late0 = self._pace_window
+        if now_s - since_s < PACE_WINDOW_S:
+            return
+        self._pace_window = (now_s, loops, late)
+        ran, long_ = loops - loops0, late - late0
+        if ran > 0 and long_ > PACE_LATE_FRACTION * ran:
+            self.pace_warnings += 1
+            self.controller.say(
+                Severity.WARNING,
+                f"real time x{speedup:g} not kept: {long_}/{ran} loops late",
+            )
 
     def tick_realtime(self, now_usec: int) -> None:
         """Real time: one control loop on the firmware's own timer, with the latest frame."""

@@ -33,3 +33,29 @@ def test_a_plant_stepping_at_another_period_is_refused() -> None:
     bench.frames(0.1)
     assert len(bench.servo_out) == answered  # no more answers: the plant times out
     assert any("SCHED_LOOP_HZ" in t for t in bench.texts())
+
+
+def test_a_real_time_loop_that_cannot_keep_up_says_so() -> None:
+    # Issue 18: a busy machine made a real-time run slow without a word from the vehicle.
+    bench = VehicleBench()
+    vehicle = bench.vehicle
+    now_us = 0
+
+    def loops(n: int, period_us: int) -> None:
+        nonlocal now_us
+        for _ in range(n):
+            now_us += period_us
+            vehicle.control.run_loop(now_us)
+
+    vehicle.check_realtime_pace(0.0, 4.0)
+    loops(250, 20_000)  # 5 s on time
+    vehicle.check_realtime_pace(5.0, 4.0)
+    assert vehicle.pace_warnings == 0
+    loops(200, 20_000)
+    loops(50, 30_000)  # 50 of the next 250 periods run long
+    vehicle.check_realtime_pace(7.0, 4.0)  # within the window: not yet judged
+    assert vehicle.pace_warnings == 0
+    vehicle.check_realtime_pace(10.0, 4.0)
+    assert vehicle.pace_warnings == 1
+    bench.link(0.5)  # the STATUSTEXT goes out on the link loop
+    assert any("real time x4 not kept: 50/250 loops late" in t for t in bench.texts())

@@ -84,8 +84,8 @@ class StubUdp:
         self.rx.bind(("127.0.0.1", 0))
         self.tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
 
-    def fileno(self) -> int:
-        return self.rx.fileno()
+    def filenos(self) -> list[int]:  # as UdpLinks: one socket here
+        return [self.rx.fileno()]
 
     def close(self) -> None:
         self.rx.close()

@@ -3,11 +3,14 @@ answering, and the dolphin-sitl launcher's start, stop and failure behaviour."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import signal
 import socket
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -93,6 +96,28 @@ def _launcher(tmp_path, *extra: str) -> subprocess.Popen[str]:
     )  # fmt: skip
 
 
+def _stop_launcher(launcher: subprocess.Popen[str], run_dir) -> None:
+    """After a failed test: stop the launcher as Ctrl-C would (it stops its processes),
+    then kill it and whatever of its processes is left (killing only the launcher left
+    the plant and the firmware running)."""
+    if launcher.poll() is None:
+        launcher.send_signal(signal.SIGINT)
+        try:
+            launcher.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            launcher.kill()
+            launcher.wait(timeout=10)
+    pids = run_dir / "pids.json"
+    for pid in json.loads(pids.read_text()).values() if pids.exists() else ():
+        try:  # still ours: its command line names this run's directory (pids get reused)
+            ours = str(run_dir) in Path(f"/proc/{pid}/cmdline").read_bytes().decode()
+        except OSError:
+            continue
+        if ours:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+
+
 def test_dolphin_sitl_says_where_to_connect_and_stops_cleanly_on_ctrl_c(tmp_path) -> None:
     launcher = _launcher(tmp_path, "--speedup", "2")
     try:
@@ -105,8 +130,7 @@ def test_dolphin_sitl_says_where_to_connect_and_stops_cleanly_on_ctrl_c(tmp_path
         launcher.send_signal(signal.SIGINT)
         out, _ = launcher.communicate(timeout=30)
     finally:
-        if launcher.poll() is None:
-            launcher.kill()
+        _stop_launcher(launcher, tmp_path / "sitl")
     assert launcher.returncode == 0, out
     assert "stopped" in out
 
@@ -120,8 +144,7 @@ def test_dolphin_sitl_exits_non_zero_when_a_process_dies(tmp_path) -> None:
         subprocess.run(["kill", "-9", str(victim)], check=True)
         out, _ = launcher.communicate(timeout=60)
     finally:
-        if launcher.poll() is None:
-            launcher.kill()
+        _stop_launcher(launcher, tmp_path / "sitl")
     assert launcher.returncode == 1
     assert "dolphin-fw exited with code -9" in out
 

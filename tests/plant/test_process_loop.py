@@ -228,22 +228,15 @@ def test_realtime_keeps_applying_answers_across_the_32_bit_wrap() -> None:
     assert len(after_wrap) > 20 and len(set(after_wrap)) == len(after_wrap)
 
 
-def test_realtime_starts_its_clock_at_the_firmwares_first_answer() -> None:
+def test_realtime_counts_the_steps_before_the_firmwares_first_answer_as_start_up() -> None:
     # Issue 18: a firmware still starting up (imports, Zenoh) when the plant's real-time
-    # clock started cost it the first second or two of steps — counted neither answered
-    # nor missed, so a loaded machine made `answers >= 80 % of steps` fail by itself.
+    # clock started cost the first second or two of steps, counted neither answered nor
+    # missed; now they are counted as what they are.
     def silent_for_a_while(t_us: int, copy: int) -> list[tuple[float, int]]:
-        return [] if t_us == 0 and copy < 8 else prompt(t_us, copy)  # 8 resends: 1.6 s
+        return [] if t_us < 500_000 else prompt(t_us, copy)
 
     report, _ = run(silent_for_a_while, duration_s=1.0, realtime=True)
     c = report.counters
-    assert c.startup_resends == 8 and report.steps == 50
-    assert c.answers == 50 and c.missed == 0 and c.answers_late == 0
+    assert report.steps == 50 and c.startup_steps == 25
+    assert c.answers == 25 and c.missed == c.answers_late == c.answers_stale == 0
     assert report.kept_up and report.pace == pytest.approx(1.0, rel=0.01)
-
-
-def test_realtime_without_a_firmware_ends_with_an_error_instead_of_stepping() -> None:
-    never = lambda t_us, copy: []  # noqa: E731
-    report, _ = run(never, duration_s=1.0, realtime=True, startup_timeout_s=3.0)
-    assert report.steps == 0 and "no answer from the firmware" in report.error
-    assert not report.kept_up
