@@ -59,8 +59,8 @@ run: plant
 bench: plant
 	$(PY) -m bench.run --out bench/results.json
 
-# Three simulated hours of missions in lockstep with a ground station (README,
-# "Reliability"); about 25 minutes here. Figures → bench/soak.json.
+# Three simulated hours of missions in lockstep with a ground station (docs/reliability.md);
+# about 25 minutes here. Figures → bench/soak.json.
 soak: $(TEST_STAMP)
 	$(VENV)/bin/pytest -m soak -s tests/soak
 

@@ -4,7 +4,7 @@ The plant listens and the firmware connects by default, on ``DEFAULT_ENDPOINT``;
 take explicit ``--zenoh-listen`` / ``--zenoh-connect`` endpoints, and ``--zenoh-mode client``
 when they meet at a Zenoh router (several vehicles on one network).
 
-Hardening (README, "Reliability and security"): ``--zenoh-acl`` lets only the vehicle's own
+Hardening (docs/reliability.md): ``--zenoh-acl`` lets only the vehicle's own
 key space (``robodolphin/<sysid>/**``) through this process's Zenoh links;
 ``--zenoh-tls-ca CA.pem`` with ``--zenoh-tls-cert``/``--zenoh-tls-key`` runs the links over
 TLS (the default endpoint becomes ``tls/127.0.0.1:7450``; ``tcp/`` endpoints are refused).
