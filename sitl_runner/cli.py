@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from firmware_py.param_table import PAPER_SETTINGS
+from groundstation.cli.common import add_mission_file_option
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_runner.experiment import ExperimentSettings
@@ -152,14 +153,7 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     )
     _scenario_args(p)
     _steering_args(p)
-    p.add_argument(
-        "--mission",
-        "--wpl",
-        dest="mission",
-        type=Path,
-        metavar="FILE",
-        help="QGC WPL 110 mission file (--wpl: the same option, as dolphin-gcs once named it)",
-    )
+    add_mission_file_option(p, "fly this QGC WPL 110 mission instead of the paper's")
     p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed")
     p.add_argument(
         "--inprocess", action="store_true", help="step firmware and plant in one process"

@@ -173,6 +173,19 @@ def command_adder(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> A
 
 
 # -- the parser ------------------------------------------------------------------------------
+def add_mission_file_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--mission FILE`` (a QGC WPL 110 file), with ``--wpl``, its older name in
+    dolphin-gcs, as an alias: one name for the file in every command (``what``: its help)."""
+    p.add_argument(
+        "--mission",
+        "--wpl",
+        dest="mission",
+        type=Path,
+        metavar="FILE",
+        help=f"{what} (--wpl: the same option, its older name)",
+    )
+
+
 def connection_options(tlog: bool = True, url: str = COMMAND_URL) -> argparse.ArgumentParser:
     """The options every vehicle command shares (a parent parser); ``tlog=False`` leaves
     out ``--tlog`` for a command that gives it another meaning (``web``). ``url``: the

@@ -17,6 +17,7 @@ from groundstation.cli.common import (
     UsageError,
     _home_arg,
     _positive,
+    add_mission_file_option,
 )
 from groundstation.mission import Waypoint, WplError, read_wpl
 
@@ -107,15 +108,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 def _log_options() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("log", type=Path, metavar="LOG", help="a .tlog file")
-    p.add_argument(
-        "--mission",
-        "--wpl",
-        dest="mission",
-        type=Path,
-        metavar="FILE",
-        help="compare with this QGC WPL 110 mission instead of the log's (--wpl: the same "
-        "option, its older name)",
-    )
+    add_mission_file_option(p, "compare with this QGC WPL 110 mission instead of the log's")
     p.add_argument(
         "--home",
         type=_home_arg,

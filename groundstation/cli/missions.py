@@ -23,6 +23,7 @@ from groundstation.cli.common import (
     _positive,
     _progress,
     _vehicle_home,
+    add_mission_file_option,
     connect,
 )
 from groundstation.mission import (
@@ -112,14 +113,7 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
         "failure the vehicle keeps its previous mission.",
         parents=[conn],
     )
-    p.add_argument(
-        "--mission",
-        "--wpl",
-        dest="mission",
-        type=Path,
-        metavar="FILE",
-        help="upload this QGC WPL 110 file (--wpl: the same option, its older name)",
-    )
+    add_mission_file_option(p, "upload this QGC WPL 110 file")
     sine = p.add_argument_group("sinusoidal path (eq. 16; defaults: the paper's)")
     sine.add_argument(
         "--amplitude",
