@@ -42,7 +42,9 @@ def test_another_seed_changes_the_noise_and_therefore_the_track() -> None:
 
 
 # -- as a user runs it: the CLI, several times, with the other core busy (issue 14, 11–12) --
-VARYING = {"wall_s", "rtf", "transport"}  # the only fields allowed to differ between runs
+# The only fields allowed to differ between runs: the wall clock's (``overruns`` counts ticks
+# whose work took longer than a period of wall time, 2 in one run beside a busy core).
+VARYING = {"wall_s", "rtf", "transport", "overruns"}
 
 
 def _cli_run(tmp_path: Path, name: str, *args: str) -> dict[str, Any]:
