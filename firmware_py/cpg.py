@@ -30,6 +30,9 @@ from firmware_py.angles import TWO_PI
 from firmware_py.joints import N_BODY_JOINTS
 
 N = N_BODY_JOINTS
+# The longest RK4 step [s]: the 50 Hz tick's, with room for a timer a little late; a·h stays
+# ≤ 0.5 at a = 20 s⁻¹, far inside RK4's stability limit (≈ 2.8) on the double pole.
+MAX_STEP_S = 0.025
 
 
 @dataclass(frozen=True)
@@ -137,20 +140,29 @@ def _settle_step(
 
 
 def step(state: CpgState, cmd: CpgCommand, dt_s: float, cfg: CpgConfig) -> CpgState:
-    """Advance eq. (13) by ``dt_s`` [s] with one classical RK4 step.
+    """Advance eq. (13) by ``dt_s`` [s] with classical RK4 steps of at most
+    ``MAX_STEP_S``.
 
     At the 50 Hz tick a·dt = 0.4, where RK4's error on the double pole is below 1e-4 of the
-    step change; dt = 0 returns the state unchanged. The phases are one coupled system; each
-    joint's amplitude and offset is a system of its own (scalar maths, one joint at a time).
+    step change: one step. A longer tick (real time on a busy machine: a late timer, or a
+    speed-up) is split into equal substeps, because one RK4 step is unstable on the double
+    pole beyond a·dt ≈ 2.8 (dt ≈ 0.14 s at a = 20 s⁻¹) — it made the amplitudes ring and
+    the body thrash (issue 18). dt = 0 returns the state unchanged. The phases are one
+    coupled system; each joint's amplitude and offset is a system of its own (scalar maths,
+    one joint at a time).
     """
     if not (math.isfinite(dt_s) and dt_s >= 0.0):
         raise ValueError(f"dt must be ≥ 0 and finite, got {dt_s}")
     if dt_s == 0.0:
         return state
-    amp, amp_rate = _settle_step(
-        state.amp_rad, state.amp_rate, cmd.amp_target_rad, cfg.amp_gain, dt_s
-    )
-    offset, offset_rate = _settle_step(
-        state.offset_rad, state.offset_rate, cmd.offset_target_rad, cfg.offset_gain, dt_s
-    )
-    return CpgState(_phase_step(state.phase_rad, dt_s, cfg), amp, amp_rate, offset, offset_rate)
+    n = max(1, math.ceil(dt_s / MAX_STEP_S - 1e-9))
+    h = dt_s / n
+    for _ in range(n):
+        amp, amp_rate = _settle_step(
+            state.amp_rad, state.amp_rate, cmd.amp_target_rad, cfg.amp_gain, h
+        )
+        offset, offset_rate = _settle_step(
+            state.offset_rad, state.offset_rate, cmd.offset_target_rad, cfg.offset_gain, h
+        )
+        state = CpgState(_phase_step(state.phase_rad, h, cfg), amp, amp_rate, offset, offset_rate)
+    return state

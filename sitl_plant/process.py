@@ -64,6 +64,11 @@ class PeerTimeout(RuntimeError):
 COPIES_TRACKED = 16  # lockstep: recent frames whose copies and answers are counted
 
 
+# Real time: a run whose pace stays below this fraction of the asked speed-up did not keep
+# up (the machine is too busy for it); the plant says so on exit and in its stats.
+KEPT_UP_FRACTION = 0.9
+
+
 @dataclass
 class FrameCounters:
     frames_sent: int = 0  # sensor frames published, resends included
@@ -73,9 +78,14 @@ class FrameCounters:
     answers: int = 0  # answers to the frame being stepped, applied
     answers_late: int = 0  # answers to an older frame (lockstep: a duplicate; real time:
     # the frame before, still applied when nothing newer has come — one frame of latency)
+    answers_repeated: int = 0  # real time: the frame applied already, answered again (the
+    # firmware's timer ticked twice before the next frame reached it)
+    answers_stale: int = 0  # real time: answers older than the one applied already, not
+    # applied (the firmware answers in order, so none unless stamps are misread)
     answers_unexpected: int = 0  # answers naming a frame not yet sent
     answers_while_paused: int = 0  # answers to the first frame while held at t = 0
     missed: int = 0  # real time: steps with no answer newer than the last one applied
+    startup_steps: int = 0  # real time: steps before the firmware's first answer
     bad_packets: int = 0  # undecodable bytes on the servo key
     other_system: int = 0  # answers from another system id: ignored
     link_overflowed: int = 0  # answers the receive queue dropped (the loop fell behind)
@@ -106,6 +116,10 @@ class RunReport:
     stepping_cpu_s: float = math.nan  # CPU of all the process's threads over that time [s]
     period_us_p99: float = math.nan  # real time: wall period between steps
     overruns: int = 0  # real time: steps that started more than a period late
+    # real time: simulated seconds per wall second from the firmware's first answer on
+    # (``rtf`` counts from the process's clock start), and whether it held the speed-up
+    pace: float = math.nan
+    kept_up: bool = True
     error: str = ""
     final_truth: dict[str, float] = field(default_factory=dict)
 
@@ -389,9 +403,16 @@ class PlantRunner:
                 else:
                     self.counters.startup_resends += 1
                 last_sent = now
+        return None
 
     # -- real time ------------------------------------------------------------------------
     def run_realtime(self) -> RunReport:
+        """Step on the wall clock with the latest answer. Steps before the firmware's
+        first answer are start-up (``startup_steps``: a firmware still importing or
+        connecting), neither answered nor missed. ``pace`` in the report is the simulated
+        time per wall second reached, ``kept_up`` whether it held the asked speed-up
+        (``KEPT_UP_FRACTION``). The clock does not wait for the first answer: the firmware
+        needs fresh frames from its first tick on, or its estimator starts on a stale one."""
         period_s = self.plant.config.control_period_s / self.options.speedup
         start = self.clock()
         next_step = start
@@ -428,18 +449,26 @@ class PlantRunner:
                             self.counters.answers += 1
                         else:
                             self.counters.answers_late += 1  # for the frame before
+                    elif stamp == last_applied_usec:
+                        self.counters.answers_repeated += 1  # its timer ticked again first
                     else:
-                        self.counters.answers_late += 1  # older than what we hold
-            if not fresh and last_applied_usec >= 0:
+                        self.counters.answers_stale += 1  # older than what we hold
+            if last_applied_usec < 0:
+                self.counters.startup_steps += 1
+            elif not fresh:
                 self.counters.missed += 1
             self._step(pwm)
             steps += 1
+        wall_s = self.clock() - start
+        pace = (self.plant.state.t_s - self._start_s) / wall_s if wall_s > 0 else math.nan
         return self._report(
             "realtime",
-            self.clock() - start,
+            wall_s,
             steps,
             period_us_p99=periods.percentile(99),
             overruns=overruns,
+            pace=pace,
+            kept_up=pace >= KEPT_UP_FRACTION * self.options.speedup,
         )
 
 
@@ -645,6 +674,14 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         f"dropped {c.dropped}, late {c.answers_late}",
         flush=True,
     )
+    if not report.kept_up and not report.error:
+        print(
+            f"dolphin-plant: warning: real time ×{args.speedup:g} not kept: ×{report.pace:.2f} "
+            f"reached, {report.overruns} of {report.steps} steps started late — the machine "
+            "is too busy for this speed-up (lower --speedup, or run in lockstep)",
+            file=sys.stderr,
+            flush=True,
+        )
     if report.error:
         print(f"dolphin-plant: error: {report.error}", file=sys.stderr, flush=True)
         return EXIT_PEER_TIMEOUT

@@ -17,6 +17,7 @@ from groundstation.cli.common import (
     UsageError,
     _home_arg,
     _positive,
+    add_mission_file_option,
 )
 from groundstation.mission import Waypoint, WplError, read_wpl
 
@@ -25,10 +26,10 @@ if TYPE_CHECKING:
 
 
 def _given_mission(args: argparse.Namespace) -> list[Waypoint] | None:
-    if args.wpl is None:
+    if args.mission is None:
         return None
     try:
-        return read_wpl(args.wpl)
+        return read_wpl(args.mission)
     except (OSError, WplError) as exc:
         raise UsageError(str(exc)) from None
 
@@ -107,9 +108,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 def _log_options() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("log", type=Path, metavar="LOG", help="a .tlog file")
-    p.add_argument(
-        "--wpl", type=Path, metavar="FILE", help="compare with this mission instead of the log's"
-    )
+    add_mission_file_option(p, "compare with this QGC WPL 110 mission instead of the log's")
     p.add_argument(
         "--home",
         type=_home_arg,

@@ -23,6 +23,7 @@ from groundstation.cli.common import (
     _positive,
     _progress,
     _vehicle_home,
+    add_mission_file_option,
     connect,
 )
 from groundstation.mission import (
@@ -36,15 +37,15 @@ from groundstation.mission import (
 
 def cmd_upload(args: argparse.Namespace) -> int:
     items: list[Waypoint] = []
-    if args.wpl is not None:  # read before connecting: a bad file is a usage error at once
+    if args.mission is not None:  # read before connecting: a bad file is a usage error at once
         try:
-            items = read_wpl(args.wpl)
+            items = read_wpl(args.mission)
         except (OSError, WplError) as exc:
             raise UsageError(str(exc)) from None
     with connect(args) as s:
         c = s.client
-        if args.wpl is not None:
-            source = str(args.wpl)
+        if args.mission is not None:
+            source = str(args.mission)
         else:
             home = _vehicle_home(c, args.home)
             if args.origin is None or args.heading is None:
@@ -112,7 +113,7 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
         "failure the vehicle keeps its previous mission.",
         parents=[conn],
     )
-    p.add_argument("--wpl", type=Path, metavar="FILE", help="upload this QGC WPL 110 file")
+    add_mission_file_option(p, "upload this QGC WPL 110 file")
     sine = p.add_argument_group("sinusoidal path (eq. 16; defaults: the paper's)")
     sine.add_argument(
         "--amplitude",

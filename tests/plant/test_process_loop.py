@@ -213,7 +213,7 @@ def test_realtime_applies_the_latest_answer_and_counts_late_ones() -> None:
 
     report, runner = run(slow_then_overtaken, realtime=True)
     c = report.counters
-    assert c.answers_late == 1 and c.missed == 1 and c.dropped == 1
+    assert c.answers_late == 1 and c.answers_stale == 0 and c.missed == 1 and c.dropped == 1
     assert pulse_for(300_000) not in runner.applied
 
 
@@ -223,6 +223,20 @@ def test_realtime_keeps_applying_answers_across_the_32_bit_wrap() -> None:
     start = UINT32_WRAP - 500_000 - UINT32_WRAP % PERIOD_US
     report, runner = run(duration_s=1.0, realtime=True, start_usec=start)
     c = report.counters
-    assert c.missed == 0 and c.answers_late == 0 and c.answers_unexpected == 0
+    assert c.missed == 0 and c.answers_late == c.answers_stale == c.answers_unexpected == 0
     after_wrap = [p for k, p in enumerate(runner.applied) if start + k * PERIOD_US > UINT32_WRAP]
     assert len(after_wrap) > 20 and len(set(after_wrap)) == len(after_wrap)
+
+
+def test_realtime_counts_the_steps_before_the_firmwares_first_answer_as_start_up() -> None:
+    # Issue 18: a firmware still starting up (imports, Zenoh) when the plant's real-time
+    # clock started cost the first second or two of steps, counted neither answered nor
+    # missed; now they are counted as what they are.
+    def silent_for_a_while(t_us: int, copy: int) -> list[tuple[float, int]]:
+        return [] if t_us < 500_000 else prompt(t_us, copy)
+
+    report, _ = run(silent_for_a_while, duration_s=1.0, realtime=True)
+    c = report.counters
+    assert report.steps == 50 and c.startup_steps == 25
+    assert c.answers == 25 and c.missed == c.answers_late == c.answers_stale == 0
+    assert report.kept_up and report.pace == pytest.approx(1.0, rel=0.01)
