@@ -31,138 +31,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from firmware_py.param_table import PAPER_SETTINGS
-from groundstation.cli.common import add_mission_file_option
-from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
-from sitl_runner.experiment import ExperimentSettings
+from sitl_runner.cli_options import run_args, scenario_args, spec_from_args
+from sitl_runner.cli_studies import add_study_parsers, cmd_experiment, cmd_tune
 from sitl_runner.instances import instance
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
-from sitl_runner.run import AMP_MODES, STEER_ON, RunResult, RunSpec, run_inprocess, run_processes
+from sitl_runner.run import RunResult, run_inprocess, run_processes
 from sitl_runner.sweep import parse_grid, rank, run_sweep, write_csv
 
 SUBCOMMANDS = ("launch", "run", "sweep", "experiment", "tune")
-EXPERIMENT_HELP = (
-    "Reproduce the paper's study: look-ahead 1.5/1.75/2.0 L x LOS/ALOS x maximum "
-    "amplitude/amplitude control, on both plant models, in still water and a cross current, "
-    "K seeds each, simulated in parallel; writes Table II (Markdown, CSV), the Fig. 8 plots, "
-    "a forest plot and a summary that tests each of the paper's claims over paired seeds "
-    "(bootstrap 95 %% intervals; a verdict only where the interval excludes 0)."
-)
-
-
-def _scenario_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
-    p.add_argument(
-        "--current", default="0,0", metavar="VN,VE", help="uniform water current, NED [m/s]"
-    )
-    p.add_argument(
-        "--gps-dropout", action="append", default=[], metavar="START:END",
-        help="sensor fault: no GPS fix from START to END simulated seconds (repeatable)",
-    )  # fmt: skip
-    p.add_argument(
-        "--gps-outliers", action="append", default=[], metavar="START:END",
-        help="sensor fault: GPS outlier burst from START to END [s] (repeatable)",
-    )  # fmt: skip
-    p.add_argument(
-        "--model",
-        choices=PLANT_MODELS,
-        default="full",
-        help="the plant's rigid-body model: full (articulated body: recoil, reactive forces, "
-        "Coriolis) or paper (eq. 1-5 as the paper writes them)",
-    )
-
-
-def _steering_args(p: argparse.ArgumentParser) -> None:
-    """The steering choices of docs/tuning.md, the paper's one switch away."""
-    steer = p.add_mutually_exclusive_group()
-    steer.add_argument(
-        "--course",
-        dest="steer_on",
-        action="store_const",
-        const="course",
-        help="compare the desired course with the course over ground (LOS_FEEDBACK = 1, the "
-        "default)",
-    )
-    steer.add_argument(
-        "--heading",
-        dest="steer_on",
-        action="store_const",
-        const="heading",
-        help="compare it with the heading, as the paper does (LOS_FEEDBACK = 0)",
-    )
-    p.set_defaults(steer_on=None)
-    p.add_argument(
-        "--amp-mode",
-        choices=AMP_MODES,
-        default=None,
-        help="what amplitude control (eq. 15) takes: the heading error now (paper) or the "
-        "bend ahead (preview, MAP_AMP_MODE = 1, the default)",
-    )
-    p.add_argument(
-        "--paper-settings",
-        action="store_true",
-        help="the paper's controller instead of the tuned defaults: heading feedback, eq. 15 "
-        "on the heading error, X = 30 deg, b = 1, k = 1, R = 0.25 m (firmware_py/"
-        "param_table.py PAPER_SETTINGS; --param still overrides)",
-    )
-    p.add_argument(
-        "--run-up",
-        type=float,
-        default=0.0,
-        metavar="S",
-        help="seconds of straight swimming before the sine path's origin (0: start from "
-        "rest at the origin, as the paper)",
-    )
-
-
-def _choice_list(choices: Sequence[str]) -> Any:
-    def parse(text: str) -> tuple[str, ...]:
-        values = tuple(v.strip() for v in text.split(",") if v.strip())
-        bad = [v for v in values if v not in choices]
-        if not values or bad:
-            raise argparse.ArgumentTypeError(f"expected some of {', '.join(choices)}, got {text!r}")
-        return values
-
-    return parse
-
-
-def _float_list(text: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from exc
-    if not values or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
-    return values
-
-
-def _run_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--guidance", choices=("los", "alos"), default="alos", help="guidance law")
-    p.add_argument("--lookahead", type=float, default=1.75, help="look-ahead Δ in body lengths")
-    p.add_argument(
-        "--amp-control",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="fluke amplitude by eq. 15 (--no-amp-control: maximum amplitude)",
-    )
-    p.add_argument(
-        "--feedback",
-        choices=("ekf", "truth"),
-        default="ekf",
-        help="ekf: steer on the EKF over noisy sensors; truth: ideal sensors, no filter",
-    )
-    _scenario_args(p)
-    _steering_args(p)
-    add_mission_file_option(p, "fly this QGC WPL 110 mission instead of the paper's")
-    p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed")
-    p.add_argument(
-        "--inprocess", action="store_true", help="step firmware and plant in one process"
-    )
-    p.add_argument(
-        "--param", action="append", default=[], metavar="NAME=VALUE",
-        help="further firmware parameter for the run (repeatable)",
-    )  # fmt: skip
 
 
 def _fleet_args(p: argparse.ArgumentParser) -> None:
@@ -226,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     launch.add_argument(
         "--start", default="1,1,0", metavar="X,Y,PSI", help="start pose: NED m, heading deg"
     )
-    _scenario_args(launch)
+    scenario_args(launch)
 
     run = sub.add_parser(
         "run",
@@ -238,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
             "wait for the last waypoint, and report the tracking error of the true position."
         ),
     )
-    _run_args(run)
+    run_args(run)
     run.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     run.add_argument("--plot", type=Path, metavar="FIG.png", help="plot track over path")
     run.add_argument("--run-dir", type=Path, help="keep the processes' logs here")
@@ -254,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
             "the combinations by mean RMSE."
         ),
     )
-    _run_args(sweep)
+    run_args(sweep)
     sweep.add_argument("--seeds", type=int, default=1, help="seeds 0…K−1 per combination")
     sweep.add_argument("--out", type=Path, default=Path("sweep.csv"), help="CSV of every run")
     sweep.add_argument("--jobs", type=int, default=0, help="parallel runs; 0 = all cores")
@@ -262,159 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask cluster instead"
     )
 
-    p = sub.add_parser(
-        "experiment",
-        help="the paper's study: Table II and Fig. 8, every claim tested",
-        description=EXPERIMENT_HELP,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
-    p.add_argument(
-        "--feedback",
-        choices=("ekf", "truth"),
-        default="ekf",
-        help="steer on the EKF over noisy sensors or on ideal sensors",
-    )
-    p.add_argument(
-        "--seeds", type=int, default=5, help="runs per configuration, seeds 0…K−1 (paired)"
-    )
-    p.add_argument(
-        "--models",
-        type=_choice_list(PLANT_MODELS),
-        default=",".join(ExperimentSettings().plant_models),
-        metavar="M1,M2",
-        help=f"plant models to run, of {', '.join(PLANT_MODELS)} (default: the full model)",
-    )
-    p.add_argument(
-        "--currents",
-        type=_float_list,
-        default=",".join(f"{c:g}" for c in ExperimentSettings().cross_currents_mps),
-        metavar="C1,C2",
-        help="cross-current speeds across the path [m/s]",
-    )
-    _steering_args(p)
-    p.add_argument("--jobs", type=int, default=0, help="local worker processes; 0 = all cores")
-    p.add_argument(
-        "--scheduler", metavar="tcp://HOST:PORT", help="run the grid on this Dask cluster"
-    )
-    p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed per run")
-    p.add_argument(
-        "--param", action="append", default=[], metavar="NAME=VALUE",
-        help="further firmware parameter for every run (repeatable)",
-    )  # fmt: skip
-    p.add_argument(
-        "--animate",
-        action="store_true",
-        help="also a video per look-ahead (ALOS with amplitude control, seed 0): "
-        "anim_<Δ>L.mp4, its run in run_<Δ>L/ (1–2 minutes each)",
-    )
-
-    tune = sub.add_parser(
-        "tune",
-        help="tune the controller's gains with Optuna, judged on held-out seeds",
-        description=(
-            "Tune firmware parameters (look-ahead LOS_DELTA_L, MAP_K, WP_RADIUS, the yaw "
-            "offsets MAP_X1/3/4, and LOS_GAMMA, MAP_GAUSS_B, MAP_PREV_TAU where the scenario "
-            "uses them) for the run the options describe: Optuna's TPE sampler, trials pruned "
-            "seed by seed (Wilcoxon), in parallel, stored in --storage so that running the "
-            "same command again resumes the study. The best point and the defaults are then "
-            "flown on held-out seeds and compared pair by pair."
-        ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    _run_args(tune)
-    tune.add_argument("--trials", type=int, default=60, help="trials to run now")
-    tune.add_argument("--json", type=Path, metavar="FILE", help="write the report as JSON")
-    tune.add_argument(
-        "--storage",
-        type=Path,
-        default=Path("tune/study.journal"),
-        metavar="FILE",
-        help="the study's file: an Optuna journal, or SQLite if it ends in .db",
-    )
-    tune.add_argument("--study", default="robodolphin", help="the study's name in the file")
-    tune.add_argument(
-        "--train-seeds",
-        type=_int_list,
-        default="0,1,2,3",
-        metavar="S1,S2",
-        help="seeds of the study",
-    )
-    tune.add_argument(
-        "--test-seeds",
-        type=_int_list,
-        default="100,101,102,103,104",
-        metavar="S1,S2",
-        help="held-out seeds the result is judged on",
-    )
-    tune.add_argument(
-        "--space", type=_name_list, default="", metavar="NAME,NAME", help="tune only these"
-    )
-    tune.add_argument("--jobs", type=int, default=2, help="parallel trial workers")
-    tune.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler")
-    tune.add_argument(
-        "--scheduler", metavar="tcp://HOST:PORT", help="run the workers on this Dask cluster"
-    )
+    add_study_parsers(sub)
     return parser
-
-
-def _int_list(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(v) for v in text.split(",") if v.strip())
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated integers, got {text!r}"
-        ) from exc
-
-
-def _name_list(text: str) -> tuple[str, ...]:
-    return tuple(v.strip().upper() for v in text.split(",") if v.strip())
-
-
-def _steering(args: argparse.Namespace) -> tuple[str, str, tuple[tuple[str, float], ...]]:
-    """(steer on, amplitude mode, firmware parameters) from the steering options: the tuned
-    defaults, or with --paper-settings the paper's, each overridden by what is given."""
-    params = tuple(_param(item) for item in args.param)
-    if not args.paper_settings:
-        return args.steer_on or "course", args.amp_mode or "preview", params
-    paper = dict(PAPER_SETTINGS)
-    steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
-    amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
-    return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper.items(), *params)
-
-
-def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunSpec:
-    try:
-        steer_on, amp_mode, params = _steering(args)
-        return RunSpec(
-            guidance=args.guidance,
-            lookahead_L=args.lookahead,
-            amp_control=args.amp_control,
-            feedback=args.feedback,
-            seed=args.seed,
-            current_n_mps=parse_pair(args.current, "--current"),
-            gps_dropouts_s=tuple(parse_window(w) for w in args.gps_dropout),
-            gps_outliers_s=tuple(parse_window(w) for w in args.gps_outliers),
-            mission_file=args.mission,
-            timeout_s=args.timeout,
-            params=params,
-            plant_model=args.model,
-            steer_on=steer_on,
-            amp_mode=amp_mode,
-            run_up_s=args.run_up,
-        )
-    except ValueError as exc:
-        parser.error(str(exc))
-
-
-def _param(item: str) -> tuple[str, float]:
-    name, sep, value = item.partition("=")
-    if not sep:
-        raise ValueError(f"--param {item!r}: expected NAME=VALUE")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ValueError(f"--param {item!r}: not a finite number")
-    return name.strip().upper(), number
 
 
 def print_result(r: RunResult) -> None:
@@ -474,86 +200,6 @@ def cmd_sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     for row in rank(results, grid)[:10]:
         flag = "" if row.completed else "  (not all completed)"
         print(f"  RMSE {row.rmse_m:.4f} m  MAE {row.mae_m:.4f} m  {json.dumps(row.point)}{flag}")
-    return 0
-
-
-def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from sitl_runner.experiment import run_experiment
-
-    if args.timeout <= 0:
-        parser.error("--timeout must be positive")
-    try:
-        steer_on, amp_mode, params = _steering(args)
-        settings = ExperimentSettings(
-            seeds=args.seeds,
-            feedback=args.feedback,
-            plant_models=args.models,
-            cross_currents_mps=args.currents,
-            steer_on=steer_on,
-            amp_mode=amp_mode,
-            run_up_s=args.run_up,
-            timeout_s=args.timeout,
-            params=params,
-        )
-        RunSpec(run_up_s=settings.run_up_s, params=settings.params)  # the same checks as a run
-    except ValueError as exc:
-        parser.error(str(exc))
-    results = run_experiment(args.out, settings, jobs=args.jobs, scheduler=args.scheduler)
-    if args.animate:
-        from sitl_runner.animation import animate_experiment, animated_runs
-
-        animate_experiment(args.out, animated_runs(settings))
-    done = sum(r.completed for r in results)
-    print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
-    for name in ("table2.md", "table2.csv", "summary.md", "forest.png", "fig8_1.75L.png"):
-        print(f"  {args.out / name}")
-    print((args.out / "table2.md").read_text().split("## The whole grid")[0].strip())
-    if done < len(results):
-        # a mission that does not finish is a result (its row says so), not a failure of
-        # the command: the experiment ran and wrote everything
-        print(
-            f"note: {len(results) - done} of {len(results)} runs did not reach the last "
-            "waypoint (column `completed` of table2.csv; summary.md counts them)"
-        )
-    return 0
-
-
-def cmd_tune(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from sitl_runner.tune import (
-        TuneSettings,
-        format_report,
-        judge,
-        run_study,
-        space_for,
-        write_json,
-    )
-
-    base = spec_from_args(args, parser)  # trials always run in-process (batch.run_many)
-    try:
-        settings = TuneSettings(
-            base=base,
-            storage=args.storage,
-            study_name=args.study,
-            trials=args.trials,
-            train_seeds=args.train_seeds,
-            test_seeds=args.test_seeds,
-            space=tuple(space_for(base, args.space)),
-            sampler_seed=args.sampler_seed,
-            workers=args.jobs,
-        )
-    except ValueError as exc:
-        parser.error(str(exc))
-    print(
-        f"tuning {', '.join(settings.space)} for {base.label()}: {settings.trials} trials on "
-        f"seeds {list(settings.train_seeds)}, {settings.workers} workers, study {args.storage}",
-        flush=True,
-    )
-    study = run_study(settings, args.scheduler)
-    report = judge(study, settings, jobs=args.jobs)
-    print(format_report(report))
-    if args.json is not None:
-        write_json(report, args.json)
-        print(f"wrote {args.json}")
     return 0
 
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from firmware_py.param_table import PAPER_SETTINGS
-from sitl_runner.cli import build_parser, spec_from_args
+from sitl_runner.cli import build_parser
+from sitl_runner.cli_options import spec_from_args
 from sitl_runner.run import RUN_UP_SPEED_MPS, RunSpec, run_inprocess
 
 
