@@ -25,7 +25,8 @@ from sitl_runner.run import RunSpec
 EXPERIMENT_HELP = (
     "Reproduce the paper's study: look-ahead 1.5/1.75/2.0 L x LOS/ALOS x maximum "
     "amplitude/amplitude control, on the full plant model (--models paper,full adds the "
-    "paper's eq. 1-5), in still water and a cross current, K seeds each, simulated in parallel; writes Table II (Markdown, CSV), the Fig. 8 plots, "
+    "paper's eq. 1-5), in still water and a cross current, K seeds each, simulated in "
+    "parallel; writes Table II (Markdown, CSV), the Fig. 8 plots, "
     "a forest plot and a summary that tests each of the paper's claims over paired seeds "
     "(bootstrap 95 %% intervals; a verdict only where the interval excludes 0)."
 )
