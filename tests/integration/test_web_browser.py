@@ -27,6 +27,7 @@ import tempfile
 import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import aiohttp
 import numpy as np
@@ -225,11 +226,18 @@ def test_the_page_flies_and_replays_the_mission(browser: object, tmp_path: Path)
             return advance if advance >= MOVED_M else None
 
         wait_for(moved, WAIT_S, f"the drawn vehicle to move {MOVED_M} m", procs.check_alive)
-        page = driver.execute_script("return window.dolphinPage;")  # type: ignore[attr-defined]
+
+        def progressed() -> Any:
+            # MISSION_CURRENT streams at 2 Hz: in lockstep the vehicle may pass items 1–3
+            # between two of them, so the page's progress is waited for, not sampled
+            page = driver.execute_script("return window.dolphinPage;")  # type: ignore[attr-defined]
+            return page if page["state"]["mission_current"] >= 2 else None
+
+        page = wait_for(progressed, WAIT_S, "the page to show item 2 or later", procs.check_alive)
         path = np.array([[w["x_m"], w["y_m"]] for w in page["mission"]["items"]])
         nose = np.array([_drawn_nose(driver)])
         assert float(distance_to_polyline(path, nose)[0]) < NEAR_PATH_M
-        assert page["state"]["mode"] == "AUTO" and page["state"]["mission_current"] >= 2
+        assert page["state"]["mode"] == "AUTO"
         assert page["state"]["armed"] is True and len(page["state"]["body"]["spine"]) == 9
         assert page["history"]["x_m"], "the track is drawn from the history"
         driver.save_screenshot(str(artefacts_dir() / "web-live.png"))  # type: ignore[attr-defined]
