@@ -35,6 +35,16 @@ MAX_FIX_AGE_S = 0.5  # a fix older than this at arrival is not fused (counted as
 # fused only when the next one agrees with it: the gate is then > 1 m wide, and a burst of
 # outliers would otherwise be taken as the end of the dropout (docs/ekf.md).
 CONFIRM_SIGMA_RATIO = 2.0
+# A compass rejected this long whose rejected innovations agree with one another (spread ≤
+# READMIT_SPREAD × its σ) is taken to be right and the estimate wrong: a fast turn (the head
+# yaws at up to 250 °/s circling at full offset) leaves the heading a few degrees behind,
+# the filter is then too sure of it for the gate to let the compass in, and every sample
+# would be refused until EKF_REJ_TIME called it divergence (docs/ekf.md, "Re-admitting the
+# compass"). The heading variance is then widened by the offset, so the next sample is fused.
+# Scattered rejections (outliers, a compass gone bad) stay rejected and still end in the
+# divergence failsafe.
+READMIT_AFTER_S = 1.0
+READMIT_SPREAD = 3.0
 
 
 class EkfEstimator:
@@ -90,6 +100,8 @@ class EkfEstimator:
         self.gps = _Channel("gps")
         self.heading = _Channel("heading")
         self.gyro = _Channel("gyro")
+        self._rejected_heading = [0, 0.0, 0.0]  # n, Σ innovation, Σ innovation² since accepted
+        self._heading_readmits = 0
 
     # -- public views -----------------------------------------------------------------------
     @property
@@ -122,6 +134,7 @@ class EkfEstimator:
             bad_dt=self._bad_dt,
             repeated_frames=self._repeated,
             divergences=self._divergences,
+            heading_readmits=self._heading_readmits,
         )
 
     @property
@@ -296,7 +309,25 @@ class EkfEstimator:
             return
         self._z1[0, 0] = wrap_pi(psi_rad)
         hx = heading_model(self.kf.x, out=self._hx1)
-        self._fuse(self.heading, self._z1, _H_HEADING, hx, self._r_heading, heading_residual)
+        if self._fuse(self.heading, self._z1, _H_HEADING, hx, self._r_heading, heading_residual):
+            self._rejected_heading = [0, 0.0, 0.0]
+            return
+        stats = self._rejected_heading
+        y = self.heading.innovation[0]
+        stats[0] += 1
+        stats[1] += y
+        stats[2] += y * y
+        since = self.heading.rejecting_since_usec
+        if self._reason or since is None or self._time_usec - since < READMIT_AFTER_S * 1e6:
+            return
+        n, total, squares = stats
+        mean = total / n
+        spread = math.sqrt(max(squares / n - mean * mean, 0.0))
+        if spread <= READMIT_SPREAD * self.config.heading_sigma_rad:
+            self.kf.P[Ix.PSI, Ix.PSI] += mean * mean  # as unsure of ψ as the compass says
+            self._heading_readmits += 1
+            self._rejected_heading = [0, 0.0, 0.0]
+            self._fuse(self.heading, self._z1, _H_HEADING, hx, self._r_heading, heading_residual)
 
     def _fuse_fix(self, fix: PositionFix, now_usec: int) -> None:
         """Gate and fuse one fix; after a long dead reckoning, only a confirmed one."""

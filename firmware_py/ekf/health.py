@@ -36,6 +36,7 @@ class EkfHealth:
     bad_dt: int  # updates whose dt was NaN, infinite or negative (not predicted)
     repeated_frames: int  # frames seen twice (same time_usec): samples not fused again
     divergences: int  # times divergence was detected since construction
+    heading_readmits: int = 0  # times a consistently rejected compass was let in again
 
 
 @dataclass(frozen=True)

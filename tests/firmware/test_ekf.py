@@ -33,6 +33,7 @@ from firmware_py.ekf import (
     process_jacobian,
     process_model,
 )
+from firmware_py.ekf.estimator import READMIT_AFTER_S
 from firmware_py.estimation import Estimator
 from firmware_py.messages import PositionFix, SensorFrame
 
@@ -717,3 +718,36 @@ def test_predict_and_update_give_filterpys_bit_for_bit() -> None:
         assert np.array_equal(ours.P, theirs.P)
         assert np.array_equal(ours.K, theirs.K) and np.array_equal(ours.y, theirs.y)
         assert np.array_equal(ours.x_post, theirs.x_post)
+
+
+# -- re-admitting a compass the estimate fell behind ----------------------------------------
+def still_then_compass(offsets_rad: Callable[[int], float], seconds: float) -> EkfEstimator:
+    """5 s at rest on heading 0 (the filter grows sure of it), then ``seconds`` with the
+    compass at ``offsets_rad(k)`` for sample k, the gyro still reading 0."""
+    ekf = start()
+    t = 0
+    for k in range(round((5.0 + seconds) / DT_S)):
+        t += DT_US
+        late = k * DT_S >= 5.0
+        heading = offsets_rad(k) if late else 0.0
+        fix = PositionFix(t, 1.0, 1.0) if k % 5 == 0 else None
+        ekf.update(SensorFrame(t, 0.0, heading, fix), DT_S)
+    return ekf
+
+
+def test_a_compass_consistently_off_is_let_in_again_not_called_divergence() -> None:
+    # Given an estimate 15° behind a compass that agrees with itself (as after a fast turn)
+    ekf = still_then_compass(lambda k: math.radians(15.0), 8.0)
+    # then after READMIT_AFTER_S the compass is fused again: healthy, on the compass's heading
+    h = ekf.health
+    assert h.healthy and h.heading_readmits == 1, h.reason
+    assert ekf.estimate.psi_rad == pytest.approx(math.radians(15.0), abs=math.radians(0.5))
+    assert h.heading.rejected == pytest.approx(READMIT_AFTER_S / DT_S, abs=2)
+
+
+def test_a_scattered_compass_stays_rejected_and_ends_in_divergence() -> None:
+    # Given compass samples far off and scattered (±20°, alternating): not one heading
+    ekf = still_then_compass(lambda k: math.radians(20.0 if k % 2 else -20.0), 8.0)
+    h = ekf.health
+    assert not h.healthy and h.reason.startswith("heading: every sample rejected for 5.")
+    assert h.heading_readmits == 0
