@@ -4,7 +4,7 @@ degrees become radians and body lengths become metres."""
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -12,10 +12,10 @@ from firmware_py.body import body_shape_problem
 from firmware_py.cpg import CpgConfig
 from firmware_py.ekf import EkfConfig
 from firmware_py.failsafe import FailsafeConfig, FenceConfig, GcsAction
+from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.guidance.los import GuidanceConfig, Switching
-from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
 from firmware_py.mapping import MappingConfig
-from firmware_py.param_table import PARAMS
+from firmware_py.param_table import params_for
 from firmware_py.params import ParamStore, Value
 from firmware_py.servo import ServoChannel, ServoConfig
 from firmware_py.steering import AmplitudeMode, Feedback, SteeringConfig
@@ -41,9 +41,9 @@ class ControllerConfig:
     fence: FenceConfig
 
 
-def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
-    """Build every stage's configuration; raises ``ValueError`` if the values are not
-    coherent (each stage's constructor checks its own invariants)."""
+def controller_config(p: Mapping[str, Value], frame: Frame = DOLPHIN) -> ControllerConfig:
+    """Build every stage's configuration for a vehicle's frame; raises ``ValueError`` if the
+    values are not coherent (each stage's constructor checks its own invariants)."""
     rad = math.radians
     body_length = float(p["VEH_LENGTH"])
     guidance = GuidanceConfig(
@@ -63,11 +63,13 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
     )
     mapping = MappingConfig(
         k_per_rad=float(p["MAP_K"]),
-        yaw_max_rad=(rad(p["MAP_X1"]), rad(p["MAP_X3"]), rad(p["MAP_X4"])),
-        amp_max_rad=tuple(rad(p[f"CPG_AMP{j}"]) for j in range(1, N_BODY_JOINTS + 1)),
+        yaw_max_rad=tuple(rad(p[f"MAP_X{j}"]) for j in frame.steering_numbers),
+        amp_max_rad=tuple(rad(p[f"CPG_AMP{frame.joint_number(k)}"]) for k in range(frame.n_gait)),
         amplitude_control=bool(p["MAP_AMP_CTRL"]),
         gauss_b_rad=float(p["MAP_GAUSS_B"]),
         gauss_c_rad=float(p["MAP_GAUSS_C"]),
+        steering=frame.steering,
+        propulsion=frame.propulsion,
     )
     cpg = CpgConfig(
         freq_hz=float(p["CPG_FREQ"]),
@@ -75,6 +77,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
         offset_gain=float(p["CPG_OFS_GAIN"]),
         coupling=float(p["CPG_COUPLING"]),
         lag_rad=rad(p["CPG_LAG"]),
+        n_joints=frame.n_gait,
     )
     servo = ServoConfig(
         channels=tuple(
@@ -85,7 +88,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
                 reversed=bool(p[f"SRV{n}_REV"]),
                 slew_dps=float(p[f"SRV{n}_SLEW"]),
             )
-            for n in range(1, N_JOINTS + 1)
+            for n in frame.channels
         ),
         us_per_deg=float(p["SRV_US_PER_DEG"]),
     )
@@ -139,18 +142,33 @@ def ekf_config(p: Mapping[str, Value]) -> EkfConfig:
     )
 
 
-def _coherence(p: Mapping[str, Value]) -> str:
-    stations = [float(p[f"VEH_J{j}_STA"]) for j in range(1, N_BODY_JOINTS + 1)]
-    shape = body_shape_problem(float(p["VEH_LENGTH"]), stations, float(p["VEH_FLK_LE"]))
-    if shape:
-        return shape
-    try:
-        controller_config(p)
-    except ValueError as exc:
-        return str(exc)
-    return ""
+def coherence(frame: Frame) -> Callable[[Mapping[str, Value]], str]:
+    """The store's check of a whole table for ``frame``: the frame's structure unchanged
+    (it is the vehicle file's), a body that can be drawn, every stage constructible."""
+
+    def check(p: Mapping[str, Value]) -> str:
+        structure = {"VEH_NJOINT": frame.n_joints, "VEH_N_BODY": frame.n_body}
+        structure |= {f"VEH_J{j}_CH": c for j, c in enumerate(frame.channels, start=1)}
+        structure |= {
+            f"VEH_J{j}_AXIS": 0 if frame.yaw[j - 1] else 1 for j in range(1, frame.n_body + 1)
+        }
+        for name, value in structure.items():
+            if int(p[name]) != value:
+                return f"{name} is the vehicle's frame ({value}, its file), not a setting"
+        stations = [float(p[f"VEH_J{j}_STA"]) for j in range(1, frame.n_body + 1)]
+        shape = body_shape_problem(float(p["VEH_LENGTH"]), stations, float(p["VEH_FLK_LE"]))
+        if shape:
+            return shape
+        try:
+            controller_config(p, frame)
+        except ValueError as exc:
+            return str(exc)
+        return ""
+
+    return check
 
 
-def new_param_store() -> ParamStore:
-    """A store of the whole table at its defaults, refusing incoherent combinations."""
-    return ParamStore(PARAMS, validator=_coherence)
+def new_param_store(frame: Frame = DOLPHIN) -> ParamStore:
+    """A store of the vehicle's whole table at its defaults, refusing incoherent
+    combinations (the dolphin's unless another frame is given)."""
+    return ParamStore(params_for(frame), validator=coherence(frame))

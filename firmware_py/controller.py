@@ -27,9 +27,9 @@ from firmware_py.config import ControllerConfig, EstimatorType, controller_confi
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
 from firmware_py.failsafe import GcsAction, circle_heading_error, fence_breach, turn_away_sign
+from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.guidance.los import GuidanceOutput, GuidanceState, los_step
 from firmware_py.guidance.path import WaypointPath
-from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
 from firmware_py.mapping import cpg_targets
 from firmware_py.messages import NavState, SensorFrame, ServoFrame
 from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
@@ -39,9 +39,6 @@ from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step
 
 EVENT_QUEUE_LEN = 32
 MAX_TICK_DT_S = 0.5  # a gap longer than this is treated as a pause, not integrated
-STILL = (0.0,) * N_BODY_JOINTS  # the CPG's targets for a still body [rad]
-FLIPPERS_AT_TRIM = (0.0,) * (N_JOINTS - N_BODY_JOINTS)  # J8, J9 are not driven [rad]
-NEUTRAL = (0.0,) * N_JOINTS  # every joint at its trim [rad]
 
 
 class Severity(IntEnum):
@@ -71,7 +68,7 @@ class Steering:
 
     guidance: GuidanceOutput | None  # None when not following
     heading_error_rad: float  # wrap(χ_d − ψ or χ) [rad]; NaN when the body is stilled
-    command: cpg.CpgCommand  # the CPG's amplitude and offset targets, joints 1–7 [rad]
+    command: cpg.CpgCommand  # the CPG's amplitude and offset targets, gait joints [rad]
     on_course: bool = False  # the course over ground, not the heading, was fed back
 
     @property
@@ -89,16 +86,31 @@ class TickReport:
     nav: NavState
     guidance: GuidanceOutput | None  # None when not following
     heading_error_rad: float  # wrap(χ_d − ψ or χ, LOS_FEEDBACK); NaN when not following
-    joint_angles_rad: tuple[float, ...]  # commanded θ for joints 1–9 before servo limits
+    joint_angles_rad: tuple[float, ...]  # commanded θ of every joint before servo limits
     pwm_us: tuple[int, ...]
     on_course: bool = False  # steered on the course over ground (LOS_FEEDBACK = course)
 
 
 class Controller:
-    """``estimator`` overrides the one parameter EST_TYPE selects (tests use this)."""
+    """The control tick of one vehicle's ``frame`` (the paper's dolphin unless given; the
+    ``params`` must be its table, `new_param_store(frame)`). ``estimator`` overrides the one
+    parameter EST_TYPE selects (tests use this)."""
 
-    def __init__(self, params: ParamStore | None = None, estimator: Estimator | None = None):
-        self.params = params if params is not None else new_param_store()
+    def __init__(
+        self,
+        params: ParamStore | None = None,
+        estimator: Estimator | None = None,
+        frame: Frame | None = None,
+    ):
+        self.frame = frame if frame is not None else DOLPHIN
+        self.params = params if params is not None else new_param_store(self.frame)
+        n, n_gait = self.frame.n_joints, self.frame.n_gait
+        self._still = (0.0,) * n_gait  # the CPG's targets for a still body [rad]
+        self._neutral = (0.0,) * n  # every joint at its trim [rad]
+        # the gait joints first (the dolphin's J1–J7), the fins after them at trim: the
+        # joint angles are the CPG's followed by zeros; otherwise they are placed one by one
+        self._gait_first = self.frame.gait_joints == tuple(range(n_gait))
+        self._at_trim = (0.0,) * (n - n_gait)
         self._fixed_estimator = estimator is not None
         self.estimator: Estimator = estimator if estimator is not None else DirectFeedback()
         self._estimator_type: EstimatorType | None = None
@@ -119,7 +131,7 @@ class Controller:
         self._config_version = -1
         self._config = self.config
         self._cpg = cpg.CpgState.initial(self._config.cpg)
-        self._servo = ServoState.initial()
+        self._servo = ServoState.initial(self.frame.n_joints)
         self._guidance = GuidanceState()
         self._last_waypoint: int | None = None  # MISSION_START's last item, as a waypoint
         self._steering = SteeringState()
@@ -134,7 +146,7 @@ class Controller:
     def config(self) -> ControllerConfig:
         """Stage configuration, rebuilt only when a parameter changed."""
         if self._config_version != self.params.version:
-            self._config = controller_config(self.params.values())
+            self._config = controller_config(self.params.values(), self.frame)
             self._config_version = self.params.version
             self._configure_estimator(self._config)
         return self._config
@@ -216,13 +228,15 @@ class Controller:
         guidance — a learning agent's gait (``robodolphin_gym``'s Gait-v0), a test — with
         the rest of the tick as in flight: guidance still runs (the mission's progress, the
         fence's course), and the CPG, the servo mapping and the failsafes act on these
-        targets as on the mapping's. Amplitudes R̄ ≥ 0 and offsets X̄ of joints 1–7 [rad],
-        7 finite values each; HOLD, FAILSAFE and STANDBY ignore them."""
+        targets as on the mapping's. Amplitudes R̄ ≥ 0 and offsets X̄ of the gait joints
+        (the dolphin's 1–7) [rad], one finite value per joint each; HOLD, FAILSAFE and
+        STANDBY ignore them."""
         if command is not None:
             amp = tuple(float(a) for a in command.amp_target_rad)
             offset = tuple(float(x) for x in command.offset_target_rad)
-            if len(amp) != N_BODY_JOINTS or len(offset) != N_BODY_JOINTS:
-                raise ValueError(f"gait targets need shape ({N_BODY_JOINTS},) each")
+            n = self.frame.n_gait
+            if len(amp) != n or len(offset) != n:
+                raise ValueError(f"gait targets need shape ({n},) each")
             if not all(math.isfinite(v) for v in (*amp, *offset)):
                 raise ValueError("gait targets must be finite")
             if any(a < 0.0 for a in amp):
@@ -401,7 +415,7 @@ class Controller:
             # angle would leave it 8 % of its stroke (b = 0.7), too little to come round
             command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping, 0.0))
             return Steering(None, heading_error, command)
-        return Steering(None, math.nan, cpg.CpgCommand(STILL, STILL))
+        return Steering(None, math.nan, cpg.CpgCommand(self._still, self._still))
 
     def _follow(self, nav: NavState, time_usec: int, dt: float, cfg: ControllerConfig) -> Steering:
         """Guidance along the mission (eq. 7–12) and the mapping of its heading error; the
@@ -437,14 +451,20 @@ class Controller:
         self, behaviour: Behaviour, command: cpg.CpgCommand, dt: float, cfg: ControllerConfig
     ) -> tuple[tuple[float, ...], tuple[int, ...]]:
         """Stages 4–5 — the CPG (eq. 13) towards ``command`` and the servo mapping: the joint
-        angles commanded (joints 1–9) and the pulses. NEUTRAL restarts the CPG and sends
-        every servo its trim."""
+        angles commanded (every joint: the fins at trim) and the pulses. NEUTRAL restarts
+        the CPG and sends every servo its trim."""
         if behaviour is Behaviour.NEUTRAL:
             self._cpg = cpg.CpgState.initial(cfg.cpg)
-            self._servo = ServoState(NEUTRAL, self._servo.clamped, self._servo.faults)
-            return NEUTRAL, neutral_pulses(cfg.servo)
+            self._servo = ServoState(self._neutral, self._servo.clamped, self._servo.faults)
+            return self._neutral, neutral_pulses(cfg.servo)
         self._cpg = cpg.step(self._cpg, command, dt, cfg.cpg)
-        angles = self._cpg.angles_rad() + FLIPPERS_AT_TRIM
+        if self._gait_first:
+            angles = self._cpg.angles_rad() + self._at_trim
+        else:
+            placed = list(self._neutral)
+            for j, angle in zip(self.frame.gait_joints, self._cpg.angles_rad(), strict=True):
+                placed[j] = angle
+            angles = tuple(placed)
         self._servo, pwm = servo_step(self._servo, angles, dt, cfg.servo)
         return angles, pwm
 

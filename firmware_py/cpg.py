@@ -1,4 +1,4 @@
-"""Central pattern generator for the seven body joints, eq. (13) of the paper.
+"""Central pattern generator for the body's gait joints, eq. (13) of the paper.
 
     dφ_i/dt = 2π f_i + Σ_j ω_ij sin(φ_j − φ_i − Δφ_ij)
     d²r_i/dt² = a (a/4 (R̄_i − r_i) − dr_i/dt)
@@ -16,8 +16,10 @@ period per joint makes the fluke pitch lag its heave by about a quarter period, 
 lift-based (thunniform) thrust needs; with 2π/8 the three amplitudes stack to ±101° of fluke
 pitch and the fluke paddles (docs/plant.md measures half the speed).
 
-The flippers are not driven by the CPG: they are held at their trim (0°, feathered), so that
-turning comes from the body alone as in the paper.
+The number of oscillators is the vehicle's (its gait joints, firmware_py/frame.py: the
+dolphin's seven, J1–J7), coupled as a chain in the vehicle file's order. The fins (the
+dolphin's flippers) are not driven by the CPG: they are held at their trim (0°, feathered),
+so that turning comes from the body alone as in the paper.
 """
 
 from __future__ import annotations
@@ -27,9 +29,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from firmware_py.angles import TWO_PI
-from firmware_py.joints import N_BODY_JOINTS
 
-N = N_BODY_JOINTS
+DOLPHIN_GAIT_JOINTS = 7  # the paper's J1–J7
 # The longest RK4 step [s]: the 50 Hz tick's, with room for a timer a little late; a·h stays
 # ≤ 0.5 at a = 20 s⁻¹, far inside RK4's stability limit (≈ 2.8) on the double pole.
 MAX_STEP_S = 0.025
@@ -46,21 +47,24 @@ class CpgConfig:
     offset_gain: float = 20.0  # b [1/s]
     coupling: float = 8.0  # ω between neighbours [1/s]
     lag_rad: float = TWO_PI / 4.0  # phase lag of each joint behind the one ahead [rad]
+    n_joints: int = DOLPHIN_GAIT_JOINTS  # oscillators: the vehicle's gait joints
 
     def __post_init__(self) -> None:
         for name in ("freq_hz", "amp_gain", "offset_gain", "coupling", "lag_rad"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"CPG {name} must be ≥ 0 and finite, got {value}")
+        if self.n_joints < 1:
+            raise ValueError(f"the CPG needs at least one joint, got {self.n_joints}")
 
 
-Joints = tuple[float, ...]  # one value per body joint J1–J7, head to fluke
+Joints = tuple[float, ...]  # one value per gait joint, head to tail (the dolphin's J1–J7)
 
 
 @dataclass(frozen=True)
 class CpgState:
-    """The oscillators' state, one float per joint in each field (scalar maths: at seven
-    joints a Python float beats a numpy array, docs/performance.md)."""
+    """The oscillators' state, one float per joint in each field (scalar maths: at a dozen
+    joints or fewer a Python float beats a numpy array, docs/performance.md)."""
 
     phase_rad: Joints  # φ_i, wrapped to [0, 2π) [rad]
     amp_rad: Joints  # r_i [rad]
@@ -72,8 +76,8 @@ class CpgState:
     def initial(cfg: CpgConfig) -> CpgState:
         """At rest (no amplitude, no offset) with the phases already locked to the lag
         pattern, so that starting to swim has no phase transient."""
-        phase = tuple((-cfg.lag_rad * i) % TWO_PI for i in range(N))
-        zeros = (0.0,) * N
+        phase = tuple((-cfg.lag_rad * i) % TWO_PI for i in range(cfg.n_joints))
+        zeros = (0.0,) * cfg.n_joints
         return CpgState(phase, zeros, zeros, zeros, zeros)
 
     def angles_rad(self) -> Joints:
@@ -86,8 +90,8 @@ class CpgState:
 
 @dataclass(frozen=True)
 class CpgCommand:
-    amp_target_rad: Sequence[float]  # R̄_i, 7 values [rad]
-    offset_target_rad: Sequence[float]  # X̄_i, 7 values [rad]
+    amp_target_rad: Sequence[float]  # R̄_i, one per gait joint [rad]
+    offset_target_rad: Sequence[float]  # X̄_i, one per gait joint [rad]
 
 
 def _phase_rates(phase: Sequence[float], cfg: CpgConfig) -> list[float]:
@@ -97,9 +101,10 @@ def _phase_rates(phase: Sequence[float], cfg: CpgConfig) -> list[float]:
     w, lag, base = cfg.coupling, cfg.lag_rad, TWO_PI * cfg.freq_hz
     sin = math.sin
     rates = []
-    for i in range(N):
+    last = len(phase) - 1
+    for i in range(last + 1):
         ahead = w * sin((phase[i - 1] - phase[i]) - lag) if i > 0 else 0.0
-        behind = w * sin((phase[i + 1] - phase[i]) + lag) if i < N - 1 else 0.0
+        behind = w * sin((phase[i + 1] - phase[i]) + lag) if i < last else 0.0
         rates.append(base + (ahead + behind))
     return rates
 

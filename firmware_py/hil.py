@@ -89,18 +89,33 @@ class HilDecoder:
         self._pending_fix = PositionFix(int(msg.time_usec), x_m, y_m)
 
 
+def channel_pulses(pwm_us: tuple[int, ...], channels: tuple[int, ...]) -> list[int]:
+    """The 16 channels of SERVO_OUTPUT_RAW (0 where no joint listens) from one pulse per
+    joint and each joint's channel."""
+    out = [0] * 16
+    for pulse, channel in zip(pwm_us, channels, strict=True):
+        out[channel - 1] = pulse
+    return out
+
+
+DOLPHIN_CHANNELS = tuple(range(1, 10))  # J1..J9 on channels 1..9
+
+
 class ServoEncoder:
-    def __init__(self, sysid: int, compid: int = 1) -> None:
+    def __init__(
+        self, sysid: int, compid: int = 1, channels: tuple[int, ...] = DOLPHIN_CHANNELS
+    ) -> None:
         self._mav: Any = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.channels = channels  # each joint's servo channel (firmware_py/frame.py)
 
     def encode(self, frame: ServoFrame) -> bytes:
-        """SERVO_OUTPUT_RAW for channels 1–9 (9 is a MAVLink 2 extension field).
-        Its time_usec is uint32: the frame time modulo 2³² µs (71.6 min)."""
-        pwm = frame.pwm_us
+        """SERVO_OUTPUT_RAW with each joint's pulse on its channel (9–16 are MAVLink 2
+        extension fields). Its time_usec is uint32: the frame time modulo 2³² µs (71.6 min)."""
+        pwm = channel_pulses(frame.pwm_us, self.channels)
         mav = self._mav  # wire order: time, servo1–8, port, servo9–16
         data = hilwire.pack(
             hilwire.SERVO_OUTPUT_RAW, mav.seq, mav.srcSystem, mav.srcComponent,
-            frame.time_usec % UINT32_WRAP, *pwm[:8], 0, pwm[8], 0, 0, 0, 0, 0, 0, 0,
+            frame.time_usec % UINT32_WRAP, *pwm[:8], 0, *pwm[8:],
         )  # fmt: skip
         mav.seq = (mav.seq + 1) % 256  # as MAVLink.send does
         return data

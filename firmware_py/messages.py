@@ -9,8 +9,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from firmware_py.joints import N_JOINTS
-
 
 @dataclass(frozen=True)
 class PositionFix:
@@ -50,8 +48,8 @@ class ServoFrame:
     """The answer to one SensorFrame (SERVO_OUTPUT_RAW)."""
 
     time_usec: int  # time_usec of the SensorFrame this answers [µs]
-    pwm_us: tuple[int, ...]  # channels 1–9 [µs]
+    pwm_us: tuple[int, ...]  # one pulse per joint, on its channel [µs] (the dolphin's 1–9)
 
     def __post_init__(self) -> None:
-        if len(self.pwm_us) != N_JOINTS:
-            raise ValueError(f"a servo frame has {N_JOINTS} channels, got {len(self.pwm_us)}")
+        if not 1 <= len(self.pwm_us) <= 16:
+            raise ValueError(f"a servo frame has 1–16 channels, got {len(self.pwm_us)}")

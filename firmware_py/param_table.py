@@ -2,80 +2,216 @@
 
 Angles are given in degrees here (what users type and see) and converted to radians in one
 place, ``firmware_py.config``. Names are MAVLink param_ids (≤ 16 characters) and are never
-reused for a different meaning. docs/parameters.md is generated from this table
+reused for a different meaning. The groups that depend on the vehicle (its joints, servos,
+gait and shape) are built from its frame (firmware_py/frame.py), with the vehicle file's
+values as their defaults; docs/parameters.md is the dolphin's table, generated from it
 (``python -m firmware_py.param_table``); a test keeps the two equal.
 """
 
 from __future__ import annotations
 
-from firmware_py.body import (
-    BODY_LENGTH_M,
-    BODY_WIDTH_M,
-    FLIPPER_CHORD_M,
-    FLIPPER_LE_STATION_M,
-    FLIPPER_SPAN_M,
-    FLUKE_CHORD_M,
-    FLUKE_LE_STATION_M,
-    FLUKE_SPAN_M,
-    JOINT_STATIONS_M,
-)
-from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
+from collections.abc import Mapping
+from dataclasses import replace
+
+from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.params import ParamDef, ParamStore, ParamType
 
 F, INT = ParamType.FLOAT, ParamType.INT
 P = ParamDef
 
-_PAPER_AMPLITUDE_DEG = (0.0, 0.0, 0.0, 0.0, 20.0, 40.0, 60.0)  # R1…R7, paper §III-C
 
-VEHICLE_AND_LOOP = (
-    P("VEH_LENGTH", F, BODY_LENGTH_M, "m", 0.1, 10.0, "Body length L, nose to fluke tip (Table I)"),
-    P(
-        "VEH_ANT_NOSE",
-        F,
-        0.12,
-        "m",
-        0.0,
-        10.0,
-        "The position fix's point (GPS antenna) aft of the nose",
-    ),
-    P(
-        "EST_TYPE",
-        INT,
-        1,
-        "",
-        0,
-        1,
-        "Estimator: 0 = measurements as they come (truth feedback), 1 = EKF",
-    ),
-    P("SCHED_LOOP_HZ", INT, 50, "Hz", 10, 400, "Control loop rate; read once at start"),
-)
-
-# The body's shape as the vehicle reports it (firmware_py/body.py): not used by the
-# controller; a ground station draws the body from these and the SRVn_* mapping.
-BODY_SHAPE = (
-    P("VEH_WIDTH", F, BODY_WIDTH_M, "m", 0.01, 2.0, "Hull width W (Table I), for drawing"),
-    *(
+def vehicle_and_loop(frame: Frame) -> tuple[ParamDef, ...]:
+    return (
+        P("VEH_LENGTH", F, frame.length_m, "m", 0.1, 10.0, "Body length L, nose to tail tip"),
         P(
-            f"VEH_J{j}_STA",
+            "VEH_ANT_NOSE",
             F,
-            JOINT_STATIONS_M[j - 1],
+            frame.antenna_station_m,
             "m",
             0.0,
             10.0,
-            f"Joint J{j} station, aft of the nose",
-        )
-        for j in range(1, N_BODY_JOINTS + 1)
-    ),
-    P("VEH_FLK_LE", F, FLUKE_LE_STATION_M, "m", 0.0, 10.0, "Fluke leading edge, aft of the nose"),
-    P("VEH_FLK_SPAN", F, FLUKE_SPAN_M, "m", 0.0, 5.0, "Fluke span, tip to tip"),
-    P("VEH_FLK_CHORD", F, FLUKE_CHORD_M, "m", 0.0, 2.0, "Fluke mean chord"),
-    P("VEH_FLP_LE", F, FLIPPER_LE_STATION_M, "m", 0.0, 10.0, "Flipper leading edge, aft of nose"),
-    P("VEH_FLP_SPAN", F, FLIPPER_SPAN_M, "m", 0.0, 2.0, "Flipper span, root to tip (one side)"),
-    P("VEH_FLP_CHORD", F, FLIPPER_CHORD_M, "m", 0.0, 2.0, "Flipper mean chord"),
-)
+            "The position fix's point (GPS antenna) aft of the nose",
+        ),
+        P(
+            "EST_TYPE",
+            INT,
+            1,
+            "",
+            0,
+            1,
+            "Estimator: 0 = measurements as they come (truth feedback), 1 = EKF",
+        ),
+        P(
+            "SCHED_LOOP_HZ",
+            INT,
+            frame.loop_hz,
+            "Hz",
+            10,
+            400,
+            "Control loop rate; read once at start",
+        ),
+    )
+
+
+def body_shape(frame: Frame) -> tuple[ParamDef, ...]:
+    """The body's shape as the vehicle reports it (firmware_py/frame.py): not used by the
+    controller; a ground station draws the body from these and the SRVn_* mapping. The
+    frame's structure (VEH_N_BODY, VEH_Jn_AXIS) is the vehicle file's, not a setting."""
+    tail = frame.tail_foil
+    fin = frame.side_fin
+    body = range(1, frame.n_body + 1)
+    return (
+        P("VEH_WIDTH", F, frame.width_m, "m", 0.01, 2.0, "Largest hull width, for drawing"),
+        P(
+            "VEH_NJOINT",
+            INT,
+            frame.n_joints,
+            "",
+            1,
+            16,
+            "Joints J1..Jn of the vehicle (its servos); the frame's",
+        ),
+        P(
+            "VEH_N_BODY",
+            INT,
+            frame.n_body,
+            "",
+            1,
+            16,
+            "Body joints J1..Jn (the chain, head to tail; the rest turn fins); the frame's",
+        ),
+        *(
+            P(
+                f"VEH_J{j}_CH",
+                INT,
+                frame.channels[j - 1],
+                "",
+                1,
+                16,
+                f"Servo channel of joint J{j}; the frame's",
+            )
+            for j in range(1, frame.n_joints + 1)
+        ),
+        *(
+            P(
+                f"VEH_J{j}_STA",
+                F,
+                frame.joint_stations_m[j - 1],
+                "m",
+                0.0,
+                10.0,
+                f"Joint J{j} station, aft of the nose",
+            )
+            for j in body
+        ),
+        *(
+            P(
+                f"VEH_J{j}_AXIS",
+                INT,
+                0 if frame.yaw[j - 1] else 1,
+                "",
+                0,
+                1,
+                f"Joint J{j} axis: 0 = yaw (about −z), 1 = pitch (about +y); the frame's",
+            )
+            for j in body
+        ),
+        *(
+            P(
+                f"VEH_J{j}_W",
+                F,
+                frame.joint_widths_m[j - 1],
+                "m",
+                0.0,
+                2.0,
+                f"Hull width at joint J{j}, for drawing",
+            )
+            for j in body
+        ),
+        P(
+            "VEH_HULL_END",
+            F,
+            frame.hull_end_m,
+            "m",
+            0.0,
+            10.0,
+            "Where the hull ends, aft of the nose",
+        ),
+        P(
+            "VEH_FLK_LE",
+            F,
+            tail.le_station_m if tail else frame.hull_end_m,
+            "m",
+            0.0,
+            10.0,
+            "Tail foil (fluke, caudal fin) leading edge, aft of the nose",
+        ),
+        P(
+            "VEH_FLK_SPAN",
+            F,
+            tail.span_m if tail else 0.0,
+            "m",
+            0.0,
+            5.0,
+            "Tail foil span, 0 = none",
+        ),
+        P("VEH_FLK_CHORD", F, tail.chord_m if tail else 0.0, "m", 0.0, 2.0, "Tail foil mean chord"),
+        P(
+            "VEH_FLK_VERT",
+            INT,
+            int(tail.vertical) if tail else 0,
+            "",
+            0,
+            1,
+            "Tail foil: 0 = horizontal (a fluke), 1 = vertical (a caudal fin)",
+        ),
+        P(
+            "VEH_FLP_LE",
+            F,
+            fin.le_station_m if fin else 0.0,
+            "m",
+            0.0,
+            10.0,
+            "Side fin leading edge, aft of nose",
+        ),
+        P(
+            "VEH_FLP_SPAN",
+            F,
+            fin.span_m if fin else 0.0,
+            "m",
+            0.0,
+            2.0,
+            "Side fin span, root to tip; 0 = none",
+        ),
+        P("VEH_FLP_CHORD", F, fin.chord_m if fin else 0.0, "m", 0.0, 2.0, "Side fin mean chord"),
+        P(
+            "VEH_FLP_ROOT",
+            F,
+            fin.root_y_m if fin else 0.0,
+            "m",
+            0.0,
+            2.0,
+            "Side fin root's distance from the centreline (on the hull)",
+        ),
+    )
+
+
+def guidance(frame: Frame) -> tuple[ParamDef, ...]:
+    return (
+        P(
+            "LOS_DELTA_L",
+            F,
+            frame.lookahead_body_lengths,
+            "L",
+            0.25,
+            10.0,
+            "Look-ahead distance Δ in body lengths",
+        ),
+        *GUIDANCE,
+    )
+
 
 GUIDANCE = (
-    P("LOS_DELTA_L", F, 1.75, "L", 0.25, 10.0, "Look-ahead distance Δ in body lengths"),
     P("LOS_ADAPTIVE", INT, 1, "", 0, 1, "Guidance law: 0 = LOS (eq. 8), 1 = ALOS (eq. 11–12)"),
     P("LOS_GAMMA", F, 0.01, "rad/m/s", 0.0, 10.0, "ALOS adaptation gain γ (eq. 12)"),
     P(
@@ -102,11 +238,26 @@ GUIDANCE = (
     P("WP_RADIUS", F, 0.10, "m", 0.0, 10.0, "Default switching radius R (param2 overrides)"),
 )
 
+
+def steering_offsets(frame: Frame) -> tuple[ParamDef, ...]:
+    """MAP_Xn: eq. 14's largest offset of each steering joint Jn."""
+    return tuple(
+        P(
+            f"MAP_X{j}",
+            F,
+            x,
+            "deg",
+            0.0,
+            frame.steering_offset_max_deg,
+            f"Largest yaw offset X{j} of J{j} (eq. 14; paper 30)",
+        )
+        for j, x in zip(frame.steering_numbers, frame.steering_offset_deg, strict=True)
+    )
+
+
+MAP_GAIN = (P("MAP_K", F, 4.7, "1/rad", 0.01, 50.0, "Gradient k of the yaw-offset tanh (eq. 14)"),)
+
 MAPPING = (
-    P("MAP_K", F, 4.7, "1/rad", 0.01, 50.0, "Gradient k of the yaw-offset tanh (eq. 14)"),
-    P("MAP_X1", F, 41.0, "deg", 0.0, 60.0, "Largest yaw offset X1 of J1 (eq. 14; paper 30)"),
-    P("MAP_X3", F, 41.0, "deg", 0.0, 60.0, "Largest yaw offset X3 of J3 (eq. 14; paper 30)"),
-    P("MAP_X4", F, 41.0, "deg", 0.0, 60.0, "Largest yaw offset X4 of J4 (eq. 14; paper 30)"),
     P("MAP_AMP_CTRL", INT, 1, "", 0, 1, "Fluke amplitude: 0 = maximum, 1 = Gaussian (eq. 15)"),
     P(
         "MAP_AMP_MODE",
@@ -138,48 +289,103 @@ MAPPING = (
     P("MAP_GAUSS_C", F, 0.0, "rad", -3.14, 3.14, "Centre c of the amplitude Gaussian (eq. 15)"),
 )
 
-CPG = (
-    P("CPG_FREQ", F, 0.6, "Hz", 0.0, 3.0, "Oscillator frequency f of every body joint"),
-    *(
+
+def cpg(frame: Frame) -> tuple[ParamDef, ...]:
+    """Eq. 13's constants; CPG_AMPn, the full amplitude of each gait joint Jn."""
+    return (
         P(
-            f"CPG_AMP{j}",
+            "CPG_FREQ",
             F,
-            _PAPER_AMPLITUDE_DEG[j - 1],
+            frame.frequency_hz,
+            "Hz",
+            0.0,
+            frame.frequency_max_hz,
+            "Oscillator frequency f of every body joint",
+        ),
+        *(
+            P(
+                f"CPG_AMP{frame.joint_number(k)}",
+                F,
+                amp,
+                "deg",
+                0.0,
+                frame.amplitude_max_deg,
+                f"Full swimming amplitude R{frame.joint_number(k)} of joint J{frame.joint_number(k)}",
+            )
+            for k, amp in enumerate(frame.amplitude_deg)
+        ),
+        P(
+            "CPG_AMP_GAIN",
+            F,
+            frame.amplitude_gain_per_s,
+            "1/s",
+            0.1,
+            200.0,
+            "Amplitude gain a (eq. 13); τ = 2/a",
+        ),
+        P(
+            "CPG_OFS_GAIN",
+            F,
+            frame.offset_gain_per_s,
+            "1/s",
+            0.1,
+            200.0,
+            "Offset gain b (eq. 13); τ = 2/b",
+        ),
+        P(
+            "CPG_COUPLING",
+            F,
+            frame.coupling_per_s,
+            "1/s",
+            0.0,
+            100.0,
+            "Coupling weight ω between neighbours",
+        ),
+        P(
+            "CPG_LAG",
+            F,
+            frame.phase_lag_deg,
             "deg",
             0.0,
-            80.0,
-            f"Full swimming amplitude R{j} of joint J{j}",
-        )
-        for j in range(1, N_BODY_JOINTS + 1)
-    ),
-    P("CPG_AMP_GAIN", F, 20.0, "1/s", 0.1, 200.0, "Amplitude gain a (eq. 13); τ = 2/a"),
-    P("CPG_OFS_GAIN", F, 20.0, "1/s", 0.1, 200.0, "Offset gain b (eq. 13); τ = 2/b"),
-    P("CPG_COUPLING", F, 8.0, "1/s", 0.0, 100.0, "Coupling weight ω between neighbours"),
-    P("CPG_LAG", F, 90.0, "deg", 0.0, 180.0, "Phase lag Δφ of each joint behind the one ahead"),
-)
+            180.0,
+            "Phase lag Δφ of each joint behind the one ahead",
+        ),
+    )
 
-SERVOS = (
-    P("SRV_US_PER_DEG", F, 10.0, "us/deg", 1.0, 50.0, "Pulse change per degree of joint angle"),
-    *(
-        definition
-        for n in range(1, N_JOINTS + 1)
-        for definition in (
-            P(f"SRV{n}_MIN", INT, 800, "us", 500, 2500, f"Channel {n} lower pulse limit"),
-            P(f"SRV{n}_TRIM", INT, 1500, "us", 500, 2500, f"Channel {n} pulse at 0°"),
-            P(f"SRV{n}_MAX", INT, 2200, "us", 500, 2500, f"Channel {n} upper pulse limit"),
-            P(f"SRV{n}_REV", INT, 0, "", 0, 1, f"Channel {n} reversed (1) or not (0)"),
-            P(
-                f"SRV{n}_SLEW",
-                F,
-                0.0,
-                "deg/s",
-                0.0,
-                5000.0,
-                f"Channel {n} slew-rate limit, 0 = none",
-            ),
-        )
-    ),
-)
+
+def servos(frame: Frame) -> tuple[ParamDef, ...]:
+    """SRVn_*: the map of channel n, the servo of its joint (in joint order)."""
+    return (
+        P("SRV_US_PER_DEG", F, 10.0, "us/deg", 1.0, 50.0, "Pulse change per degree of joint angle"),
+        *(
+            definition
+            for n, d in zip(frame.channels, frame.servos, strict=True)
+            for definition in (
+                P(f"SRV{n}_MIN", INT, d.min_us, "us", 500, 2500, f"Channel {n} lower pulse limit"),
+                P(f"SRV{n}_TRIM", INT, d.trim_us, "us", 500, 2500, f"Channel {n} pulse at 0°"),
+                P(f"SRV{n}_MAX", INT, d.max_us, "us", 500, 2500, f"Channel {n} upper pulse limit"),
+                P(
+                    f"SRV{n}_REV",
+                    INT,
+                    int(d.reversed),
+                    "",
+                    0,
+                    1,
+                    f"Channel {n} reversed (1) or not (0)",
+                ),
+                P(
+                    f"SRV{n}_SLEW",
+                    F,
+                    d.slew_dps,
+                    "deg/s",
+                    0.0,
+                    5000.0,
+                    f"Channel {n} slew-rate limit, 0 = none",
+                ),
+            )
+        ),
+    )
+
 
 # EKF tuning; every default is derived in docs/ekf.md from the plant's sensor specification
 # (sitl_plant/sensors.py) and the vehicle's dynamics, not fitted to a trajectory.
@@ -284,18 +490,50 @@ FENCE = (
     P("FENCE_TURN_R", F, 0.38, "m", 0.0, 10.0, "Fence: radius the vehicle turns away on"),
 )
 
-PARAMS: tuple[ParamDef, ...] = (
-    VEHICLE_AND_LOOP
-    + BODY_SHAPE
-    + GUIDANCE
-    + MAPPING
-    + CPG
-    + SERVOS
-    + EKF
-    + HOME
-    + FAILSAFE
-    + FENCE
-)
+
+class VehicleParameterError(ValueError):
+    """A vehicle file's ``[parameters]`` names a parameter that does not exist or a value
+    its range refuses."""
+
+
+def params_for(frame: Frame) -> tuple[ParamDef, ...]:
+    """The whole table for a vehicle's frame: the vehicle-dependent groups with the frame's
+    defaults, the vehicle file's ``[parameters]`` as further defaults (its tuned gains)."""
+    defs = (
+        vehicle_and_loop(frame)
+        + body_shape(frame)
+        + guidance(frame)
+        + MAP_GAIN
+        + steering_offsets(frame)
+        + MAPPING
+        + cpg(frame)
+        + servos(frame)
+        + EKF
+        + HOME
+        + FAILSAFE
+        + FENCE
+    )
+    return _with_defaults(defs, frame.parameters)
+
+
+def _with_defaults(defs: tuple[ParamDef, ...], values: Mapping[str, float]) -> tuple[ParamDef, ...]:
+    by_name = {d.name: d for d in defs}
+    for name in values:
+        if name not in by_name:
+            raise VehicleParameterError(f"parameters.{name}: no such firmware parameter")
+    out = []
+    for d in defs:
+        if d.name in values:
+            converted, reason = d.check(values[d.name])
+            if converted is None:
+                raise VehicleParameterError(f"parameters.{d.name}: {reason}")
+            d = replace(d, default=converted)
+        out.append(d)
+    return tuple(out)
+
+
+#: The paper's dolphin's table (docs/parameters.md)
+PARAMS: tuple[ParamDef, ...] = params_for(DOLPHIN)
 
 # The paper's controller, one setting away from the defaults (`dolphin-sitl run|experiment
 # --paper-settings`). The defaults steer on the course and preview the bend with the gains
@@ -314,9 +552,25 @@ PAPER_SETTINGS: dict[str, float] = {
 }
 
 
+def paper_settings(frame: Frame) -> dict[str, float]:
+    """The paper's controller on a vehicle: its laws and gains, X = 30° on the vehicle's own
+    steering joints (the dolphin's: exactly PAPER_SETTINGS)."""
+    out = {k: v for k, v in PAPER_SETTINGS.items() if not k.startswith("MAP_X")}
+    out.update({f"MAP_X{j}": 30.0 for j in frame.steering_numbers})
+    return out
+
+
 if __name__ == "__main__":
     # The table alone makes the document; whether the defaults are coherent is
     # firmware_py.config's to check (tests/firmware/test_params.py builds its store).
     print("# Parameters\n")
     print("Generated from `firmware_py/param_table.py` by `python -m firmware_py.param_table`.\n")
+    print(
+        "The paper's dolphin's table. The groups that depend on the vehicle — `VEH_*` (its\n"
+        "shape), `MAP_Xn` (one per steering joint n), `CPG_AMPn` (one per gait joint),\n"
+        "`SRVn_*` (one set per servo channel n), and the defaults of `CPG_*`, `LOS_DELTA_L`\n"
+        "and `SCHED_LOOP_HZ` — are built from the vehicle file a firmware starts with\n"
+        "(`dolphin-fw --vehicle`, docs/vehicles.md); its `[parameters]` table sets further\n"
+        "defaults (its tuned gains).\n"
+    )
     print(ParamStore(PARAMS).markdown(), end="")

@@ -1,4 +1,4 @@
-"""Servo output: joint angle → pulse width for the 9 channels.
+"""Servo output: joint angle → pulse width, one channel per joint (the dolphin's 9).
 
 Per channel, as ArduPilot's SERVOn_* parameters: a minimum, trim and maximum pulse [µs], a
 reversal flag and a slew-rate limit [deg/s]. The pulse is
@@ -16,10 +16,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from firmware_py.joints import N_JOINTS
+DOLPHIN_JOINTS = 9  # the paper's J1–J9 on channels 1–9
 
-Channels = tuple[float, ...]  # one value per channel 1–9
-Counts = tuple[int, ...]  # one count per channel 1–9
+Channels = tuple[float, ...]  # one value per joint's channel, in joint order
+Counts = tuple[int, ...]  # one count per joint's channel
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class ServoChannel:
 
 @dataclass(frozen=True)
 class ServoConfig:
-    channels: tuple[ServoChannel, ...] = (ServoChannel(),) * N_JOINTS
+    channels: tuple[ServoChannel, ...] = (ServoChannel(),) * DOLPHIN_JOINTS
     us_per_deg: float = 10.0  # [µs/deg], the nominal servo of docs/interface.md
     # Derived once here, one value per channel, so that the tick does no per-channel lookup:
     lo_rad: Channels = field(init=False, repr=False)  # lowest angle the pulses allow [rad]
@@ -50,8 +50,8 @@ class ServoConfig:
     us_per_rad: Channels = field(init=False, repr=False)  # signed by reversal [µs/rad]
 
     def __post_init__(self) -> None:
-        if len(self.channels) != N_JOINTS:
-            raise ValueError(f"servo output needs {N_JOINTS} channels")
+        if not self.channels:
+            raise ValueError("servo output needs at least one channel")
         if not (math.isfinite(self.us_per_deg) and self.us_per_deg > 0.0):
             raise ValueError(f"µs per degree must be positive, got {self.us_per_deg}")
         us_per_rad = tuple(
@@ -79,21 +79,23 @@ class ServoState:
     faults: Counts  # per channel: non-finite commands held [count]
 
     @staticmethod
-    def initial() -> ServoState:
-        return ServoState((0.0,) * N_JOINTS, (0,) * N_JOINTS, (0,) * N_JOINTS)
+    def initial(n_joints: int = DOLPHIN_JOINTS) -> ServoState:
+        return ServoState((0.0,) * n_joints, (0,) * n_joints, (0,) * n_joints)
 
 
 def servo_step(
     state: ServoState, angles_rad: Sequence[float], dt_s: float, cfg: ServoConfig
 ) -> tuple[ServoState, tuple[int, ...]]:
-    """Map 9 joint angles [rad] to 9 pulses [µs] through limits and slew over ``dt_s`` [s].
+    """Map one angle [rad] per joint to its channel's pulse [µs] through limits and slew over
+    ``dt_s`` [s].
 
-    Channel by channel in scalar maths (nine values: a numpy operation would cost more in
-    dispatch than its arithmetic); clamps are ``min(max(x, lo), hi)``, ``np.clip``'s own
-    definition, and the pulse is rounded half to even as ``np.rint`` does.
+    Channel by channel in scalar maths (nine values for the dolphin: a numpy operation would
+    cost more in dispatch than its arithmetic); clamps are ``min(max(x, lo), hi)``,
+    ``np.clip``'s own definition, and the pulse is rounded half to even as ``np.rint`` does.
     """
-    if len(angles_rad) != N_JOINTS:
-        raise ValueError(f"servo output needs {N_JOINTS} angles, got shape ({len(angles_rad)},)")
+    n = len(cfg.channels)
+    if len(angles_rad) != n:
+        raise ValueError(f"servo output needs {n} angles, got shape ({len(angles_rad)},)")
     commands, pulses, clamped, faults = [], [], list(state.clamped), list(state.faults)
     for i, (angle, ch) in enumerate(zip(angles_rad, cfg.channels, strict=True)):
         previous, lo, hi = state.angle_cmd_rad[i], cfg.lo_rad[i], cfg.hi_rad[i]

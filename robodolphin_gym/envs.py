@@ -46,7 +46,7 @@ import numpy.typing as npt
 
 from firmware_py import cpg
 from firmware_py.config import new_param_store
-from firmware_py.joints import N_BODY_JOINTS
+from firmware_py.frame import DOLPHIN
 from groundstation.body import BodyGeometry, body_points, hull_outline, to_ned
 from robodolphin_gym.episode import Episode
 from robodolphin_gym.missions import PATHS
@@ -59,6 +59,7 @@ ObsArray = npt.NDArray[np.float32]
 SEED_SPAN = 2**31  # sensor and path seeds are drawn below this
 
 _DEFAULTS = new_param_store().values()
+N_BODY_JOINTS = DOLPHIN.n_gait  # the CPG's joints (J1–J7), the gait agent's actions
 _FLUKE_JOINTS = (5, 6, 7)  # the amplitudes the PathFollow amp_scale multiplies
 # Σ_j θ̇_j² of the paper's gait at full amplitude, averaged over a beat: Σ_j (2πf R_j)²/2
 EFFORT_REF = sum(

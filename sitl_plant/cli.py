@@ -5,15 +5,17 @@
 runs the plant as a process against a firmware over Zenoh (sitl_plant/run_command.py,
 its loops in sitl_plant/process.py);
 
-    dolphin-plant maneuver straight|turning-circle|zigzag [--model full|paper] [--json FILE]
+    dolphin-plant maneuver straight|turning-circle|zigzag [--vehicle V] [--model full|paper]
 
-runs a standard maneuvering trial open loop with the paper's gait, in open water, and
-prints the measured characteristics (and writes them as JSON when asked);
+runs a standard maneuvering trial open loop with the vehicle's gait (the paper's for the
+dolphin), in open water, and prints the measured characteristics (and writes them as JSON
+when asked);
 
-    dolphin-plant validate [--model full|paper] [--json FILE] [--plot DIR]
+    dolphin-plant validate [--vehicle V] [--model full|paper] [--json FILE] [--plot DIR]
 
-measures the plant against the swimming literature (sitl_plant/validate.py, its tables and
-plots sitl_plant/validate_report.py; docs/validation.md).
+measures the plant against the swimming literature and the vehicle's own references
+(sitl_plant/validate.py, its tables and plots sitl_plant/validate_report.py;
+docs/validation.md).
 """
 
 from __future__ import annotations
@@ -21,7 +23,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import sys
 from collections.abc import Sequence
 from dataclasses import replace
@@ -34,6 +35,8 @@ from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.run_command import add_run_arguments, run_from_args
 from sitl_plant.validate import ValidationSettings, validate
 from sitl_plant.validate_report import format_report, progress_to_stderr, write_plots
+from vehicles import Vehicle
+from vehicles.options import add_vehicle_option, vehicle_from_args
 
 
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,10 +57,18 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def config_from_args(args: argparse.Namespace) -> PlantConfig:
-    """The default plant with --model/--coriolis applied."""
-    config = PlantConfig().with_model(args.model)
+def config_from_args(args: argparse.Namespace, vehicle: Vehicle | None = None) -> PlantConfig:
+    """The vehicle's plant (the dolphin's by default) with --model/--coriolis applied."""
+    base = PlantConfig() if vehicle is None else PlantConfig.from_vehicle(vehicle)
+    base = replace(base, control_period_s=_period_s(vehicle))
+    config = base.with_model(args.model)
     return replace(config, rigid_body=replace(config.rigid_body, coriolis=args.coriolis))
+
+
+def _period_s(vehicle: Vehicle | None) -> float:
+    """The control period of the vehicle's controller, in whole µs (the dolphin's 20 ms)."""
+    rate = 50 if vehicle is None else vehicle.control.control_rate_hz
+    return (1_000_000 // rate) * 1e-6
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -90,19 +101,25 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     man.add_argument("name", choices=MANEUVERS, help="which trial")
+    add_vehicle_option(man)
     man.add_argument("--json", type=Path, metavar="FILE", help="also write the results as JSON")
     man.add_argument(
-        "--offset-deg", type=float, default=30.0, help="yaw offset of J1, J3, J4 ('rudder') [deg]"
+        "--offset-deg",
+        type=float,
+        default=30.0,
+        help="offset of the steering joints ('rudder'; the dolphin's J1, J3, J4) [deg]",
     )
     man.add_argument(
         "--threshold-deg", type=float, default=20.0, help="zig-zag heading threshold [deg]"
     )
-    man.add_argument("--frequency-hz", type=float, default=0.6, help="gait frequency [Hz]")
+    man.add_argument(
+        "--frequency-hz", type=float, default=None, help="gait frequency [Hz] (the vehicle's)"
+    )
     man.add_argument(
         "--phase-lag-rad",
         type=float,
-        default=math.pi / 2.0,
-        help="gait phase lag per joint [rad] (see sitl_plant/gait.py)",
+        default=None,
+        help="gait phase lag per joint [rad] (the vehicle's; see sitl_plant/gait.py)",
     )
     add_model_arguments(man)
     val = sub.add_parser(
@@ -117,15 +134,16 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
+    add_vehicle_option(val)
     add_model_arguments(val)
     val.add_argument("--json", type=Path, metavar="FILE", help="write the report as JSON")
     val.add_argument("--plot", type=Path, metavar="DIR", help="write the report's plots here")
     val.add_argument(
         "--frequencies",
         type=_frequency_list,
-        default=ValidationSettings().frequencies_hz,
+        default=None,
         metavar="F1,F2,...",
-        help="CPG frequencies of the sweep [Hz]",
+        help="CPG frequencies of the sweep [Hz] (default: the vehicle's, and its references')",
     )
     val.add_argument("--workers", type=int, default=2, help="processes to run the trials in")
     return parser
@@ -136,8 +154,8 @@ def _frequency_list(text: str) -> tuple[float, ...]:
         values = tuple(float(x) for x in text.split(","))
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from exc
-    if len(values) < 2 or not all(0.05 <= f <= 5.0 for f in values):
-        raise argparse.ArgumentTypeError("need at least two frequencies in 0.05-5 Hz")
+    if len(values) < 2 or not all(0.05 <= f <= 50.0 for f in values):
+        raise argparse.ArgumentTypeError("need at least two frequencies in 0.05-50 Hz")
     return values
 
 
@@ -174,12 +192,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "run":
         return run_from_args(args, parser)
     if args.command == "maneuver":
+        vehicle = vehicle_from_args(args, parser)
+        gait = Gait.of(vehicle)
+        if args.frequency_hz is not None:
+            gait = replace(gait, frequency_hz=args.frequency_hz)
+        if args.phase_lag_rad is not None:
+            gait = replace(gait, phase_lag_rad=args.phase_lag_rad)
         settings = ManeuverSettings(
-            gait=Gait(frequency_hz=args.frequency_hz, phase_lag_rad=args.phase_lag_rad),
-            yaw_offset_deg=args.offset_deg,
-            zigzag_threshold_deg=args.threshold_deg,
+            gait=gait, yaw_offset_deg=args.offset_deg, zigzag_threshold_deg=args.threshold_deg
         )
-        config = config_from_args(args)
+        config = config_from_args(args, vehicle)
         result = run_maneuver(args.name, settings, config)
         print(_format(result))
         if args.json is not None:
@@ -188,11 +210,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "validate":
         if args.workers < 1:
             parser.error("--workers must be ≥ 1")
-        v_settings = replace(ValidationSettings(), frequencies_hz=args.frequencies)
+        vehicle = vehicle_from_args(args, parser)
+        v_settings = ValidationSettings.for_vehicle(vehicle)
+        if args.frequencies is not None:
+            v_settings = replace(v_settings, frequencies_hz=args.frequencies)
         lo, hi = v_settings.fit_range_hz
         if sum(lo <= f <= hi for f in v_settings.frequencies_hz) < 2:
             parser.error(f"need at least two frequencies in the fit range {lo}-{hi} Hz")
-        report = validate(config_from_args(args), v_settings, args.workers, progress_to_stderr)
+        config = config_from_args(args, vehicle)
+        report = validate(config, v_settings, args.workers, progress_to_stderr)
         print(format_report(report))
         if args.json is not None:
             args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -52,7 +52,7 @@ def warm_up() -> None:
     link_forces(kin, 0, nu_r, np.array((0.0, 0.0, 0.0, 1.0) * 3), m.hm)
     point_forces_b(kin, 0, nu_r, m.hm)
     dropped_wrench(kin, 0, nu_r, m.hm)
-    chain_momentum_terms(kin, m.chain.inertia)
+    chain_momentum_terms(kin, m.chain.inertia, m.chain.frame_point)
     wrap_pi(4.0)
 
 

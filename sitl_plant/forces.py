@@ -15,14 +15,15 @@ Fossen 2021 uses the same strip idea for cross-flow drag):
     C_f = 0.075 / (log₁₀ Re − 2)²   (ITTC-1957),  Re = |u_r| L / ν   (the hull's, one for all)
     1 + k = 1 + 1.5 (d/l)^1.5 + 7 (d/l)³   (Hoerner's streamlined-body form factor, 1.15)
 
-Foils (fluke, 2 flippers): unsteady lift and drag at the quarter chord, foils.py.
+Foils (the dolphin's fluke and 2 flippers; a fish's caudal fin): unsteady lift and drag at
+the quarter chord, foils.py, each with its own planform and polar from the vehicle file.
 
-Summation (eq. 6) over all 11 points with their moment arms p = (x, y, z) in {b}:
+Summation (eq. 6) over all points with their moment arms p = (x, y, z) in {b}:
 
     τ = [X, Y, N] = [Σ F_x,  Σ F_y,  Σ (x F_y − y F_x)] = Σ G_iᵀ F_l,i   (kinematics.py)
 
-The per-point laws run as a scalar loop over the 11 points, compiled with the rest of the
-step (compiled.py).
+The per-point laws run as a scalar loop over the points, compiled with the rest of the
+step (compiled.py); the number of segments and foils is the length of their arrays.
 
 What the 3-DOF model drops (kept only as diagnostics in `dropped_wrench`):
     Z = Σ F_z (heave: the fluke's and flippers' lift and the vertical cross-flow drag),
@@ -49,19 +50,13 @@ from sitl_plant.foils import (
     fold_angle,
     static_states,
 )
-from sitl_plant.geometry import Geometry, body_segments
-from sitl_plant.kinematics import N_POINTS, N_SEGMENTS, LinkKinematics, link_velocity_l
-
-N_FOILS = N_POINTS - N_SEGMENTS  # fluke, left flipper, right flipper
-FOIL_FRAMES = (7, 8, 9)  # the frame each foil rides on (link 7, the flippers)
-
-
-def helmbold_lift_slope(aspect_ratio: float) -> float:
-    """Lift-curve slope dC_L/dα [1/rad] of a finite wing, Helmbold's equation.
-
-    Valid from AR → 0 (slope → πAR/2, slender-wing theory) to AR → ∞ (→ 2π).
-    """
-    return 2.0 * math.pi * aspect_ratio / (2.0 + math.sqrt(aspect_ratio**2 + 4.0))
+from sitl_plant.geometry import Geometry, body_segments, helmbold_lift_slope
+from sitl_plant.kinematics import (
+    HORIZONTAL_AXES,
+    VERTICAL_AXES,
+    LinkKinematics,
+    link_velocity_l,
+)
 
 
 @jit_inline
@@ -77,37 +72,30 @@ def hoerner_form_factor(d_over_l: float) -> float:
 
 @dataclass(frozen=True)
 class HydroConfig:
-    """Hydrodynamic coefficients. These are textbook (½-including) coefficients."""
+    """The water's and the models' constants; the vehicle's own coefficients (hull C_n, form
+    factor, every foil's planform and polar) are in its file (`Geometry`). Textbook
+    (½-including) coefficients."""
 
-    # Hull cross-flow drag coefficient [-]; Hoerner (1965): circular cylinder in
-    # subcritical cross-flow (Re_d ≈ 1e3–2e5) C_D ≈ 1.0–1.2. Our Re_d = v_n·d/ν ≈ 1e4.
-    c_n: float = 1.1
     # Kinematic viscosity of the pool's fresh water [m²/s]: 1.0034e-6 at 20 °C (ITTC
     # 7.5-02-01-03, fresh water properties).
     kinematic_viscosity_m2_s: float = 1.0034e-6
     # ITTC-1957 is a turbulent-flow line; below this hull Reynolds number (|u_r| < 0.13 m/s,
     # nearly at rest) the coefficient is held at its value there instead of growing.
     reynolds_min: float = 1.0e5
-    # Foil zero-lift drag [-]; chosen: thin sections at chord Re ≈ 2–4e4 have profile drag
-    # 0.015–0.03 (low-Re section data, e.g. NACA 0012 below Re 1e5).
-    foil_cd0: float = 0.02
-    foil_oswald_e: float = 0.9  # span efficiency [-]; chosen (tapered, near elliptic)
-    # Static stall angle [deg]; chosen: low-AR (2–3) wings stall late, 18–25°, lift peaks there.
-    foil_alpha_stall_deg: float = 20.0
-    foil_blend_m_per_rad: float = 30.0  # stall blend sharpness M [1/rad]; chosen (±4° wide)
-    # Normal-force coefficient of the stalled foil as a flat plate [-]; Hoerner (1965)
-    # plates of AR 1–5 normal to the flow, C_D ≈ 1.17–1.2.
-    foil_cn90: float = 1.2
     foil_dynamics: FoilDynamicsConfig = field(default_factory=FoilDynamicsConfig)
 
 
 class HydroModel(NamedTuple):
-    """Constant per-point coefficients (½ ρ × coefficient × area) [kg/m], as Python floats."""
+    """Constant per-point coefficients (½ ρ × coefficient × area) [kg/m]: arrays, one entry
+    per hull segment (S) or per foil (F), so that any vehicle runs on one compiled step."""
 
-    k_t: tuple[float, ...]  # (8) ½ρ (1 + k) S_wet of the hull segments (× C_f(Re) per stage)
-    k_y: tuple[float, ...]  # (8) ½ρ C_n A_lat
-    k_z: tuple[float, ...]  # (8) ½ρ C_n A_plan
-    foils: tuple[FoilCoefficients, ...]  # (3) fluke, left and right flipper
+    k_t: np.ndarray  # (S,) ½ρ (1 + k) S_wet of the hull segments (× C_f(Re) per stage)
+    k_y: np.ndarray  # (S,) ½ρ C_n A_lat
+    k_z: np.ndarray  # (S,) ½ρ C_n A_plan
+    # (F, 8) every foil's FoilCoefficients, in that named tuple's order (`foil_coefficients`)
+    foil_table: np.ndarray
+    foil_frame: np.ndarray  # (F,) the frame each foil rides on
+    foil_span_axis: np.ndarray  # (F,) the column of that frame that is its span
     length_over_nu: float  # L/ν: Re = |u_r| L/ν [s/m]
     reynolds_min: float
     foil_dynamics: FoilDynamicsConfig
@@ -117,34 +105,55 @@ def build_hydro_model(geom: Geometry, cfg: HydroConfig, rho_kg_m3: float) -> Hyd
     """Precompute the per-point coefficients from the geometry table and water density."""
     segs = body_segments(geom)
     half_rho = 0.5 * rho_kg_m3
-    form = hoerner_form_factor(2.0 * geom.spheroid_b_m / geom.length_m)
-    planforms = (
-        (geom.fluke_aspect_ratio, geom.fluke_area_m2, geom.fluke_chord_m),
-        (geom.flipper_aspect_ratio, geom.flipper_area_m2, geom.flipper_chord_m),
-        (geom.flipper_aspect_ratio, geom.flipper_area_m2, geom.flipper_chord_m),
+    form = (
+        hoerner_form_factor(2.0 * geom.spheroid_b_m / geom.length_m)
+        if geom.form_factor is None
+        else geom.form_factor
     )
-    foils = tuple(
+    foils = [
         FoilCoefficients(
-            k_foil=half_rho * area,
-            half_chord_m=0.5 * chord,
-            lift_slope=helmbold_lift_slope(ar),
-            induced=1.0 / (math.pi * cfg.foil_oswald_e * ar),
-            alpha_stall_rad=math.radians(cfg.foil_alpha_stall_deg),
-            blend_m=cfg.foil_blend_m_per_rad,
-            cd0=cfg.foil_cd0,
-            cn90=cfg.foil_cn90,
+            k_foil=half_rho * f.area_m2,
+            half_chord_m=0.5 * f.chord_m,
+            lift_slope=f.lift_slope_per_rad,
+            induced=1.0 / (math.pi * f.span_efficiency * f.aspect_ratio),
+            alpha_stall_rad=f.stall_rad,
+            blend_m=f.blend_per_rad,
+            cd0=f.cd0,
+            cn90=f.cn90,
         )
-        for ar, area, chord in planforms
-    )
-    return HydroModel(
-        k_t=tuple(half_rho * form * s.wetted_area_m2 for s in segs),
-        k_y=tuple(half_rho * cfg.c_n * s.lateral_area_m2 for s in segs),
-        k_z=tuple(half_rho * cfg.c_n * s.plan_area_m2 for s in segs),
-        foils=foils,
+        for f in geom.foils
+    ]
+    cn = [link.cross_flow_cn for link in geom.links]
+
+    arrays = HydroModel(
+        k_t=np.array([half_rho * form * s.wetted_area_m2 for s in segs]),
+        k_y=np.array([half_rho * c * s.lateral_area_m2 for c, s in zip(cn, segs, strict=True)]),
+        k_z=np.array([half_rho * c * s.plan_area_m2 for c, s in zip(cn, segs, strict=True)]),
+        foil_table=np.array(foils, dtype=float).reshape(-1, len(FoilCoefficients._fields)),
+        foil_frame=np.array([f.frame for f in geom.foils], dtype=np.intp),
+        foil_span_axis=np.array(
+            [(VERTICAL_AXES if f.vertical else HORIZONTAL_AXES)[1][0] for f in geom.foils],
+            dtype=np.intp,
+        ),
         length_over_nu=geom.length_m / cfg.kinematic_viscosity_m2_s,
         reynolds_min=cfg.reynolds_min,
         foil_dynamics=cfg.foil_dynamics,
     )
+    for arr in arrays:
+        if isinstance(arr, np.ndarray):
+            arr.setflags(write=False)
+    return arrays
+
+
+@jit_inline
+def foil_coefficients(hm: HydroModel, j: int) -> FoilCoefficients:
+    """Foil j's constants as the named tuple foils.py takes."""
+    row = hm.foil_table[j]
+    return FoilCoefficients(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7])
+
+
+def n_foils(hm: HydroModel) -> int:
+    return int(hm.foil_table.shape[0])
 
 
 @jit_inline
@@ -153,46 +162,50 @@ def hull_friction_coefficient(u_r_mps: float, hm: HydroModel) -> float:
     return ittc57_friction(max(abs(u_r_mps) * hm.length_over_nu, hm.reynolds_min))
 
 
-def initial_foil_states() -> np.ndarray:
-    """Foil states (12,) of foils at rest in still water: no circulation, attached flow."""
-    return np.array((0.0, 0.0, 0.0, 1.0) * N_FOILS)
+def initial_foil_states(count: int) -> np.ndarray:
+    """States (4·count,) of foils at rest in still water: no circulation, attached flow."""
+    return np.array((0.0, 0.0, 0.0, 1.0) * count)
 
 
 @jit_inline
-def foil_pitch_rates(kin: LinkKinematics, stage: int, r_radps: float) -> tuple[float, float, float]:
-    """Ω_y of each foil's frame (joints + the body's yaw rate seen in it) [rad/s]."""
+def foil_pitch_rates(kin: LinkKinematics, stage: int, r_radps: float, hm: HydroModel) -> np.ndarray:
+    """Ω about each foil's span (its frame's joints + the body's yaw rate seen in it) (F,)
+    [rad/s]."""
     w, ez = kin.omega_joint_l, kin.ez_l
-    fluke, left, right = FOIL_FRAMES
-    return (
-        w[stage, fluke, 1] + ez[stage, fluke, 1] * r_radps,
-        w[stage, left, 1] + ez[stage, left, 1] * r_radps,
-        w[stage, right, 1] + ez[stage, right, 1] * r_radps,
-    )
+    count = hm.foil_frame.shape[0]
+    rates = np.empty(count)
+    for j in range(count):
+        frame, axis = hm.foil_frame[j], hm.foil_span_axis[j]
+        rates[j] = w[stage, frame, axis] + ez[stage, frame, axis] * r_radps
+    return rates
 
 
 @jit
 def link_forces_l(
     v_l: np.ndarray,
-    pitch_rates: tuple[float, float, float],
+    pitch_rates: np.ndarray,
     foil_states: np.ndarray,
     c_f: float,
     hm: HydroModel,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-point forces in their link frames, flat (33,) [N], and the foil states' rates (12,).
+    """Per-point forces in their link frames, flat (3P,) [N], and the foil states' rates (4F,).
 
-    v_l: velocities of the 11 points through the water in their link frames, flat (33,);
-    pitch_rates: Ω_y of the 3 foils; foil_states: (12,) = 4 per foil; c_f: hull friction.
+    v_l: velocities of the P points through the water in their link frames, flat (3P,);
+    pitch_rates: Ω about the F foils' spans; foil_states: (4F,) = 4 per foil; c_f: hull
+    friction.
     """
-    out = np.empty(3 * N_POINTS)
-    for i in range(N_SEGMENTS):
+    n_seg = hm.k_t.shape[0]
+    count = hm.foil_table.shape[0]
+    out = np.empty(3 * (n_seg + count))
+    for i in range(n_seg):
         vt, vy, vz = v_l[3 * i], v_l[3 * i + 1], v_l[3 * i + 2]
         vn = math.sqrt(vy * vy + vz * vz)
         out[3 * i] = -c_f * hm.k_t[i] * abs(vt) * vt
         out[3 * i + 1] = -hm.k_y[i] * vn * vy
         out[3 * i + 2] = -hm.k_z[i] * vn * vz
-    rates = np.empty(N_FOIL_STATES * N_FOILS)
-    for j in range(N_FOILS):
-        base = 3 * (N_SEGMENTS + j)
+    rates = np.empty(N_FOIL_STATES * count)
+    for j in range(count):
+        base = 3 * (n_seg + j)
         first = N_FOIL_STATES * j
         force, dstates = foil_step(
             (v_l[base], v_l[base + 1], v_l[base + 2]),
@@ -203,7 +216,7 @@ def link_forces_l(
                 foil_states[first + 2],
                 foil_states[first + 3],
             ),
-            hm.foils[j],
+            foil_coefficients(hm, j),
             hm.foil_dynamics,
         )
         for a in range(3):
@@ -221,13 +234,14 @@ def link_forces(
     foil_states: np.ndarray,
     hm: HydroModel,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Stage 3: τ_b = [X N, Y N, N N·m] (eq. 6) and the foil states' rates (12,)."""
+    """Stage 3: τ_b = [X N, Y N, N N·m] (eq. 6) and the foil states' rates (4F,)."""
     v_l = link_velocity_l(kin, stage, nu_r)
     c_f = hull_friction_coefficient(nu_r[0], hm)
-    f_l, rates = link_forces_l(v_l, foil_pitch_rates(kin, stage, nu_r[2]), foil_states, c_f, hm)
+    pitch_rates = foil_pitch_rates(kin, stage, nu_r[2], hm)
+    f_l, rates = link_forces_l(v_l, pitch_rates, foil_states, c_f, hm)
     g_t = kin.g_l_t[stage]
     x_n = y_n = n_nm = 0.0  # τ = Gᵀ F
-    for row in range(3 * N_POINTS):
+    for row in range(f_l.shape[0]):
         x_n += g_t[0, row] * f_l[row]
         y_n += g_t[1, row] * f_l[row]
         n_nm += g_t[2, row] * f_l[row]
@@ -241,31 +255,33 @@ def point_forces_b(
     hm: HydroModel,
     foil_states: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The per-point forces in {b}, (11, 3) [N] (diagnostics and tests).
+    """The per-point forces in {b}, (P, 3) [N] (diagnostics and tests).
 
     foil_states None: the foils' states settled at their static values for this flow.
     """
     nu_r = np.asarray(nu_r, dtype=np.float64)
     v_l = link_velocity_l(kin, stage, nu_r)
-    rates = foil_pitch_rates(kin, stage, float(nu_r[2]))
+    rates = foil_pitch_rates(kin, stage, float(nu_r[2]), hm)
     if foil_states is None:
         foil_states = settled_foil_states(v_l, rates, hm)
     c_f = hull_friction_coefficient(float(nu_r[0]), hm)
     f_l = link_forces_l(v_l, rates, np.asarray(foil_states, dtype=np.float64), c_f, hm)[0]
-    f_b: np.ndarray = np.einsum("nij,nj->ni", kin.r_b[stage], f_l.reshape(N_POINTS, 3))
+    f_b: np.ndarray = np.einsum("nij,nj->ni", kin.r_b[stage], f_l.reshape(-1, 3))
     return f_b
 
 
 def settled_foil_states(
     v_l: np.ndarray | Sequence[float], pitch_rates: Sequence[float], hm: HydroModel
 ) -> np.ndarray:
-    """The foils' states (12,) in a steady flow with these velocities (what they relax to)."""
+    """The foils' states (4F,) in a steady flow with these velocities (what they relax to)."""
     out: list[float] = []
-    for j in range(N_FOILS):
-        base = 3 * (N_SEGMENTS + j)
+    n_seg = hm.k_t.shape[0]
+    for j in range(n_foils(hm)):
+        base = 3 * (n_seg + j)
         wx, wz = -float(v_l[base]), -float(v_l[base + 2])
-        alpha_34 = fold_angle(wz - hm.foils[j].half_chord_m * float(pitch_rates[j]), wx)
-        out += static_states(alpha_34, hm.foils[j], hm.foil_dynamics)
+        fc = foil_coefficients(hm, j)
+        alpha_34 = fold_angle(wz - fc.half_chord_m * float(pitch_rates[j]), wx)
+        out += static_states(alpha_34, fc, hm.foil_dynamics)
     return np.array(out)
 
 
@@ -296,13 +312,12 @@ def dropped_wrench(
 
 
 __all__ = [
-    "FOIL_FRAMES",
-    "N_FOILS",
     "DroppedWrench",
     "HydroConfig",
     "HydroModel",
     "build_hydro_model",
     "dropped_wrench",
+    "foil_coefficients",
     "foil_pitch_rates",
     "helmbold_lift_slope",
     "hoerner_form_factor",
@@ -311,6 +326,7 @@ __all__ = [
     "ittc57_friction",
     "link_forces",
     "link_forces_l",
+    "n_foils",
     "point_forces_b",
     "settled_foil_states",
 ]

@@ -2,7 +2,8 @@
 
 Out: ``HIL_SENSOR`` every control period (its ``time_usec`` is the simulation clock),
 ``HIL_GPS`` when a fix is due, ``HIL_STATE_QUATERNION`` ground truth. In: the firmware's
-``SERVO_OUTPUT_RAW`` (channels 1–9 in µs, ``time_usec`` naming the frame it answers).
+``SERVO_OUTPUT_RAW`` (channels 1–16 in µs, ``time_usec`` naming the frame it answers), read
+into one pulse per joint by the vehicle's channel map (the dolphin's J1–J9 on 1–9).
 
 Positions cross the wire as WGS84 lat/lon (degE7, 1e-7° of latitude ≈ 1.1 cm) about a home
 position, by the local tangent-plane projection with the WGS84 meridian and prime-vertical
@@ -26,7 +27,7 @@ from sitl_plant.state import TruthState
 
 WGS84_A_M = 6_378_137.0  # semi-major axis [m]
 WGS84_E2 = (2.0 - 1.0 / 298.257223563) / 298.257223563  # first eccentricity squared [-]
-N_CHANNELS = 9
+DOLPHIN_CHANNELS = tuple(range(1, 10))  # J1..J9 on servo channels 1..9
 UINT32_WRAP = 1 << 32  # SERVO_OUTPUT_RAW.time_usec is uint32: it wraps after 71.6 min
 
 # HIL_SENSOR.fields_updated bits: gyro x/y/z (3–5) and mag x/y/z (6–8)
@@ -116,13 +117,17 @@ class HilEncoder:
 @dataclass(frozen=True)
 class ServoAnswer:
     time_usec: int  # SERVO_OUTPUT_RAW.time_usec: the (uint32) time of the frame it answers
-    pwm_us: np.ndarray  # (9,) channels 1–9 [µs], float64 for the servo model
+    pwm_us: np.ndarray  # (n,) one pulse per joint [µs], float64 for the servo model
 
 
 class ServoDecoder:
     """Parses the firmware's payloads; anything that is not SERVO_OUTPUT_RAW is counted."""
 
-    def __init__(self, sysid: int | None = None) -> None:
+    def __init__(
+        self, sysid: int | None = None, channels: tuple[int, ...] = DOLPHIN_CHANNELS
+    ) -> None:
+        self.channels = channels  # the servo channel of each joint, in joint order
+        self._fields = tuple(f"servo{n}_raw" for n in channels)
         self.mav: Any = mavlink.MAVLink(None)
         self.mav.robust_parsing = True
         self.sysid = sysid  # only answers of this system (None: any)
@@ -159,10 +164,7 @@ class ServoDecoder:
             elif msg.get_type() == "BAD_DATA":
                 self.bad_packets += 1
             elif msg.get_type() == "SERVO_OUTPUT_RAW":
-                pwm = np.array(
-                    [getattr(msg, f"servo{n}_raw") for n in range(1, N_CHANNELS + 1)],
-                    dtype=np.float64,
-                )
+                pwm = np.array([getattr(msg, f) for f in self._fields], dtype=np.float64)
                 answers.append(ServoAnswer(int(msg.time_usec), pwm))
             else:
                 self.other_messages += 1

@@ -1,7 +1,8 @@
 """Stage 4 input — the inertia of the articulated body and of the water it carries along.
 
-The full model treats the robot as a chain of 10 rigid bodies (head, links 1–7, the two
-flippers; frames of `kinematics.py`) whose joint motion is prescribed by the servos. Each body
+The full model treats the robot as a chain of 1 + n rigid bodies (the head, the hull links,
+the fins' links — the dolphin's 10: head, links 1–7, the two flippers; frames of
+`kinematics.py`) whose joint motion is prescribed by the servos. Each body
 k carries, about its reference point o_k and in its own axes, one symmetric 6×6 inertia
 
     I_k = I_k^RB + I_k^A      acting on its twist V_k = [v_o (3), Ω (3)] relative to the water
@@ -28,16 +29,18 @@ are in M(θ) and b (see rigid_body.py), which keeps the integration stable whate
 (explicit added-mass forces of this size are a known source of blow-ups in other simulators).
 
 Sources of the constants:
-* mass: the paper's 6 kg (Table I), spread at uniform density over the hull volume of
-  geometry.py (860 kg/m³: the robot floats, as the paper's surface swimmer does); the fins'
-  own mass is neglected (< 1 % of the total).
+* mass: the vehicle's (the paper's 6 kg for the dolphin, Table I), spread at uniform density
+  over the hull volume of its file (the dolphin: 918 kg/m³, it floats, as the paper's surface
+  swimmer does) — or, where the file gives them, each link's mass at that link's own density,
+  or its mass, centre of mass and inertia as given; the fins' own mass is neglected (< 1 % of
+  the total).
 * hull strips: Lighthill's (1960) virtual mass per unit length of a slender section,
   πρ(h/2)² for sideways motion (h: the section's height, the depth normal to the motion) and
   πρ(w/2)² for vertical motion (w: its width), times Lamb's k₂ of the equivalent prolate
   spheroid (0.91), the 3-D end correction that makes the strips of the straight hull carry
   exactly the sway added mass −Y_v̇ of Lamb's k-factors. The axial added mass −X_u̇ = k₁ m_d
   (k₁ = 0.049) is spread over the strips in proportion to their volume.
-* fluke and flippers: the normal added mass of a thin elliptic plate of the same span b and
+* foils (fluke, flippers, a caudal fin): the normal added mass of a thin elliptic plate of the same span b and
   area S, strip theory (π/4)ρc(y)² integrated over the span, times R. T. Jones's (1941, NACA
   TN 817) edge factor 1/E, E = the ellipse's semi-perimeter / span (exact for a disk:
   (8/3)ρR³); about the mid-chord, so that the rate of change of its momentum gives the
@@ -59,8 +62,8 @@ from typing import NamedTuple
 import numpy as np
 
 from sitl_plant.compiled import jit
-from sitl_plant.geometry import Geometry, body_segments
-from sitl_plant.kinematics import FRAME_POINT, N_FRAMES, LinkKinematics
+from sitl_plant.geometry import Geometry, body_segments, segment_edges
+from sitl_plant.kinematics import LinkKinematics, build_kinematic_model
 
 N_SLICES = 200  # strips per link for the integrals (midpoint rule; converged to < 1e-5)
 
@@ -148,15 +151,38 @@ class _Body:
         self.inertia[4, 4] += i_yy
         self.inertia[5, 5] += i_zz
 
+    def add_rigid(self, mass_kg: float, com_m: np.ndarray, inertia_c: np.ndarray) -> None:
+        """A rigid body of this mass, centre of mass c (from the reference point, own axes)
+        and inertia I_c about c: [[m 1, −m [c]×], [m [c]×, I_c − m [c]×²]] (Fossen 2021,
+        eq. 3.44, the parallel-axis theorem)."""
+        c = com_m
+        cx = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
+        self.inertia[:3, :3] += mass_kg * np.eye(3)
+        self.inertia[:3, 3:] += -mass_kg * cx
+        self.inertia[3:, :3] += mass_kg * cx
+        self.inertia[3:, 3:] += inertia_c - mass_kg * (cx @ cx)
+        self.mass_kg += mass_kg
+        self.first_moment_kg_m += mass_kg * float(com_m[0])
+
+    def add_plate(self, x_m: float, plate: PlateAddedMass, vertical: bool) -> None:
+        """A foil's plate added mass at x along the axis: normal along z (horizontal) or y."""
+        if vertical:
+            self.add_strip(x_m, 0.0, plate.normal_kg, 0.0)
+            self.add_rotational(0.0, 0.0, plate.pitch_kg_m2)
+        else:
+            self.add_strip(x_m, 0.0, 0.0, plate.normal_kg)
+            self.add_rotational(0.0, plate.pitch_kg_m2, 0.0)
+
 
 class ChainInertia(NamedTuple):
-    """The 10 bodies' inertias (rigid + added) and their rigid masses, derived once."""
+    """The 1 + n bodies' inertias (rigid + added) and their rigid masses, derived once."""
 
-    inertia: np.ndarray  # (10, 6, 6) I_k about o_k in frame k's axes [kg, kg·m, kg·m²]
-    rigid: np.ndarray  # (10, 6, 6) the rigid-body part alone (for diagnostics and tests)
-    mass_kg: np.ndarray  # (10,) rigid mass of each body [kg]
-    com_x_m: np.ndarray  # (10,) centre of mass of each body along its axis, from o_k [m]
-    body_density_kg_m3: float  # the robot's mean density (uniform over the hull) [kg/m³]
+    inertia: np.ndarray  # (1 + n, 6, 6) I_k about o_k in frame k's axes [kg, kg·m, kg·m²]
+    rigid: np.ndarray  # (1 + n, 6, 6) the rigid-body part alone (for diagnostics and tests)
+    mass_kg: np.ndarray  # (1 + n,) rigid mass of each body [kg]
+    com_x_m: np.ndarray  # (1 + n,) centre of mass of each body along its axis, from o_k [m]
+    frame_point: np.ndarray  # (1 + n,) each body's reference point o_k (kinematics.py)
+    body_density_kg_m3: float  # the robot's mean density over the hull [kg/m³]
     hull_strip_factor: float  # the 3-D correction applied to the hull strips (Lamb's k₂)
 
 
@@ -166,69 +192,91 @@ def _hull_slices(
     """Stations, half-widths and half-heights of N_SLICES midpoint slices, and their length."""
     ds = (end_m - start_m) / N_SLICES
     s = start_m + ds * (np.arange(N_SLICES) + 0.5)
-    a = geom.spheroid_a_m
-    half_h = 0.5 * geom.height_m * np.sqrt(np.clip(1.0 - ((s - a) / a) ** 2, 0.0, None))
-    return s, geom._half_widths(s), half_h, ds
+    return s, geom.half_widths(s), geom.half_heights(s), ds
 
 
-def build_chain_inertia(geom: Geometry, rho_kg_m3: float) -> ChainInertia:
-    """Integrate masses and strip added masses link by link (see the module docstring)."""
+def build_chain_inertia(
+    geom: Geometry, rho_kg_m3: float, frame_point: np.ndarray | None = None
+) -> ChainInertia:
+    """Integrate masses and strip added masses link by link (see the module docstring).
+    ``frame_point``: each frame's reference point (kinematics.KinematicModel.frame_point;
+    built from the geometry when not given)."""
+    if frame_point is None:
+        frame_point = build_kinematic_model(geom).frame_point
     segs = body_segments(geom)
-    edges = (0.0, *geom.joint_station_m, geom.fluke_le_station_m)
-    hull_volume = 0.0
+    edges = segment_edges(geom)
+    volumes = []
     for s0, s1 in itertools.pairwise(edges):
         _, hw, hh, ds = _hull_slices(geom, s0, s1)
-        hull_volume += float(np.sum(math.pi * hw * hh) * ds)
+        volumes.append(float(np.sum(math.pi * hw * hh) * ds))
+    hull_volume = 0.0
+    for v in volumes:
+        hull_volume += v
     density = geom.mass_kg / hull_volume
     k1, k2, _ = lamb_k_factors(geom.spheroid_a_m, geom.spheroid_b_m)
 
-    bodies = [_Body(np.zeros((6, 6))) for _ in range(N_FRAMES)]
-    rigid = [_Body(np.zeros((6, 6))) for _ in range(N_FRAMES)]
+    n_frames = 1 + geom.n_joints
+    bodies = [_Body(np.zeros((6, 6))) for _ in range(n_frames)]
+    rigid = [_Body(np.zeros((6, 6))) for _ in range(n_frames)]
     for k, (s0, s1) in enumerate(itertools.pairwise(edges)):
-        s_ref = segs[k].centroid_m  # the frame's reference point (kinematics.FRAME_POINT)
+        link = geom.links[k]
+        s_ref = segs[k].centroid_m  # the frame's reference point (kinematics' frame_point)
+        given = link.mass_kg is not None
+        rho_link = link.mass_kg / volumes[k] if link.mass_kg is not None else density
         s, hw, hh, ds = _hull_slices(geom, s0, s1)
         for si, w2, h2 in zip(s.tolist(), hw.tolist(), hh.tolist(), strict=True):
             x = s_ref - si  # forward of the reference point along the link [m]
             dv = math.pi * w2 * h2 * ds
-            dm = density * dv
-            own = (dm * (w2 * w2 + h2 * h2) / 4.0, dm * (h2 * h2 / 4.0 + ds * ds / 12.0))
-            own_zz = dm * (w2 * w2 / 4.0 + ds * ds / 12.0)
+            if not (given and link.inertia_kg_m2 is not None):  # the mass from the shape
+                dm = rho_link * dv
+                own = (dm * (w2 * w2 + h2 * h2) / 4.0, dm * (h2 * h2 / 4.0 + ds * ds / 12.0))
+                own_zz = dm * (w2 * w2 / 4.0 + ds * ds / 12.0)
+                for body in (bodies[k], rigid[k]):
+                    body.add_strip(x, dm, dm, dm)
+                    body.add_rotational(own[0], own[1], own_zz)
+                    body.mass_kg += dm
+                    body.first_moment_kg_m += dm * x
+            if link.reactive_strips:
+                bodies[k].add_strip(
+                    x,
+                    k1 * rho_kg_m3 * dv,
+                    k2 * math.pi * rho_kg_m3 * h2 * h2 * ds,  # sideways: sees the section's height
+                    k2 * math.pi * rho_kg_m3 * w2 * w2 * ds,  # vertical: sees its width
+                )
+        if link.mass_kg is not None and link.com_m is not None and link.inertia_kg_m2 is not None:
+            # the file's mass properties, its CoM given from the link frame's origin (the
+            # link's joint; the body origin for the head), x forward
+            origin = geom.origin_station_m if k == 0 else geom.joint_station_m[k - 1]
+            com_from_ref = np.array(link.com_m, dtype=float) - np.array([origin - s_ref, 0.0, 0.0])
+            i_c = np.array(link.inertia_kg_m2, dtype=float)
             for body in (bodies[k], rigid[k]):
-                body.add_strip(x, dm, dm, dm)
-                body.add_rotational(own[0], own[1], own_zz)
-                body.mass_kg += dm
-                body.first_moment_kg_m += dm * x
-            bodies[k].add_strip(
-                x,
-                k1 * rho_kg_m3 * dv,
-                k2 * math.pi * rho_kg_m3 * h2 * h2 * ds,  # sideways: sees the section's height
-                k2 * math.pi * rho_kg_m3 * w2 * w2 * ds,  # vertical: sees its width
-            )
-    # the fluke rides on link 7: its plate's normal is link 7's z, mid-chord aft of o_7
-    fluke = plate_added_mass(geom.fluke_span_m, geom.fluke_area_m2, rho_kg_m3)
-    x_fluke = segs[7].centroid_m - (geom.fluke_le_station_m + 0.5 * geom.fluke_chord_m)
-    bodies[7].add_strip(x_fluke, 0.0, 0.0, fluke.normal_kg)
-    bodies[7].add_rotational(0.0, fluke.pitch_kg_m2, 0.0)
-    # the flippers: frames 8, 9, reference point at the quarter chord, normal along their z
-    flipper = plate_added_mass(geom.flipper_span_m, geom.flipper_area_m2, rho_kg_m3)
-    for k in (8, 9):
-        bodies[k].add_strip(-0.25 * geom.flipper_chord_m, 0.0, 0.0, flipper.normal_kg)
-        bodies[k].add_rotational(0.0, flipper.pitch_kg_m2, 0.0)
+                body.add_rigid(link.mass_kg, com_from_ref, i_c)
+    for foil in geom.foils:
+        plate = plate_added_mass(foil.span_m, foil.area_m2, rho_kg_m3)
+        if foil.on_fin:  # reference point at the quarter chord: the mid-chord is aft of it
+            bodies[foil.frame].add_plate(-0.25 * foil.chord_m, plate, foil.vertical)
+        else:  # riding on a hull link: mid-chord aft of the link's reference point
+            x_foil = segs[foil.frame].centroid_m - (foil.le_station_m + 0.5 * foil.chord_m)
+            bodies[foil.frame].add_plate(x_foil, plate, foil.vertical)
 
     inertia = np.array([b.inertia for b in bodies])
     rigid_i = np.array([b.inertia for b in rigid])
     mass = np.array([b.mass_kg for b in rigid])
     com = np.array([b.first_moment_kg_m / b.mass_kg if b.mass_kg > 0 else 0.0 for b in rigid])
-    for arr in (inertia, rigid_i, mass, com):
+    points = np.array(frame_point, dtype=np.intp)
+    for arr in (inertia, rigid_i, mass, com, points):
         arr.setflags(write=False)
-    return ChainInertia(inertia, rigid_i, mass, com, density, k2)
+    return ChainInertia(inertia, rigid_i, mass, com, points, geom.mass_kg / hull_volume, k2)
 
 
 @jit
-def chain_momentum_terms(kin: LinkKinematics, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def chain_momentum_terms(
+    kin: LinkKinematics, inertia: np.ndarray, frame_point: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """M(θ) (S, 3, 3) and b(θ, θ̇) (S, 3) of P = M ν_r + b, for each joint configuration.
 
-    inertia: (10, 6, 6), the bodies' `ChainInertia.inertia` (or `.rigid` for M_RB alone).
+    inertia: (1 + n, 6, 6), the bodies' `ChainInertia.inertia` (or `.rigid` for M_RB alone);
+    frame_point: (1 + n,) their reference points.
     Per body k: G_k (6×3) maps ν_r to its twist — the linear rows are its reference point's
     G of kinematics.py, the angular rows carry r along the body's z axis seen in frame k
     (R_kᵀ e_z) — and V_k (6) is the twist its joints give it; M = Σ G_kᵀ I_k G_k and
@@ -239,8 +287,8 @@ def chain_momentum_terms(kin: LinkKinematics, inertia: np.ndarray) -> tuple[np.n
     b = np.zeros((n, 3))
     ig = np.empty((6, 3))
     for s in range(n):
-        for k in range(N_FRAMES):
-            row = 3 * FRAME_POINT[k]
+        for k in range(inertia.shape[0]):
+            row = 3 * frame_point[k]
             g = kin.g_l[s, row : row + 3]  # G_k's linear rows (3×3)
             e = kin.ez_l[s, k]  # its angular rows are (0, 0, e): r along the body's z axis
             i_k = inertia[k]
@@ -269,8 +317,8 @@ def chain_momentum_terms(kin: LinkKinematics, inertia: np.ndarray) -> tuple[np.n
 
 def centre_of_mass_b(kin: LinkKinematics, chain: ChainInertia) -> np.ndarray:
     """Centre of mass of the (rigid) chain in {b}, (S, 3) [m]."""
-    pts = np.asarray(FRAME_POINT)
-    axis = kin.r_b[:, pts][..., 0]  # each body's x axis in {b}, (S, 10, 3)
+    pts = np.asarray(chain.frame_point)
+    axis = kin.r_b[:, pts][..., 0]  # each body's x axis in {b}, (S, 1 + n, 3)
     com_k = kin.p_b[:, pts] + chain.com_x_m[None, :, None] * axis
     total = float(np.sum(chain.mass_kg))
     com: np.ndarray = np.einsum("k,ska->sa", chain.mass_kg, com_k) / total

@@ -1,7 +1,7 @@
 """Stage 2 — link kinematics: where every link is and how fast it moves through the water.
 
-Input: joint angles θ and rates θ̇ (9,), body velocity ν = [u, v, r] and the current in
-the body frame. Output, for each of the 11 force points (below), its position p_b (body
+Input: joint angles θ and rates θ̇ (n,), body velocity ν = [u, v, r] and the current in
+the body frame. Output, for each force point (below), its position p_b (body
 frame {b}: x forward, y starboard, z down), the rotation R_b from its link frame to {b} and
 its velocity through the water in its own link frame,
 
@@ -15,12 +15,14 @@ link-frame force back into τ (eq. 6): τ = Σ G_iᵀ F_l,i — virtual work, so
 Everything that depends on the joints only is computed for a batch of S joint
 configurations at once (the RK4 stages of a control period, see plant.py).
 
-Chain: link k (k = 1..7) hangs aft of joint Jk; its frame is R_k = R_{k−1} · Rot(a_k, θ_k)
-with a_k = −z for yaw joints and +y for pitch joints (docs/interface.md), so a positive yaw
-angle swings the aft part to starboard and a positive pitch angle swings it down. Consecutive
-joints about the same axis commute, so the chain is composed per group of same-axis joints
-(yaw | pitch | yaw yaw | pitch pitch pitch): each link's frame is its group's parent frame
-times one rotation by the group's angle so far (Rodrigues), six products instead of seven.
+Chain: hull link k (k = 1..n_b) hangs aft of joint k; its frame is R_k = R_{k−1} · Rot(a_k,
+θ_k) with a_k = −z for yaw joints and +y for pitch joints (docs/interface.md), so a positive
+yaw angle swings the aft part to starboard and a positive pitch angle swings it down.
+Consecutive joints about the same axis commute, so the chain is composed per group of
+same-axis joints (the dolphin's yaw | pitch | yaw yaw | pitch pitch pitch; an eel's one group
+of yaws): each link's frame is its group's parent frame times one rotation by the group's
+angle so far (Rodrigues). The number of joints, links and foils is data — the arrays'
+shapes — so one compiled step serves every vehicle.
 
 The velocity of a point P on link k through the water, in {b}:
 
@@ -30,14 +32,16 @@ The joint part (∂P/∂θ) θ̇ = Σ_{j ≤ k} ω_j × (P − p_Jj) is the dire
 point's position along θ̇; it is computed by the complex step, v_joint = Im P(θ + iεθ̇)/ε
 with ε = 1e-30 (Squire & Trapp 1998): exact to rounding, because the chain is analytic in θ,
 and it needs no extra code beyond the positions (a test checks it against ω × r).
-Flippers J8/J9 pitch about their span axis (+y of the head, leading edge up for θ > 0 on
-both sides) through their quarter chord, so they turn but their force point does not move.
+Fins on their own joints (the dolphin's flippers J8/J9) pitch about their span axis (+y of
+the head, leading edge up for θ > 0 on both sides) through their quarter chord, so they turn
+but their force point does not move.
 
-Force points:
-
-    0 head segment centroid (link 0)         7  peduncle centroid (link 7)
-    1–6 centroids of links 1–6               8  fluke quarter chord (link 7)
-                                             9, 10  left / right flipper quarter chord
+Force points: the n_b + 1 hull segments' centroids (the head's, then links 1..n_b'; the
+dolphin's last is its peduncle), then every foil's quarter chord at mid-span, in the vehicle
+file's order (the dolphin: 0 head, 1–7 links 1–7, 8 fluke, 9, 10 left / right flipper). A
+foil's frame is its link's, turned so that its axes are (chord forward, span, normal): for a
+horizontal foil the link's own (x, y, z), for a vertical one (x, z, −y) — a signed
+permutation of the link's columns, exact in floating point.
 """
 
 from __future__ import annotations
@@ -48,70 +52,73 @@ from typing import NamedTuple
 import numpy as np
 
 from sitl_plant.compiled import jit, jit_inline
-from sitl_plant.geometry import (
-    BODY_JOINT_AXES,
-    N_BODY_JOINTS,
-    N_JOINTS,
-    Axis,
-    Geometry,
-    body_segments,
-)
+from sitl_plant.geometry import Axis, Geometry, body_segments
 
-N_POINTS = 11
-N_SEGMENTS = 8  # points 0..7 carry hull drag; 8, 9, 10 are the fluke and the flippers
-N_FRAMES = 10  # [head, links 1..7, left flipper, right flipper]
-#: The reference point of each frame's rigid body (its inertia is taken about it): the hull
-#: segment centroids 0..7 for the head and links 1..7, the flippers' quarter chords 9, 10.
-FRAME_POINT = (0, 1, 2, 3, 4, 5, 6, 7, 9, 10)
 COMPLEX_STEP = 1e-30  # ε of the complex-step derivative [-]
+#: A foil's axes as a signed permutation of its link's: (column of the link frame, sign) for
+#: its chord, span and normal axes.
+HORIZONTAL_AXES = ((0, 1.0), (1, 1.0), (2, 1.0))  # (x, y, z): fluke, flippers
+VERTICAL_AXES = ((0, 1.0), (2, 1.0), (1, -1.0))  # (x, z, −y): a caudal fin
 
 
 class KinematicModel(NamedTuple):
-    """Constant arrays derived once from `Geometry` (all in {b}, metres)."""
+    """Constant arrays derived once from `Geometry` (all in {b}, metres). n joints (n_b of the
+    body chain), P = n_b + 1 + F force points (hull segments, then foils), 1 + n frames."""
 
-    p_j1_b: np.ndarray  # (3,) position of J1
-    link_len_m: np.ndarray  # (6,) lengths of links 1–6 (J1→J2 … J6→J7)
-    group_cum: np.ndarray  # (9, 9) θ_cum = group_cum @ θ: angle of joint j within its group
-    groups: tuple[tuple[int, int, int], ...]  # (start, stop, parent frame) of same-axis groups
-    skew: np.ndarray  # (9, 3, 3) skew matrix of each joint's axis in its parent frame
-    skew2: np.ndarray  # (9, 3, 3) its square
-    # (9, 3) per joint: the two axes of its plane of rotation, then its own axis (each joint
+    p_j1_b: np.ndarray  # (3,) position of the first body joint
+    link_len_m: np.ndarray  # (n_b − 1,) lengths of hull links 1..n_b − 1 (joint to joint)
+    group_cum: np.ndarray  # (n, n) θ_cum = group_cum @ θ: angle of joint j within its group
+    groups: np.ndarray  # (G, 3) (start, stop, parent frame) of the same-axis groups
+    skew: np.ndarray  # (n, 3, 3) skew matrix of each joint's axis in its parent frame
+    skew2: np.ndarray  # (n, 3, 3) its square
+    # (n, 3) per joint: the two axes of its plane of rotation, then its own axis (each joint
     # turns about one axis of its parent frame: x, y or z)
     rotation_plane: np.ndarray
-    on_link: np.ndarray  # (11,) 1.0 where the point rides on links 1–7, else 0.0
-    point_joint: np.ndarray  # (11,) index 0..6 of the joint the point hangs from (0 if fixed)
-    point_aft_m: np.ndarray  # (11,) distance aft of that joint along the link [m]
-    p_fixed_b: np.ndarray  # (11, 3) positions of points fixed to the head (else 0)
-    point_frame: np.ndarray  # (11,) index into the N_FRAMES frames
+    on_link: np.ndarray  # (P,) 1.0 where the point rides on a hull link after a joint
+    point_joint: np.ndarray  # (P,) index of the body joint the point hangs from (0 if fixed)
+    point_aft_m: np.ndarray  # (P,) distance aft of that joint along the link [m]
+    p_fixed_b: np.ndarray  # (P, 3) positions of points fixed to the head (else 0)
+    point_frame: np.ndarray  # (P,) index into the 1 + n frames
+    point_axes: np.ndarray  # (P, 3) column of its frame each of the point's axes is
+    point_axis_sign: np.ndarray  # (P, 3) … and its sign (a foil's axes, see HORIZONTAL_AXES)
+    #: (1 + n,) the reference point of each frame's rigid body (its inertia is taken about
+    #: it): the hull segments' centroids for the head and the hull links, a fin's quarter
+    #: chord for a fin's link
+    frame_point: np.ndarray
+    foil_span_axis: np.ndarray  # (F,) the column of its frame that is the foil's span
     nose_b: np.ndarray  # (3,) nose position
     reach_m: float  # no outline point is farther than this from the origin, any θ [m]
-    tail_aft_m: float  # tail tip distance aft of J7 [m]
-    flipper_tip_b: np.ndarray  # (2, 3) flipper tips (fixed approximation for contacts)
+    tail_aft_m: float  # tail tip distance aft of the last body joint [m]
+    fin_tip_b: np.ndarray  # (T, 3) tips of the side fins (fixed approximation for contacts)
 
 
 def build_kinematic_model(geom: Geometry) -> KinematicModel:
     """Precompute the constant kinematic arrays for a geometry."""
     s0 = geom.origin_station_m
     st = np.asarray(geom.joint_station_m)
+    n, n_b = geom.n_joints, geom.n_body_joints
 
     def x_of(station: float) -> float:
         return s0 - station
 
     # same-axis groups of the body chain; frame of joint j's link is j + 1
-    axes = BODY_JOINT_AXES
+    axes = [j.axis for j in geom.joints]
     groups: list[tuple[int, int, int]] = []
     start = 0
-    for j in range(1, N_BODY_JOINTS + 1):
-        if j == N_BODY_JOINTS or axes[j] != axes[start]:
+    for j in range(1, n_b + 1):
+        if j == n_b or axes[j] != axes[start]:
             groups.append((start, j, start))  # parent frame = the link before the group
             start = j
-    groups += [(7, 8, 0), (8, 9, 0)]  # flippers hang from the head, one joint each
-    group_cum = np.zeros((N_JOINTS, N_JOINTS))
+    groups += [(j, j + 1, 0) for j in range(n_b, n)]  # fins hang from the head, one joint each
+    group_cum = np.zeros((n, n))
     for g0, g1, _ in groups:
         for j in range(g0, g1):
             group_cum[j, g0 : j + 1] = 1.0
-    axis_local = [(0.0, 0.0, -1.0) if a == Axis.YAW else (0.0, 1.0, 0.0) for a in axes]
-    axis_local += [(0.0, 1.0, 0.0)] * 2  # flippers: +y, leading edge up for θ > 0
+    # body joints about −z (yaw) or +y (pitch); fins about +y, leading edge up for θ > 0
+    axis_local = [
+        (0.0, 0.0, -1.0) if a == Axis.YAW and geom.joints[j].body else (0.0, 1.0, 0.0)
+        for j, a in enumerate(axes)
+    ]
     skew = np.array([[[0.0, -az, ay], [az, 0.0, -ax], [-ay, ax, 0.0]] for ax, ay, az in axis_local])
 
     def plane_and_axis(axis: tuple[float, float, float]) -> list[int]:
@@ -121,35 +128,54 @@ def build_kinematic_model(geom: Geometry) -> KinematicModel:
     rotation_plane = np.array([plane_and_axis(a) for a in axis_local], dtype=np.intp)
 
     segs = body_segments(geom)
-    on_link = np.zeros(N_POINTS)
-    point_joint = np.zeros(N_POINTS, dtype=np.intp)
-    point_aft = np.zeros(N_POINTS)
-    p_fixed = np.zeros((N_POINTS, 3))
-    point_frame = np.zeros(N_POINTS, dtype=np.intp)
+    n_seg = len(segs)
+    n_points = n_seg + len(geom.foils)
+    on_link = np.zeros(n_points)
+    point_joint = np.zeros(n_points, dtype=np.intp)
+    point_aft = np.zeros(n_points)
+    p_fixed = np.zeros((n_points, 3))
+    point_frame = np.zeros(n_points, dtype=np.intp)
+    point_axes = np.tile(np.array([0, 1, 2], dtype=np.intp), (n_points, 1))
+    point_sign = np.ones((n_points, 3))
+    frame_point = np.zeros(1 + n, dtype=np.intp)
     p_fixed[0] = [x_of(segs[0].centroid_m), 0.0, 0.0]
-    for k in range(1, 8):  # links 1..7: segment centroids 1..6 and the peduncle (7)
+    for k in range(1, n_seg):  # hull links 1..n_b: their segments' centroids
         on_link[k] = 1.0
         point_joint[k] = k - 1
         point_aft[k] = segs[k].centroid_m - st[k - 1]
         point_frame[k] = k
-    on_link[8] = 1.0
-    point_joint[8] = 6
-    point_aft[8] = geom.fluke_le_station_m + 0.25 * geom.fluke_chord_m - st[6]
-    point_frame[8] = 7
-    flip_ac = geom.flipper_le_station_m + 0.25 * geom.flipper_chord_m
-    y_root = geom.hull_half_width_m(flip_ac)
-    y_ac = y_root + 0.5 * geom.flipper_span_m
-    p_fixed[9] = [x_of(flip_ac), -y_ac, geom.flipper_z_m]
-    p_fixed[10] = [x_of(flip_ac), y_ac, geom.flipper_z_m]
-    point_frame[9] = 8
-    point_frame[10] = 9
+        frame_point[k] = k
+    span_axis = np.zeros(len(geom.foils), dtype=np.intp)
+    tips: list[list[float]] = []
+    reach_fins = 0.0
+    for f_index, foil in enumerate(geom.foils):
+        i = n_seg + f_index
+        point_frame[i] = foil.frame
+        mount = VERTICAL_AXES if foil.vertical else HORIZONTAL_AXES
+        point_axes[i] = [column for column, _ in mount]
+        point_sign[i] = [sign for _, sign in mount]
+        span_axis[f_index] = mount[1][0]
+        ac = foil.quarter_chord_station_m
+        if foil.on_fin:  # the pivot: on the hull's side at the quarter chord, fixed on the head
+            frame_point[foil.frame] = i
+            y_root = geom.hull_half_width_m(ac)
+            y_ac = y_root + 0.5 * foil.span_m
+            p_fixed[i] = [x_of(ac), foil.side * y_ac, foil.z_m]
+            y_tip = y_root + foil.span_m
+            tips.append([x_of(ac), foil.side * y_tip, foil.z_m])
+            reach_fins = max(reach_fins, float(np.hypot(x_of(ac), y_tip)))
+        elif foil.frame == 0:  # on the head's axis
+            p_fixed[i] = [x_of(ac), 0.0, 0.0]
+        else:  # on a hull link's axis, aft of its joint
+            on_link[i] = 1.0
+            point_joint[i] = foil.frame - 1
+            point_aft[i] = ac - st[foil.frame - 1]
 
-    y_tip = y_root + geom.flipper_span_m
     model = KinematicModel(
         p_j1_b=np.array([x_of(st[0]), 0.0, 0.0]),
         link_len_m=np.diff(st),
         group_cum=group_cum,
-        groups=tuple(groups),
+        groups=np.array(groups, dtype=np.intp).reshape(-1, 3),
         skew=skew,
         skew2=skew @ skew,
         rotation_plane=rotation_plane,
@@ -158,16 +184,16 @@ def build_kinematic_model(geom: Geometry) -> KinematicModel:
         point_aft_m=point_aft,
         p_fixed_b=p_fixed,
         point_frame=point_frame,
+        point_axes=point_axes,
+        point_axis_sign=point_sign,
+        frame_point=frame_point,
+        foil_span_axis=span_axis,
         nose_b=np.array([s0, 0.0, 0.0]),
         # |p_J1| + chain length J1 → tail tip bounds every joint and the tail (triangle
-        # inequality); the nose and flipper tips are fixed and closer.
-        reach_m=max(
-            s0, abs(x_of(st[0])) + geom.length_m - st[0], float(np.hypot(x_of(flip_ac), y_tip))
-        ),
+        # inequality); the nose and the fins' tips are fixed and closer.
+        reach_m=max(s0, abs(x_of(st[0])) + geom.length_m - st[0], reach_fins),
         tail_aft_m=geom.length_m - st[-1],
-        flipper_tip_b=np.array(
-            [[x_of(flip_ac), -y_tip, geom.flipper_z_m], [x_of(flip_ac), y_tip, geom.flipper_z_m]]
-        ),
+        fin_tip_b=np.array(tips, dtype=float).reshape(-1, 3),
     )
     for arr in model:
         if isinstance(arr, np.ndarray):
@@ -178,8 +204,8 @@ def build_kinematic_model(geom: Geometry) -> KinematicModel:
 class JointFrames(NamedTuple):
     """Link frames and joint positions in {b} for a batch of S joint configurations."""
 
-    frames: np.ndarray  # (S, 10, 3, 3) link → {b}: [head (I), links 1..7, flipper L, R]
-    p_joint_b: np.ndarray  # (S, 7, 3) positions of J1..J7 [m]
+    frames: np.ndarray  # (S, 1 + n, 3, 3) link → {b}: [head (I), joint 1's link, …]
+    p_joint_b: np.ndarray  # (S, n_b, 3) positions of the body joints [m]
 
 
 @jit
@@ -200,15 +226,17 @@ def sin_cos(angle: complex) -> tuple[complex, complex]:
 
 @jit
 def joint_frames(theta_rad: np.ndarray, km: KinematicModel) -> JointFrames:
-    """Compose the chain for joint angles θ_1..θ_9 [rad], shape (S, 9) (real or complex)."""
+    """Compose the chain for joint angles [rad], shape (S, n) (real or complex)."""
     n = theta_rad.shape[0]
-    frames = np.zeros((n, N_FRAMES, 3, 3), dtype=theta_rad.dtype)
-    p_joint = np.empty((n, N_BODY_JOINTS, 3), dtype=theta_rad.dtype)
-    r_loc = np.empty((N_JOINTS, 3, 3), dtype=theta_rad.dtype)
+    n_joints = km.skew.shape[0]
+    n_body = km.link_len_m.shape[0] + 1
+    frames = np.zeros((n, 1 + n_joints, 3, 3), dtype=theta_rad.dtype)
+    p_joint = np.empty((n, n_body, 3), dtype=theta_rad.dtype)
+    r_loc = np.empty((n_joints, 3, 3), dtype=theta_rad.dtype)
     for s in range(n):
-        for j in range(N_JOINTS):
+        for j in range(n_joints):
             th = 0.0 * theta_rad[s, 0]  # angle within the same-axis group: its joints to j
-            for i in range(N_JOINTS):
+            for i in range(n_joints):
                 if km.group_cum[j, i] != 0.0:
                     th += theta_rad[s, i] * km.group_cum[j, i]
             sin_th, cos_th = sin_cos(th)
@@ -222,7 +250,8 @@ def joint_frames(theta_rad: np.ndarray, km: KinematicModel) -> JointFrames:
                         r_loc[j, a, b] = rodrigues + (1.0 - cos_th) * km.skew2[j, a, b]
         for a in range(3):
             frames[s, 0, a, a] = 1.0
-        for g0, g1, parent in km.groups:
+        for group in km.groups:
+            g0, g1, parent = group[0], group[1], group[2]
             for j in range(g0, g1):
                 if parent == 0:
                     frames[s, j + 1] = r_loc[j]
@@ -231,7 +260,7 @@ def joint_frames(theta_rad: np.ndarray, km: KinematicModel) -> JointFrames:
         for a in range(3):  # J1, then each joint one link length along the link's x axis
             along = 0.0 * frames[s, 0, 0, 0]  # Σ length × forward axis, J1 → Jk
             p_joint[s, 0, a] = km.p_j1_b[a]
-            for k in range(1, N_BODY_JOINTS):
+            for k in range(1, n_body):
                 along += km.link_len_m[k - 1] * frames[s, k, a, 0]
                 p_joint[s, k, a] = km.p_j1_b[a] - along
     return JointFrames(frames, p_joint)
@@ -250,40 +279,44 @@ def rotate_into(frame: np.ndarray, rot: np.ndarray, plane: np.ndarray, out: np.n
 
 
 class LinkKinematics(NamedTuple):
-    """Joint-dependent kinematics of the 11 force points for S configurations."""
+    """Joint-dependent kinematics of the P force points for S configurations (a point's
+    "link frame" is a foil's own axes for a foil, HORIZONTAL_AXES)."""
 
-    p_b: np.ndarray  # (S, 11, 3) point positions in {b} [m]
-    r_b: np.ndarray  # (S, 11, 3, 3) link frame → {b} of each point's link
-    v_joint_b: np.ndarray  # (S, 11, 3) joint-caused point velocity in {b} [m/s]
-    v_joint_l: np.ndarray  # (S, 33) the same in the link frames, flat [m/s]
-    g_l: np.ndarray  # (S, 33, 3) G: ν_r → link-frame velocity, flat over points
-    g_l_t: np.ndarray  # (S, 3, 33) Gᵀ: link-frame forces → τ = [X, Y, N] (eq. 6)
-    p_joint_b: np.ndarray  # (S, 7, 3) joint positions (for the hull outline)
+    p_b: np.ndarray  # (S, P, 3) point positions in {b} [m]
+    r_b: np.ndarray  # (S, P, 3, 3) link frame → {b} of each point
+    v_joint_b: np.ndarray  # (S, P, 3) joint-caused point velocity in {b} [m/s]
+    v_joint_l: np.ndarray  # (S, 3P) the same in the link frames, flat [m/s]
+    g_l: np.ndarray  # (S, 3P, 3) G: ν_r → link-frame velocity, flat over points
+    g_l_t: np.ndarray  # (S, 3, 3P) Gᵀ: link-frame forces → τ = [X, Y, N] (eq. 6)
+    p_joint_b: np.ndarray  # (S, n_b, 3) body joint positions (for the hull outline)
     tail_b: np.ndarray  # (S, 3) tail tip position
-    omega_joint_l: np.ndarray  # (S, 10, 3) joint-caused angular velocity of each frame, own axes
-    ez_l: np.ndarray  # (S, 10, 3) the body's z axis in each frame's axes, R_kᵀ e_z (r's part)
+    omega_joint_l: np.ndarray  # (S, 1 + n, 3) joint-caused angular velocity of each frame, own axes
+    ez_l: np.ndarray  # (S, 1 + n, 3) the body's z axis in each frame's axes, R_kᵀ e_z (r's part)
 
 
 @jit
 def link_kinematics(
     theta_rad: np.ndarray, theta_dot_radps: np.ndarray, km: KinematicModel
 ) -> LinkKinematics:
-    """Joint-dependent kinematics for joint angles [rad] and rates [rad/s], shape (S, 9)."""
+    """Joint-dependent kinematics for joint angles [rad] and rates [rad/s], shape (S, n)."""
     n = theta_rad.shape[0]
+    n_points = km.on_link.shape[0]
+    n_frames = km.skew.shape[0] + 1
+    n_body = km.link_len_m.shape[0] + 1
     frames_c, p_joint_c = joint_frames(theta_rad + (1j * COMPLEX_STEP) * theta_dot_radps, km)
     inv_step = 1.0 / COMPLEX_STEP
-    p_b = np.empty((n, N_POINTS, 3))
-    v_joint_b = np.empty((n, N_POINTS, 3))
-    r_b = np.empty((n, N_POINTS, 3, 3))
-    v_joint_l = np.empty((n, 3 * N_POINTS))
-    g_l = np.empty((n, 3 * N_POINTS, 3))
-    g_l_t = np.empty((n, 3, 3 * N_POINTS))
-    p_joint = np.empty((n, N_BODY_JOINTS, 3))
+    p_b = np.empty((n, n_points, 3))
+    v_joint_b = np.empty((n, n_points, 3))
+    r_b = np.empty((n, n_points, 3, 3))
+    v_joint_l = np.empty((n, 3 * n_points))
+    g_l = np.empty((n, 3 * n_points, 3))
+    g_l_t = np.empty((n, 3, 3 * n_points))
+    p_joint = np.empty((n, n_body, 3))
     tail = np.empty((n, 3))
-    omega_joint_l = np.empty((n, N_FRAMES, 3))
-    ez_l = np.empty((n, N_FRAMES, 3))
+    omega_joint_l = np.empty((n, n_frames, 3))
+    ez_l = np.empty((n, n_frames, 3))
     for s in range(n):
-        for i in range(N_POINTS):
+        for i in range(n_points):
             joint = km.point_joint[i]
             for a in range(3):  # the point on its link, from its joint along the link's x
                 p_c = km.p_fixed_b[i, a] + km.on_link[i] * (
@@ -292,9 +325,10 @@ def link_kinematics(
                 p_b[s, i, a] = p_c.real
                 v_joint_b[s, i, a] = p_c.imag * inv_step  # (∂P/∂θ) θ̇
             frame = km.point_frame[i]
-            for a in range(3):
-                for c in range(3):
-                    r_b[s, i, a, c] = frames_c[s, frame, a, c].real
+            for c in range(3):  # its axes: a signed permutation of its frame's columns
+                column, sign = km.point_axes[i, c], km.point_axis_sign[i, c]
+                for a in range(3):
+                    r_b[s, i, a, c] = sign * frames_c[s, frame, a, column].real
             for a in range(3):  # Rᵀ v and G = Rᵀ [e_x, e_y, (−y, x, 0)]
                 row = 3 * i + a
                 v_joint_l[s, row] = (
@@ -307,14 +341,15 @@ def link_kinematics(
                 g_l[s, row, 2] = g_l_t[s, 2, row] = (
                     p_b[s, i, 0] * r_b[s, i, 1, a] - p_b[s, i, 1] * r_b[s, i, 0, a]
                 )
-        for k in range(N_BODY_JOINTS):
+        for k in range(n_body):
             for a in range(3):
                 p_joint[s, k, a] = p_joint_c[s, k, a].real
         for a in range(3):
-            tail[s, a] = p_joint[s, 6, a] - km.tail_aft_m * frames_c[s, 7, a, 0].real
+            last = p_joint[s, n_body - 1, a]
+            tail[s, a] = last - km.tail_aft_m * frames_c[s, n_body, a, 0].real
         # angular velocity of each frame from Ṙ (complex step again): ω̂ = Rᵀ Ṙ, own axes;
         # ω = (ω̂[2, 1], ω̂[0, 2], ω̂[1, 0]); and the body's z axis in the frame, Rᵀ e_z
-        for k in range(N_FRAMES):
+        for k in range(n_frames):
             f = frames_c[s, k]
             for w, (row, col) in enumerate(((2, 1), (0, 2), (1, 0))):
                 omega_joint_l[s, k, w] = (
@@ -339,22 +374,25 @@ def link_kinematics(
 
 @jit
 def hull_points_b(kin: LinkKinematics, index: int, km: KinematicModel) -> np.ndarray:
-    """Outline for wall contact in {b}, (11, 3): nose, J1..J7, tail tip, flipper tips."""
-    out = np.empty((11, 3))
+    """Outline for wall contact in {b}, (2 + n_b + T, 3): nose, body joints, tail tip, the
+    side fins' tips."""
+    n_body = kin.p_joint_b.shape[1]
+    out = np.empty((2 + n_body + km.fin_tip_b.shape[0], 3))
     out[0] = km.nose_b
-    out[1:8] = kin.p_joint_b[index]
-    out[8] = kin.tail_b[index]
-    out[9:] = km.flipper_tip_b
+    out[1 : 1 + n_body] = kin.p_joint_b[index]
+    out[1 + n_body] = kin.tail_b[index]
+    out[2 + n_body :] = km.fin_tip_b
     return out
 
 
 @jit_inline
 def link_velocity_l(kin: LinkKinematics, index: int, nu_r: np.ndarray) -> np.ndarray:
-    """Velocity of the 11 points through the water in their link frames, flat (33,) [m/s]:
+    """Velocity of the points through the water in their link frames, flat (3P,) [m/s]:
     v_l = v_joint + G ν_r."""
-    v_l = np.empty(3 * N_POINTS)
+    rows = kin.v_joint_l.shape[1]
+    v_l = np.empty(rows)
     g = kin.g_l[index]
-    for row in range(3 * N_POINTS):
+    for row in range(rows):
         v_l[row] = kin.v_joint_l[index, row] + (
             g[row, 0] * nu_r[0] + g[row, 1] * nu_r[1] + g[row, 2] * nu_r[2]
         )
@@ -362,7 +400,7 @@ def link_velocity_l(kin: LinkKinematics, index: int, nu_r: np.ndarray) -> np.nda
 
 
 def point_velocity_b(kin: LinkKinematics, index: int, nu_r: np.ndarray) -> np.ndarray:
-    """The same velocities expressed in {b}, (11, 3) [m/s] (diagnostics, tests)."""
-    v_l = link_velocity_l(kin, index, nu_r).reshape(N_POINTS, 3)
+    """The same velocities expressed in {b}, (P, 3) [m/s] (diagnostics, tests)."""
+    v_l = link_velocity_l(kin, index, nu_r).reshape(-1, 3)
     v_b: np.ndarray = np.einsum("nij,nj->ni", kin.r_b[index], v_l)
     return v_b

@@ -29,7 +29,7 @@ import numpy as np
 
 from sitl_plant.gait import Gait, gait_pwm_us
 from sitl_plant.plant import PlantConfig, step
-from sitl_plant.state import PlantState, wrap_pi
+from sitl_plant.state import wrap_pi
 from sitl_plant.world import WorldConfig
 
 MANEUVERS = ("straight", "turning-circle", "zigzag")
@@ -84,7 +84,7 @@ class _Run:
     def __init__(self, config: PlantConfig) -> None:
         self.config = config
         self.dt = config.control_period_s
-        self.state = PlantState.initial(x_m=0.0, y_m=0.0, psi_rad=0.0)
+        self.state = config.initial_state(x_m=0.0, y_m=0.0, psi_rad=0.0)
         self.heading_rad = 0.0  # unwrapped heading [rad]
         self.k = 0
 
@@ -135,7 +135,7 @@ def _base(maneuver: str, s: ManeuverSettings, speed: float, config: PlantConfig)
         "speed_bl_s": speed / config.geometry.length_m,
         "gait": {
             "frequency_hz": s.gait.frequency_hz,
-            "fluke_amplitude_deg": list(s.gait.fluke_amplitude_deg),
+            "amplitude_deg": list(s.gait.amplitude_deg),
             "phase_lag_rad": s.gait.phase_lag_rad,
         },
     }

@@ -18,28 +18,30 @@ handle. `step` checks its inputs, calls it and wraps the result in a `PlantState
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
 
+import vehicles
 from sitl_plant.compiled import ModelRef, jit, jit_inline, make_ref
-from sitl_plant.foils import fold_angle
+from sitl_plant.foils import N_FOIL_STATES, fold_angle
 from sitl_plant.forces import (
     HydroConfig,
     HydroModel,
     build_hydro_model,
+    foil_coefficients,
     foil_pitch_rates,
     hull_friction_coefficient,
     link_forces,
     link_forces_l,
 )
-from sitl_plant.geometry import N_JOINTS, Geometry
+from sitl_plant.geometry import Geometry, default_geometry, geometry_of
 from sitl_plant.inertia import ChainInertia, build_chain_inertia, chain_momentum_terms
 from sitl_plant.integrator import rk4_stages_for, rk4_step_staged_for
 from sitl_plant.kinematics import (
-    N_SEGMENTS,
     KinematicModel,
     LinkKinematics,
     build_kinematic_model,
@@ -75,12 +77,17 @@ from sitl_plant.world import (
 )
 
 
+def _dolphin_servos() -> ServoConfig:
+    return ServoConfig.from_vehicle(vehicles.default())
+
+
 @dataclass(frozen=True)
 class PlantConfig:
-    """Every constant of the plant, grouped by stage. Defaults = docs/plant.md table."""
+    """Every constant of the plant, grouped by stage. The vehicle's (geometry, servos) come
+    from its file (`from_vehicle`); the defaults are the paper's dolphin (docs/plant.md)."""
 
-    geometry: Geometry = field(default_factory=Geometry)
-    servo: ServoConfig = field(default_factory=ServoConfig)
+    geometry: Geometry = field(default_factory=default_geometry)
+    servo: ServoConfig = field(default_factory=_dolphin_servos)
     hydro: HydroConfig = field(default_factory=HydroConfig)
     rigid_body: RigidBodyConfig = field(default_factory=RigidBodyConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
@@ -94,6 +101,33 @@ class PlantConfig:
     def __post_init__(self) -> None:
         if not (self.max_substep_s > 0.0 and self.control_period_s > 0.0):
             raise ValueError("max_substep_s and control_period_s must be > 0")
+        if len(self.servo.centre_us) != self.geometry.n_joints:
+            raise ValueError(
+                f"{len(self.servo.centre_us)} servos for {self.geometry.n_joints} joints"
+            )
+
+    @classmethod
+    def from_vehicle(cls, vehicle: vehicles.Vehicle | str, **changes: object) -> PlantConfig:
+        """The plant of a vehicle (a `vehicles.Vehicle`, a shipped name or a file), with
+        the other stages at their defaults unless ``changes`` names them."""
+        v = vehicles.load(vehicle) if isinstance(vehicle, str) else vehicle
+        return cls(geometry=geometry_of(v), servo=ServoConfig.from_vehicle(v), **changes)  # type: ignore[arg-type]
+
+    @property
+    def n_joints(self) -> int:
+        return self.geometry.n_joints
+
+    @property
+    def n_foils(self) -> int:
+        return len(self.geometry.foils)
+
+    def initial_state(
+        self, x_m: float = 1.0, y_m: float = 1.0, psi_rad: float = 0.0, u_mps: float = 0.0
+    ) -> PlantState:
+        """This vehicle at rest (or gliding at u_mps) at (x_m, y_m) heading psi_rad, t = 0."""
+        return PlantState.initial(
+            x_m, y_m, psi_rad, u_mps, n_joints=self.n_joints, n_foils=self.n_foils
+        )
 
     @property
     def model(self) -> str:
@@ -133,12 +167,13 @@ def _derived(config: PlantConfig) -> tuple[PlantModel, ModelRef]:
         _MODELS.clear()
     g = config.geometry
     rho = config.world.rho_kg_m3
+    km = build_kinematic_model(g)
     m = PlantModel(
         servo=build_servo_model(config.servo),
-        km=build_kinematic_model(g),
+        km=km,
         hm=build_hydro_model(g, config.hydro, rho),
         rb=build_rigid_body_model(g, config.rigid_body, rho),
-        chain=build_chain_inertia(g, rho),
+        chain=build_chain_inertia(g, rho, km.frame_point),
         world=build_world_model(config.world),
         max_substep_us=config.max_substep_s * 1e6,
     )
@@ -152,20 +187,20 @@ def plant_model(config: PlantConfig) -> PlantModel:
     return _derived(config)[0]
 
 
-# Layout of the body's integrator state: [η (3), P (3), foil states (12)]
+# Layout of the body's integrator state: [η (3), P (3), foil states (4F)]
 ETA = slice(0, 3)
 MOMENTUM = slice(3, 6)
-FOILS = slice(6, 18)
-N_BODY_STATES = 18
+FOILS_START = 6
 
 
 @jit_inline
 def servo_derivative(x: np.ndarray, args: tuple[ServoCommand, ServoModel]) -> np.ndarray:
-    """Stage 1 as an ODE: d/dt [θ, θ̇] = [θ̇, θ̈(θ, θ̇, command)] (18,)."""
+    """Stage 1 as an ODE: d/dt [θ, θ̇] = [θ̇, θ̈(θ, θ̇, command)] (2n,)."""
     cmd, servo = args
-    x_dot = np.empty(2 * N_JOINTS)
-    x_dot[:N_JOINTS] = x[N_JOINTS:]
-    x_dot[N_JOINTS:] = servo_acceleration(x[:N_JOINTS], x[N_JOINTS:], cmd, servo)
+    n = x.shape[0] // 2
+    x_dot = np.empty(2 * n)
+    x_dot[:n] = x[n:]
+    x_dot[n:] = servo_acceleration(x[:n], x[n:], cmd, servo)
     return x_dot
 
 
@@ -226,13 +261,13 @@ def momentum_terms(
                 mm[s, a, a] = rb.m_diag[a]
                 m_inv[s, a, a] = 1.0 / rb.m_diag[a]
         return MomentumTerms(mm, m_inv, np.zeros((n, 3)), np.zeros((0, 3, 3)))
-    mm, b = chain_momentum_terms(kin, chain.inertia)
+    mm, b = chain_momentum_terms(kin, chain.inertia, chain.frame_point)
     m_inv = np.empty((n, 3, 3))
     for s in range(n):
         m_inv[s] = inverse_3x3(mm[s])
     m_rb = np.zeros((0, 3, 3))
     if world.has_current and not rb.coriolis:
-        m_rb = chain_momentum_terms(kin, chain.rigid)[0]
+        m_rb = chain_momentum_terms(kin, chain.rigid, chain.frame_point)[0]
     return MomentumTerms(mm, m_inv, b, m_rb)
 
 
@@ -251,14 +286,14 @@ class BodyStage(NamedTuple):
 
 @jit_inline
 def body_derivative(x: np.ndarray, stage: BodyStage) -> np.ndarray:
-    """ẋ for x = [η (3), P (3), foil states (12)]: stages 5 (current), 3 (eq. 6), 4 (eq. 1–2)."""
+    """ẋ for x = [η (3), P (3), foil states (4F)]: stages 5 (current), 3 (eq. 6), 4 (eq. 1–2)."""
     i = stage.i_cfg
     psi = x[2]
     uc, vc = current_b(psi, stage.world) if stage.world.has_current else (0.0, 0.0)
     p = x[MOMENTUM]
     nu_r = mat_vec(stage.terms.m_inv[i], p - stage.terms.b[i])
     u_r, v_r, r = nu_r[0], nu_r[1], nu_r[2]
-    tau_b, foil_rates = link_forces(stage.kin, i, nu_r, x[FOILS], stage.hm)
+    tau_b, foil_rates = link_forces(stage.kin, i, nu_r, x[FOILS_START:], stage.hm)
     p_t = (p[0], p[1], p[2])
     tau_t = (tau_b[0], tau_b[1], tau_b[2])
     if stage.terms.m_rb.shape[0] > 0:
@@ -273,10 +308,10 @@ def body_derivative(x: np.ndarray, stage: BodyStage) -> np.ndarray:
         )
     else:
         p_dot = momentum_dot(p_t, (u_r, v_r, r), tau_t, (uc, vc), stage.rb)
-    x_dot = np.empty(N_BODY_STATES)
+    x_dot = np.empty(x.shape[0])
     x_dot[0], x_dot[1], x_dot[2] = eta_dot(psi, u_r + uc, v_r + vc, r)
     x_dot[3], x_dot[4], x_dot[5] = p_dot
-    x_dot[FOILS] = foil_rates
+    x_dot[FOILS_START:] = foil_rates
     return x_dot
 
 
@@ -309,14 +344,28 @@ def momentum_from_velocity(
 body_rk4_step_staged = rk4_step_staged_for(body_derivative)
 
 
-# The new state as one vector [θ (9), θ̇ (9), η (3), ν (3), foil states (12)]: one array
-# back to Python, whose parts are the new PlantState's arrays (read-only views).
-STATE_THETA = slice(0, 9)
-STATE_THETA_DOT = slice(9, 18)
-STATE_ETA = slice(18, 21)
-STATE_NU = slice(21, 24)
-STATE_FOILS = slice(24, 36)
-N_STATE_VALUES = 36
+class StateLayout(NamedTuple):
+    """Where the parts of the new state sit in `advance`'s one vector [θ (n), θ̇ (n), η (3),
+    ν (3), foil states (4F)]: one array back to Python, whose parts are the new PlantState's
+    arrays (read-only views)."""
+
+    theta: slice
+    theta_dot: slice
+    eta: slice
+    nu: slice
+    foils: slice
+
+
+@functools.cache
+def state_layout(n_joints: int, n_foils: int) -> StateLayout:
+    n = n_joints
+    return StateLayout(
+        slice(0, n),
+        slice(n, 2 * n),
+        slice(2 * n, 2 * n + 3),
+        slice(2 * n + 3, 2 * n + 6),
+        slice(2 * n + 6, 2 * n + 6 + N_FOIL_STATES * n_foils),
+    )
 
 
 @jit
@@ -334,7 +383,8 @@ def advance(
 ) -> tuple[np.ndarray, int, bool]:
     """Stages 1–5 over one control period of dt_us > 0 µs with the (valid) pulses held;
     the model's constants behind their handle (compiled.py). Returns the new state as one
-    vector (STATE_*), the wall contacts so far and whether the body touches a wall now.
+    vector (`state_layout`), the wall contacts so far and whether the body touches a wall
+    now.
 
     The servos do not depend on the body, so each substep integrates them first (RK4,
     stage values recorded), computes the joint kinematics and the chain's M, b of all
@@ -347,11 +397,12 @@ def advance(
     h = dt_us * 1e-6 / n_sub
 
     # stage 1 — servos over the whole period (they do not depend on the body)
-    x_servo = np.empty(2 * N_JOINTS)
-    x_servo[:N_JOINTS] = theta_rad
-    x_servo[N_JOINTS:] = theta_dot_radps
+    n_joints = theta_rad.shape[0]
+    x_servo = np.empty(2 * n_joints)
+    x_servo[:n_joints] = theta_rad
+    x_servo[n_joints:] = theta_dot_radps
     n_cfg = 4 * n_sub + 1
-    servo_states = np.empty((n_cfg, 2 * N_JOINTS))
+    servo_states = np.empty((n_cfg, 2 * n_joints))
     servo_args = (cmd, m.servo)
     for i in range(n_sub):
         x_servo, xs, _ = servo_rk4_stages(x_servo, servo_args, h)
@@ -361,17 +412,18 @@ def advance(
     # stage 2 — joint-dependent kinematics of every RK4 stage, one batch; and stage 4's
     # joint-only part, the chain's M(θ), b(θ, θ̇)
     kin = link_kinematics(
-        np.ascontiguousarray(servo_states[:, :N_JOINTS]),
-        np.ascontiguousarray(servo_states[:, N_JOINTS:]),
+        np.ascontiguousarray(servo_states[:, :n_joints]),
+        np.ascontiguousarray(servo_states[:, n_joints:]),
         m.km,
     )
     terms = momentum_terms(kin, m.rb, m.chain, m.world)
 
     # stages 3–5 — forces, rigid body, walls
-    x = np.empty(N_BODY_STATES)
+    n_foil_values = foil_states.shape[0]
+    x = np.empty(FOILS_START + n_foil_values)
     x[ETA] = eta
     x[MOMENTUM] = momentum_from_velocity(eta, nu, terms, 0, m.world)
-    x[FOILS] = foil_states
+    x[FOILS_START:] = foil_states
     for i in range(n_sub):
         stages = (
             BodyStage(kin, 4 * i, terms, m.hm, m.rb, m.world),
@@ -397,12 +449,12 @@ def advance(
                 wall_contacts += 1
         in_contact = hit.contact
     x[2] = wrap_pi(x[2])
-    y = np.empty(N_STATE_VALUES)
-    y[STATE_THETA] = x_servo[:N_JOINTS]
-    y[STATE_THETA_DOT] = x_servo[N_JOINTS:]
-    y[STATE_ETA] = x[ETA]
-    y[STATE_NU] = velocity_from_momentum(x, terms, n_cfg - 1, m.world)
-    y[STATE_FOILS] = x[FOILS]
+    n2 = 2 * n_joints
+    y = np.empty(n2 + 6 + n_foil_values)
+    y[:n2] = x_servo
+    y[n2 : n2 + 3] = x[ETA]
+    y[n2 + 3 : n2 + 6] = velocity_from_momentum(x, terms, n_cfg - 1, m.world)
+    y[n2 + 6 :] = x[FOILS_START:]
     return y, wall_contacts, in_contact
 
 
@@ -412,8 +464,9 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     Parameters
     ----------
     state : the truth at the start of the period
-    pwm_us : (9,) servo pulses for channels 1..9 [µs]; 0 = hold; clamped to 600–2400;
-        NaN/inf or a wrong shape raises ValueError
+    pwm_us : (n,) servo pulses, one per joint in the vehicle's joint order [µs] (the
+        dolphin's J1..J9 on channels 1..9); 0 = hold; clamped to 600–2400; NaN/inf or a wrong
+        shape raises ValueError
     dt_s : period [s], ≥ 0, quantised to whole µs (the clock's resolution); 0 returns
         `state` unchanged. Integrated in ⌈dt / max_substep_s⌉ equal RK4 substeps.
     config : the plant's constants
@@ -425,10 +478,20 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     """
     if not math.isfinite(dt_s) or dt_s < 0.0:
         raise ValueError(f"dt_s must be finite and ≥ 0, got {dt_s}")
-    pwm = validate_pwm(pwm_us)
+    n_joints, n_foils = config.n_joints, config.n_foils
+    pwm = validate_pwm(pwm_us, n_joints)
     dt_us = round(dt_s * 1e6)
     if dt_us == 0:
         return state
+    if (
+        state.theta_rad.shape[0] != n_joints
+        or state.foil_states.shape[0] != N_FOIL_STATES * n_foils
+    ):
+        raise ValueError(
+            f"the state has {state.theta_rad.shape[0]} joints and {state.foil_states.shape[0]} "
+            f"foil states; vehicle {config.geometry.name!r} has {n_joints} and "
+            f"{N_FOIL_STATES * n_foils} (start from config.initial_state())"
+        )
     _, ref = _derived(config)
     y, wall_contacts, in_contact = advance(
         ref,
@@ -443,15 +506,16 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
         dt_us,
     )
     y.setflags(write=False)  # the new state's arrays are read-only views of it
+    layout = state_layout(n_joints, n_foils)
     return PlantState(
         time_usec=state.time_usec + dt_us,
-        eta=y[STATE_ETA],
-        nu=y[STATE_NU],
-        theta_rad=y[STATE_THETA],
+        eta=y[layout.eta],
+        nu=y[layout.nu],
+        theta_rad=y[layout.theta],
         wall_contacts=wall_contacts,
         in_contact=in_contact,
-        theta_dot_radps=y[STATE_THETA_DOT],
-        foil_states=y[STATE_FOILS],
+        theta_dot_radps=y[layout.theta_dot],
+        foil_states=y[layout.foils],
     )
 
 
@@ -470,7 +534,7 @@ class Plant:
         initial: PlantState | None = None,
     ) -> None:
         self.config = config if config is not None else PlantConfig()
-        self.state = initial if initial is not None else PlantState.initial()
+        self.state = initial if initial is not None else self.config.initial_state()
         self.sensors = SensorModel(seed, self.config.sensors)
 
     def truth(self) -> TruthState:
@@ -491,31 +555,43 @@ class StepDiagnostics(NamedTuple):
     """What the water does to the body at one instant (validation; not used by `step`)."""
 
     power_to_water_w: float  # −Σ F·v over every hull segment and foil [W] (≥ 0 on average)
-    fluke_alpha_rad: float  # the fluke's angle of attack at its quarter chord [rad]
+    fluke_alpha_rad: float  # the tail foil's angle of attack at its quarter chord [rad]
     fluke_alpha_e_rad: float  # its effective (circulation-lagged) angle α_E [rad]
     fluke_attached: float  # its attached-flow fraction x₄ [-]
     tail_tip_b: np.ndarray  # (3,) tail tip in {b} [m]
 
 
+def tail_foil_index(config: PlantConfig) -> int | None:
+    """Index of the tail foil (the fluke, a caudal fin) among the foils, or None."""
+    tail = config.geometry.tail_foil
+    return None if tail is None else config.geometry.foils.index(tail)
+
+
 def step_diagnostics(state: PlantState, config: PlantConfig) -> StepDiagnostics:
-    """Forces, power and the fluke's flow at `state` (one evaluation of stages 2–3)."""
+    """Forces, power and the tail foil's flow at `state` (one evaluation of stages 2–3);
+    the foil's figures are NaN for a vehicle without one."""
     m = plant_model(config)
     kin = link_kinematics(np.array([state.theta_rad]), np.array([state.theta_dot_radps]), m.km)
     nu_r = np.array(state.nu, dtype=float)
     if m.world.has_current:
         nu_r[:2] -= current_b(float(state.eta[2]), m.world)
     v_l = link_velocity_l(kin, 0, nu_r)
-    rates = foil_pitch_rates(kin, 0, float(nu_r[2]))
+    rates = foil_pitch_rates(kin, 0, float(nu_r[2]), m.hm)
     f_l, _ = link_forces_l(
         v_l, rates, np.array(state.foil_states), hull_friction_coefficient(nu_r[0], m.hm), m.hm
     )
-    base = 3 * N_SEGMENTS
-    x1, x2, _, x4 = state.foil_states[:4].tolist()
-    fc, dyn = m.hm.foils[0], m.hm.foil_dynamics
+    power = -float(np.dot(f_l, v_l))
+    j = tail_foil_index(config)
+    if j is None:
+        nan = math.nan
+        return StepDiagnostics(power, nan, nan, nan, kin.tail_b[0].copy())
+    base = 3 * (m.hm.k_t.shape[0] + j)
+    x1, x2, _, x4 = state.foil_states[N_FOIL_STATES * j : N_FOIL_STATES * (j + 1)].tolist()
+    fc, dyn = foil_coefficients(m.hm, j), m.hm.foil_dynamics
     wx, wz = -float(v_l[base]), -float(v_l[base + 2])
-    alpha_34 = fold_angle(wz - fc.half_chord_m * float(rates[0]), wx)
+    alpha_34 = fold_angle(wz - fc.half_chord_m * float(rates[j]), wx)
     return StepDiagnostics(
-        power_to_water_w=-float(np.dot(f_l, v_l)),
+        power_to_water_w=power,
         fluke_alpha_rad=fold_angle(wz, wx),
         fluke_alpha_e_rad=(1.0 - dyn.wagner_a1 - dyn.wagner_a2) * alpha_34 + x1 + x2,
         fluke_attached=x4,

@@ -207,7 +207,8 @@ class PlantRunner:
         self.link = link
         self.keys = (sensors_key, truth_key)
         self.encoder = encoder
-        self.decoder = ServoDecoder(encoder.mav.srcSystem)  # the vehicle we simulate
+        # the vehicle we simulate, its servos on their channels
+        self.decoder = ServoDecoder(encoder.mav.srcSystem, plant.config.servo.channels)
         self.options = options
         self.truth_log = truth_log if truth_log is not None else TruthLog(None)
         self.stop = stop
@@ -417,7 +418,9 @@ class PlantRunner:
         period_s = self.plant.config.control_period_s / self.options.speedup
         start = self.clock()
         next_step = start
-        pwm = np.zeros(9)  # 0 µs: every servo holds until the firmware speaks
+        pwm = np.zeros(
+            self.plant.config.n_joints
+        )  # 0 µs: every servo holds until the firmware speaks
         steps = overruns = 0
         periods = RecentSamples()
         last_start: float | None = None

@@ -27,6 +27,7 @@ from sitl_plant.plant import step as plant_step
 from sitl_plant.process import PlantRunner, RunOptions, TruthLog
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
+from vehicles.options import add_vehicle_option, vehicle_from_args
 
 EXIT_PEER_TIMEOUT = 3
 EXIT_ADDRESS_IN_USE = 4  # the Zenoh listen endpoint is taken (a launcher picks another)
@@ -99,6 +100,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         default="full",
         help="rigid-body model: full (articulated, recoil, Coriolis) or paper (eq. 1-5 as written)",
     )
+    add_vehicle_option(parser)
     parser.add_argument(
         "--home", default=None, metavar="LAT,LON,ALT", help="WGS84 position of the NED origin"
     )
@@ -155,10 +157,12 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         open_water=args.open_water,
         loop_hz=args.loop_hz,
         plant_model=args.model,
+        vehicle=args.vehicle,
     )
 
 
 def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    vehicle_from_args(args, parser)  # a bad vehicle file: every problem, exit 2
     try:
         scenario = scenario_from_args(args)
         home = Home(*(float(v) for v in args.home.split(","))) if args.home else Home()
@@ -199,7 +203,8 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     truth_log = TruthLog(args.truth_log)
     mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
     print(
-        f"dolphin-plant: vehicle {args.sysid}, {mode}, {scenario.plant_model} model, "
+        f"dolphin-plant: vehicle {args.sysid} ({scenario.vehicle}), {mode}, "
+        f"{scenario.plant_model} model, "
         f"seed {scenario.seed}, "
         f"Zenoh {', '.join(endpoints.listen + endpoints.connect)}",
         flush=True,

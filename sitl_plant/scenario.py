@@ -6,9 +6,11 @@ The same ``Scenario`` builds the in-process plant and the command line of a
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
+import vehicles
 from sitl_plant.plant import PlantConfig
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.sensors import SensorConfig
@@ -37,6 +39,7 @@ class Scenario:
     open_water: bool = False  # no pool walls
     loop_hz: int = 50  # frames per second = the firmware's SCHED_LOOP_HZ (they must agree)
     plant_model: str = "full"  # rigid-body model: "full" | "paper" (sitl_plant/rigid_body.py)
+    vehicle: str = vehicles.DEFAULT  # a shipped vehicle's name or a vehicle file (vehicles)
 
     def __post_init__(self) -> None:
         if self.plant_model not in PLANT_MODELS:
@@ -52,7 +55,9 @@ class Scenario:
 
     def plant_config(self) -> PlantConfig:
         # the period in whole µs, as the firmware reckons it (1 000 000 // SCHED_LOOP_HZ)
-        base = replace(PlantConfig(), control_period_s=(1_000_000 // self.loop_hz) * 1e-6)
+        base = replace(
+            _vehicle_plant(self.vehicle), control_period_s=(1_000_000 // self.loop_hz) * 1e-6
+        )
         sensors = replace(
             base.sensors,
             gps_sigma_m=self.gps_sigma_m,
@@ -71,8 +76,9 @@ class Scenario:
     def initial_state(self) -> PlantState:
         """At rest with the antenna at (x_m, y_m): the body origin is behind it."""
         psi = math.radians(self.psi_deg)
-        back = PlantConfig().geometry.antenna_x_b_m
-        return PlantState.initial(
+        config = _vehicle_plant(self.vehicle)
+        back = config.geometry.antenna_x_b_m
+        return config.initial_state(
             self.x_m - back * math.cos(psi), self.y_m - back * math.sin(psi), psi
         )
 
@@ -89,6 +95,7 @@ class Scenario:
             "--outlier-duration", repr(self.gps_outlier_duration_s),
             "--loop-hz", str(self.loop_hz),
             "--model", self.plant_model,
+            "--vehicle", self.vehicle,
         ]  # fmt: skip
         for start, end in self.gps_dropouts_s:
             args += ["--gps-dropout", f"{start!r}:{end!r}"]
@@ -99,6 +106,14 @@ class Scenario:
         if self.open_water:
             args.append("--open-water")
         return args
+
+
+@functools.lru_cache(maxsize=16)
+def _vehicle_plant(vehicle: str) -> PlantConfig:
+    """The default plant of a vehicle (built once per name or file)."""
+    if vehicle == vehicles.DEFAULT:
+        return PlantConfig()
+    return PlantConfig.from_vehicle(vehicles.load(vehicle))
 
 
 def ideal(sensors: SensorConfig, control_period_s: float) -> SensorConfig:

@@ -8,11 +8,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sitl_plant.compiled import jit
-from sitl_plant.geometry import N_JOINTS
+from sitl_plant.foils import N_FOIL_STATES
 
-N_FOIL_STATE_VALUES = 12  # 4 unsteady-foil states (foils.py) × fluke, left, right flipper
-_FOILS_AT_REST = (0.0, 0.0, 0.0, 1.0) * 3  # no circulation, attached flow
+#: The paper's dolphin: 9 joints (J1–J9) and 3 foils (fluke, left and right flipper), the
+#: counts a state has when none are given (another vehicle's come from its config:
+#: `PlantConfig.initial_state`)
+DOLPHIN_JOINTS = 9
+DOLPHIN_FOILS = 3
+FOIL_AT_REST = (0.0, 0.0, 0.0, 1.0)  # no circulation, attached flow (foils.py)
 _FLOAT64 = np.dtype(np.float64)
+_STILL = np.zeros(0)  # "joint rates not given": still joints, as many as the angles
 
 
 @jit
@@ -36,21 +41,27 @@ class PlantState:
     time_usec: int  # simulation clock [µs] since the plant started
     eta: np.ndarray  # (3,) [x_n m north, y_n m east, ψ rad] NED, ψ wrapped to (−π, π]
     nu: np.ndarray  # (3,) [u m/s, v m/s, r rad/s] body frame, velocity over ground
-    theta_rad: np.ndarray  # (9,) joint angles J1..J9 [rad] (J8/J9 left/right flipper)
+    theta_rad: np.ndarray  # (n,) joint angles in the vehicle's joint order [rad]
     wall_contacts: int = 0  # wall contact events so far (rising edges) [-]
     in_contact: bool = False  # touching a wall at the end of the last step
-    # (9,) joint rates [rad/s] (the servos' second state)
-    theta_dot_radps: np.ndarray = field(default_factory=lambda: np.zeros(N_JOINTS))
-    # (12,) unsteady-foil states (foils.py), 4 per foil
-    foil_states: np.ndarray = field(default_factory=lambda: np.array(_FOILS_AT_REST))
+    # (n,) joint rates [rad/s] (the servos' second state); default: still
+    theta_dot_radps: np.ndarray = field(default_factory=lambda: _STILL)
+    # (4F,) unsteady-foil states (foils.py), 4 per foil; default: the dolphin's 3 at rest
+    foil_states: np.ndarray = field(default_factory=lambda: np.array(FOIL_AT_REST * DOLPHIN_FOILS))
 
     def __post_init__(self) -> None:
+        n = np.shape(self.theta_rad)[0] if np.ndim(self.theta_rad) == 1 else -1
+        if self.theta_dot_radps is _STILL:
+            object.__setattr__(self, "theta_dot_radps", np.zeros(max(n, 0)))
+        n_foil = np.shape(self.foil_states)[0] if np.ndim(self.foil_states) == 1 else -1
+        if n_foil % N_FOIL_STATES:
+            raise ValueError(f"foil_states needs {N_FOIL_STATES} values per foil, got {n_foil}")
         for name, shape in (
             ("eta", (3,)),
             ("nu", (3,)),
-            ("theta_rad", (N_JOINTS,)),
-            ("theta_dot_radps", (N_JOINTS,)),
-            ("foil_states", (N_FOIL_STATE_VALUES,)),
+            ("theta_rad", (n,)),
+            ("theta_dot_radps", (n,)),
+            ("foil_states", (n_foil,)),
         ):
             value = getattr(self, name)
             # read-only, and contiguous float64: the compiled step takes it as it is (another
@@ -72,18 +83,23 @@ class PlantState:
         psi_rad: float = 0.0,
         u_mps: float = 0.0,
         theta_rad: tuple[float, ...] | None = None,
+        n_joints: int = DOLPHIN_JOINTS,
+        n_foils: int = DOLPHIN_FOILS,
     ) -> PlantState:
         """A robot at rest (or gliding at u_mps) at (x_m, y_m) heading psi_rad, t = 0.
 
         The default pose is 1 m into the pool from its south-west corner, heading north
-        along its length. The joints are still and the foils carry no circulation.
+        along its length. The joints are still and the foils carry no circulation. The
+        counts are the dolphin's unless given (`PlantConfig.initial_state` gives its own).
         """
-        theta = np.zeros(N_JOINTS) if theta_rad is None else np.asarray(theta_rad, float)
+        theta = np.zeros(n_joints) if theta_rad is None else np.asarray(theta_rad, float)
         return cls(
             time_usec=0,
             eta=np.array((x_m, y_m, wrap_pi(psi_rad))),
             nu=np.array((u_mps, 0.0, 0.0)),
             theta_rad=theta,
+            theta_dot_radps=np.zeros(theta.shape[0]),
+            foil_states=np.array(FOIL_AT_REST * n_foils),
         )
 
     @property
@@ -104,7 +120,7 @@ class TruthState:
     u_mps: float  # surge velocity of the antenna [m/s], head frame
     v_mps: float  # sway velocity of the antenna [m/s], head frame, + starboard
     r_radps: float  # yaw rate [rad/s], + nose to starboard
-    joint_rad: tuple[float, ...]  # joint angles J1..J9 [rad]
+    joint_rad: tuple[float, ...]  # joint angles in the vehicle's joint order [rad]
     wall_contacts: int  # wall contact events so far [-]
 
     @classmethod

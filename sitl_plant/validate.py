@@ -1,25 +1,33 @@
 """`dolphin-plant validate`: the plant measured against the swimming literature.
 
 What a reviewer of a bio-robotics paper asks of a swimmer model (FIELD-NOTES, "Swimming
-physics"), measured open loop with the paper's gait in open water:
+physics"), measured open loop with the vehicle's own gait (its file's; the dolphin's is the
+paper's) in open water:
 
-* frequency sweep (0.4–2.0 Hz at the paper's amplitudes): steady speed, stride length
-  U/(fL), Strouhal number St = f·A/U (A: the fluke tip's peak-to-peak heave, measured from
-  the servos' actual motion), the power delivered to the water P = −Σ F·v (mean over whole
+* frequency sweep (the dolphin: 0.4–2.0 Hz at the paper's amplitudes; any vehicle: its
+  file's `validation_frequencies_hz`, and every frequency a reference names): steady speed,
+  stride length U/(fL), Strouhal number St = f·A/U (A: the tail tip's peak-to-peak
+  excursion in the plane it beats in — the dolphin's heave, a fish's or an eel's sideways
+  sway across its mean course — measured from the servos' actual motion), the power
+  delivered to the water P = −Σ F·v (mean over whole
   beats; the reactive forces' mean work is zero at a periodic state), the Froude efficiency
   η = D(U)·U/P with D(U) the drag of the straight body towed at U (the towed-drag estimate
   of thrust, Schultz & Webb 2002), the fluke's reduced frequency k = πfc/U and its largest
   angle of attack; a least-squares line of speed on frequency over `fit_range_hz`;
-* turning: steady turning diameter at the paper's yaw offset (30°) and at the parameter
-  table's largest (60°), for the full and the paper model; zig-zag overshoots;
+* turning: steady turning diameter at half the largest steering offset (the dolphin: the
+  paper's 30°) and at the largest (60°), for the full and the paper model; zig-zag
+  overshoots;
 * momentum in vacuum (ρ = 0) with the gait and moving yaw offsets: the centre of mass must
   stay put and the chain's angular momentum, computed independently from the bodies' motion
   (finite differences of their positions and orientations), must stay zero;
 * step-size convergence: a 20 s straight-then-turning run with the substep halved.
 
-Each target is from the literature (the issue's bands); where the model lands outside one,
-the report says so — no coefficient is tuned to reach it. The report as tables and plots is
-sitl_plant/validate_report.py.
+The targets are of two kinds: the general checks every model must pass (speed linear in
+frequency, Strouhal number falling with frequency, momentum in vacuum, step-size
+convergence) and the vehicle's own references — the published measurements of the real
+robot, or the literature's bands, each with its citation, from its file. Where the model
+lands outside one, the report says so — no coefficient is tuned to reach it. The report as
+tables and plots is sitl_plant/validate_report.py.
 """
 
 from __future__ import annotations
@@ -27,15 +35,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from sitl_plant.forces import link_forces, settled_foil_states
+import vehicles
+from sitl_plant.forces import link_forces, n_foils, settled_foil_states
 from sitl_plant.gait import Gait, gait_pwm_us
+from sitl_plant.geometry import Axis
 from sitl_plant.inertia import centre_of_mass_b
-from sitl_plant.kinematics import FRAME_POINT, link_kinematics, link_velocity_l
+from sitl_plant.kinematics import link_kinematics, link_velocity_l
 from sitl_plant.maneuver import ManeuverSettings, open_water, run_turning_circle, run_zigzag
 from sitl_plant.plant import PlantConfig, plant_model, step, step_diagnostics
 from sitl_plant.rigid_body import PLANT_MODELS
@@ -45,13 +55,14 @@ from sitl_plant.world import WorldConfig
 
 @dataclass(frozen=True)
 class ValidationSettings:
-    """What `validate` runs. Defaults: the report of docs/validation.md."""
+    """What `validate` runs. Defaults: the dolphin's report of docs/validation.md;
+    `for_vehicle` gives any vehicle's, from its file."""
 
     frequencies_hz: tuple[float, ...] = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.5, 1.6, 1.8, 2.0)
     fit_range_hz: tuple[float, float] = (0.4, 1.6)  # the issue's linearity range
     settle_s: float = 40.0  # from rest to steady swimming (> 4 surge time constants) [s]
     window_beats: int = 10  # speed and means over this many whole beats [-]
-    paper_offset_deg: float = 30.0  # the paper's yaw offset (§III-C)
+    paper_offset_deg: float = 30.0  # the paper's yaw offset (§III-C): half the largest
     full_offset_deg: float = 60.0  # the parameter table's largest (MAP_X1/3/4 ≤ 60°)
     max_turns: int = 40  # turning circles: at most this many revolutions
     vacuum_s: float = 10.0  # momentum test length [s]
@@ -59,17 +70,38 @@ class ValidationSettings:
     # turning and zig-zag for each: a model, or a model with Coriolis switched ("+coriolis",
     # "-coriolis") to see one assumption at a time
     models: tuple[str, ...] = (*PLANT_MODELS, "paper+coriolis")
+    gait: Gait = field(default_factory=Gait)  # the vehicle's open-loop gait
+    # the published measurements the model is checked against (its vehicle file's)
+    references: tuple[vehicles.Reference, ...] = field(
+        default_factory=lambda: vehicles.default().references
+    )
+    vehicle: str = vehicles.DEFAULT
+
+    @classmethod
+    def for_vehicle(cls, v: vehicles.Vehicle, **changes: Any) -> ValidationSettings:
+        """The report of vehicle ``v``: its sweep, its gait, its steering's range, its
+        references (every frequency a reference names is swept too)."""
+        sweep = set(v.gait.validation_frequencies_hz)
+        sweep |= {r.frequency_hz for r in v.references if r.frequency_hz is not None}
+        full = v.control.steering_offset_max_deg
+        settings = cls(
+            frequencies_hz=tuple(sorted(sweep)),
+            fit_range_hz=v.gait.validation_fit_range_hz,
+            paper_offset_deg=0.5 * full,
+            full_offset_deg=full,
+            gait=Gait.of(v),
+            references=v.references,
+            vehicle=v.key,
+        )
+        return replace(settings, **changes)
 
 
 @dataclass(frozen=True)
 class Targets:
-    """The literature's bands, as issue 12 states them (FIELD-NOTES, "Swimming physics")."""
+    """The general checks' bands (issue 12; FIELD-NOTES, "Swimming physics"); the vehicle's
+    own come from its references."""
 
     speed_linear_r2_min: float = 0.98  # speed linear in frequency over fit_range_hz
-    stride_L: tuple[float, float] = (0.3, 0.7)  # stride length per beat, every frequency
-    strouhal_at_1_5_hz: tuple[float, float] = (0.25, 0.6)
-    # a 0.56 m robotic dolphin turns with a radius near 0.4 L at full offset
-    turning_diameter_full_offset_L_max: float = 1.5
     com_drift_vacuum_m_max: float = 1e-3  # in 10 s of gait in vacuum
     dt_halving_change_m_max: float = 1e-3  # a 20 s run, substep halved
 
@@ -86,54 +118,78 @@ class SweepRow:
     speed_L_s: float
     stride_L: float
     strouhal: float
-    tail_amplitude_m: float  # peak-to-peak heave of the fluke tip [m]
+    tail_amplitude_m: float  # peak-to-peak excursion of the tail tip in its beat plane [m]
     power_w: float  # mean power delivered to the water [W]
     towed_drag_n: float  # drag of the straight body towed at the same speed [N]
     froude_efficiency: float
-    reduced_frequency: float  # k = π f c / U of the fluke
-    fluke_alpha_max_deg: float  # largest |α| at the fluke's quarter chord [deg]
+    reduced_frequency: float  # k = π f c / U of the tail foil (NaN without one)
+    fluke_alpha_max_deg: float  # largest |α| at the tail foil's quarter chord [deg]
     fluke_attached_min: float  # least attached-flow fraction x₄ over a beat [-]
 
 
 def towed_drag_n(config: PlantConfig, speed_mps: float) -> float:
     """Drag [N] of the straight, still body towed at `speed_mps` (open water, settled foils)."""
     m = plant_model(open_water(config))
-    kin = link_kinematics(np.zeros((1, 9)), np.zeros((1, 9)), m.km)
+    n = config.n_joints
+    kin = link_kinematics(np.zeros((1, n)), np.zeros((1, n)), m.km)
     nu_r = np.array((speed_mps, 0.0, 0.0))
     v_l = link_velocity_l(kin, 0, nu_r)
-    foils = settled_foil_states(v_l, (0.0, 0.0, 0.0), m.hm)
+    foils = settled_foil_states(v_l, np.zeros(n_foils(m.hm)), m.hm)
     return -float(link_forces(kin, 0, nu_r, foils, m.hm)[0][0])
+
+
+def heaves(config: PlantConfig) -> bool:
+    """Does the tail beat up and down (its last body joint pitches: a dolphin) rather than
+    side to side (a fish, an eel)?"""
+    return config.geometry.body_joint_axes[-1] == Axis.PITCH
 
 
 def sweep_one(config: PlantConfig, frequency_hz: float, s: ValidationSettings) -> SweepRow:
     """Swim straight from rest at `frequency_hz`; measure over the last whole beats."""
     cfg = open_water(config)
     dt = cfg.control_period_s
-    gait = Gait(frequency_hz=frequency_hz)
+    gait = replace(s.gait, frequency_hz=frequency_hz, yaw_offset_deg=0.0)
     period = 1.0 / frequency_hz
     n_window = round(s.window_beats * period / dt)
     n_total = max(round(s.settle_s / dt), 0) + n_window
-    state = PlantState.initial(x_m=0.0, y_m=0.0)
-    x0 = 0.0
+    state = cfg.initial_state(x_m=0.0, y_m=0.0)
+    x0 = y0 = 0.0
     power = []
-    tip_z = []
+    tip = []  # the tail tip: its heave in {b}, or its position in NED
     alpha = []
     attached = []
+    heave = heaves(cfg)
     for k in range(n_total):
         if k == n_total - n_window:
-            x0 = float(state.eta[0])
+            x0, y0 = float(state.eta[0]), float(state.eta[1])
         state = step(state, gait_pwm_us(gait, k * dt), dt, cfg)
         if k >= n_total - n_window:
             d = step_diagnostics(state, cfg)
             power.append(d.power_to_water_w)
-            tip_z.append(float(d.tail_tip_b[2]))
+            if heave:
+                tip.append(float(d.tail_tip_b[2]))
+            else:  # the tip in NED: its sway across the mean course, not the head's yaw
+                c, sn = math.cos(float(state.eta[2])), math.sin(float(state.eta[2]))
+                bx, by = float(d.tail_tip_b[0]), float(d.tail_tip_b[1])
+                tip.append(float(state.eta[1]) + sn * bx + c * by)
+                tip.append(float(state.eta[0]) + c * bx - sn * by)
             alpha.append(abs(d.fluke_alpha_rad))
             attached.append(d.fluke_attached)
-    speed = (float(state.eta[0]) - x0) / (n_window * dt)
+    dx, dy = float(state.eta[0]) - x0, float(state.eta[1]) - y0
+    speed = math.hypot(dx, dy) / (n_window * dt)
+    if heave:
+        amplitude = float(np.ptp(tip))
+    else:  # across the course made good over the window, the linear drift removed
+        east, north = np.array(tip[0::2]), np.array(tip[1::2])
+        across = -math.sin(math.atan2(dy, dx)) * north + math.cos(math.atan2(dy, dx)) * east
+        t = np.arange(across.size, dtype=float)
+        across = across - np.polyval(np.polyfit(t, across, 1), t)
+        amplitude = float(np.ptp(across))
     length = cfg.geometry.length_m
-    amplitude = float(np.ptp(tip_z))
     p_mean = float(np.mean(power))
     drag = towed_drag_n(cfg, speed)
+    tail = cfg.geometry.tail_foil
+    chord = tail.chord_m if tail is not None else math.nan
     return SweepRow(
         frequency_hz=frequency_hz,
         speed_mps=speed,
@@ -144,9 +200,9 @@ def sweep_one(config: PlantConfig, frequency_hz: float, s: ValidationSettings) -
         power_w=p_mean,
         towed_drag_n=drag,
         froude_efficiency=drag * speed / p_mean,
-        reduced_frequency=math.pi * frequency_hz * cfg.geometry.fluke_chord_m / speed,
-        fluke_alpha_max_deg=math.degrees(max(alpha)),
-        fluke_attached_min=min(attached),
+        reduced_frequency=math.pi * frequency_hz * chord / speed,
+        fluke_alpha_max_deg=math.degrees(max(alpha)) if tail is not None else math.nan,
+        fluke_attached_min=min(attached) if tail is not None else math.nan,
     )
 
 
@@ -160,9 +216,9 @@ def linear_fit(x: Sequence[float], y: Sequence[float]) -> dict[str, float]:
 
 
 def turning_one(config: PlantConfig, offset_deg: float, s: ValidationSettings) -> dict[str, Any]:
-    """Steady turning circle at a yaw offset (J1, J3, J4)."""
+    """Steady turning circle at a yaw offset of the steering joints (J1, J3, J4)."""
     r = run_turning_circle(
-        ManeuverSettings(yaw_offset_deg=offset_deg, max_turns=s.max_turns), config
+        ManeuverSettings(gait=s.gait, yaw_offset_deg=offset_deg, max_turns=s.max_turns), config
     )
     length = config.geometry.length_m
     d = r.turning_diameter_m
@@ -182,9 +238,12 @@ def turning_one(config: PlantConfig, offset_deg: float, s: ValidationSettings) -
     }
 
 
-def zigzag_one(config: PlantConfig, offset_deg: float) -> dict[str, Any]:
+def zigzag_one(config: PlantConfig, offset_deg: float, gait: Gait | None = None) -> dict[str, Any]:
     """Zig-zag 20°/offset overshoot angles."""
-    r = run_zigzag(ManeuverSettings(yaw_offset_deg=offset_deg), config)
+    settings = ManeuverSettings(yaw_offset_deg=offset_deg)
+    if gait is not None:
+        settings = replace(settings, gait=gait)
+    r = run_zigzag(settings, config)
     return {
         "model": model_label(config),
         "yaw_offset_deg": offset_deg,
@@ -193,10 +252,10 @@ def zigzag_one(config: PlantConfig, offset_deg: float) -> dict[str, Any]:
 
 
 def _body_poses(state: PlantState, config: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Each body's centre of mass (10, 2) and orientation (10, 3, 3), in NED."""
+    """Each body's centre of mass (1 + n, 2) and orientation (1 + n, 3, 3), in NED."""
     m = plant_model(config)
     kin = link_kinematics(np.array([state.theta_rad]), np.array([state.theta_dot_radps]), m.km)
-    pts = np.asarray(FRAME_POINT)
+    pts = np.asarray(m.chain.frame_point)
     r_b = kin.r_b[0, pts]
     com_b = kin.p_b[0, pts] + m.chain.com_x_m[:, None] * r_b[:, :, 0]
     c, s = math.cos(float(state.eta[2])), math.sin(float(state.eta[2]))
@@ -217,11 +276,11 @@ def vacuum_momentum(config: PlantConfig, s: ValidationSettings) -> dict[str, flo
     assert m.rb.articulated, "the momentum test needs the articulated (full) model"
     chain = m.chain
     dt = cfg.control_period_s
-    state = PlantState.initial(x_m=0.0, y_m=0.0)
+    state = cfg.initial_state(x_m=0.0, y_m=0.0)
     states = [state]
     for k in range(round(s.vacuum_s / dt)):
         t = k * dt
-        gait = Gait(yaw_offset_deg=20.0 * math.sin(2.0 * math.pi * 0.3 * t))
+        gait = s.gait.with_offset(20.0 * math.sin(2.0 * math.pi * 0.3 * t))
         state = step(state, gait_pwm_us(gait, t), dt, cfg)
         states.append(state)
     kin0 = link_kinematics(
@@ -272,10 +331,10 @@ def dt_convergence(config: PlantConfig, s: ValidationSettings) -> dict[str, floa
         cfg = replace(open_water(config), max_substep_s=substep_s)
         dt = cfg.control_period_s
         n = round(s.convergence_s / dt)
-        state = PlantState.initial(x_m=0.0, y_m=0.0)
+        state = cfg.initial_state(x_m=0.0, y_m=0.0)
         xy = []
         for k in range(n):
-            gait = Gait(yaw_offset_deg=0.0 if k < n // 2 else s.paper_offset_deg)
+            gait = s.gait.with_offset(0.0 if k < n // 2 else s.paper_offset_deg)
             state = step(state, gait_pwm_us(gait, k * dt), dt, cfg)
             xy.append(state.eta[:2].copy())
         return np.array(xy)
@@ -290,19 +349,71 @@ def dt_convergence(config: PlantConfig, s: ValidationSettings) -> dict[str, floa
     }
 
 
-def _targets(report: dict[str, Any]) -> list[dict[str, Any]]:
+def _row_at(rows: list[dict[str, Any]], frequency_hz: float) -> dict[str, Any]:
+    return min(rows, key=lambda r: abs(r["frequency_hz"] - frequency_hz))
+
+
+def reference_target(ref: vehicles.Reference, report: dict[str, Any]) -> dict[str, Any]:
+    """One of the vehicle's references as a target row: what the model gives, the band the
+    reference allows (its range, or its value ± tolerance_pct, 30 % by default), met or not."""
+    rows = report["frequency_sweep"]["rows"]
+    length = report["length_m"]
+    at = f" at {ref.frequency_hz:g} Hz" if ref.frequency_hz is not None else ""
+    if ref.range is not None:
+        lo, hi = ref.range
+    else:
+        tol = (30.0 if ref.tolerance_pct is None else ref.tolerance_pct) / 100.0
+        value = float(ref.value or 0.0)
+        lo, hi = value * (1.0 - tol), value * (1.0 + tol)
+    band = f"{lo:.3g}–{hi:.3g} {ref.unit}"
+    model: Any
+    if ref.quantity in ("speed", "stride", "strouhal"):
+        key = {
+            "speed": "speed_L_s" if ref.unit == "L/s" else "speed_mps",
+            "stride": "stride_L",
+            "strouhal": "strouhal",
+        }[ref.quantity]
+        if ref.frequency_hz is None:  # at every frequency of the sweep
+            values = [r[key] for r in rows]
+            model = [min(values), max(values)]
+            met = all(lo <= x <= hi for x in values)
+            at = " at every frequency"
+        else:
+            model = _row_at(rows, ref.frequency_hz)[key]
+            met = lo <= model <= hi
+    elif ref.quantity == "turning_diameter":
+        full = [
+            t
+            for t in report["turning"]
+            if t["model"] == "full" and t["yaw_offset_deg"] == report["settings"]["full_offset_deg"]
+        ]
+        d = full[0]["diameter_m"] if full else None
+        model = None if d is None else (d / length if ref.unit == "L" else d)
+        met = model is not None and lo <= model <= hi
+        at = " at the full steering offset, full model"
+    else:  # cost_of_transport: the plant reports power to the water, not electrical power
+        model, met = None, False
+    return {
+        "target": f"{ref.quantity}{at} [{ref.unit}] (reference)",
+        "value": model,
+        "band": band,
+        "met": bool(met),
+        "quantity": ref.quantity,
+        "unit": ref.unit,
+        "low": lo,
+        "high": hi,
+        "frequency_hz": ref.frequency_hz,
+        "reference": ref.describe(),
+        "citation": ref.citation,
+        "note": ref.note,
+    }
+
+
+def _targets(
+    report: dict[str, Any], references: Sequence[vehicles.Reference]
+) -> list[dict[str, Any]]:
     rows = report["frequency_sweep"]["rows"]
     fit = report["frequency_sweep"]["fit"]
-    strides = [r["stride_L"] for r in rows]
-    lo, hi = TARGETS.stride_L
-    at_15 = min(rows, key=lambda r: abs(r["frequency_hz"] - 1.5))
-    st_lo, st_hi = TARGETS.strouhal_at_1_5_hz
-    full_turn = [
-        t
-        for t in report["turning"]
-        if t["model"] == "full" and t["yaw_offset_deg"] == report["settings"]["full_offset_deg"]
-    ]
-    d_full = full_turn[0]["diameter_L"] if full_turn else None
     sts = [r["strouhal"] for r in rows]
     out = [
         {
@@ -311,29 +422,16 @@ def _targets(report: dict[str, Any]) -> list[dict[str, Any]]:
             "band": f"≥ {TARGETS.speed_linear_r2_min}",
             "met": fit["r2"] >= TARGETS.speed_linear_r2_min,
         },
-        {
-            "target": "stride length at every frequency [L per beat]",
-            "value": [min(strides), max(strides)],
-            "band": f"{lo}–{hi}",
-            "met": all(lo <= x <= hi for x in strides),
-        },
-        {
-            "target": f"Strouhal number at {at_15['frequency_hz']} Hz",
-            "value": at_15["strouhal"],
-            "band": f"{st_lo}–{st_hi}",
-            "met": st_lo <= at_15["strouhal"] <= st_hi,
-        },
+        *(
+            reference_target(ref, report)
+            for ref in references
+            if ref.quantity != "cost_of_transport"
+        ),
         {
             "target": "Strouhal number falls with frequency",
             "value": [sts[0], sts[-1]],
             "band": "first > last",
             "met": sts[0] > sts[-1],
-        },
-        {
-            "target": "steady turning diameter at full yaw offset, full model [L]",
-            "value": d_full,
-            "band": f"≤ {TARGETS.turning_diameter_full_offset_L_max}",
-            "met": d_full is not None and d_full <= TARGETS.turning_diameter_full_offset_L_max,
         },
     ]
     if "momentum" in report:
@@ -396,7 +494,7 @@ def validate(
         mc = model_variant(config, model)
         for off in (s.paper_offset_deg, s.full_offset_deg):
             jobs.append((f"turning {model} {off:.0f}°", (turning_one, (mc, off, s))))
-        jobs.append((f"zig-zag {model}", (zigzag_one, (mc, s.paper_offset_deg))))
+        jobs.append((f"zig-zag {model}", (zigzag_one, (mc, s.paper_offset_deg, s.gait))))
     jobs.append(("step-size convergence", (dt_convergence, (config, s))))
     if config.rigid_body.articulated:
         jobs.append(("momentum in vacuum", (vacuum_momentum, (config, s))))
@@ -415,8 +513,10 @@ def validate(
     lo, hi = s.fit_range_hz
     in_range = [r for r in rows if lo - 1e-9 <= r["frequency_hz"] <= hi + 1e-9]
     report: dict[str, Any] = {
+        "vehicle": s.vehicle,
         "model": model_label(config),
-        "settings": asdict(s),
+        "length_m": config.geometry.length_m,
+        "settings": {k: v for k, v in asdict(s).items() if k not in ("gait", "references")},
         "frequency_sweep": {
             "rows": rows,
             "fit": {
@@ -432,7 +532,7 @@ def validate(
     }
     if "momentum in vacuum" in named:
         report["momentum"] = named["momentum in vacuum"]
-    report["targets"] = _targets(report)
+    report["targets"] = _targets(report, s.references)
     return report
 
 

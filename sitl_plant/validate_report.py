@@ -10,12 +10,23 @@ from typing import Any
 
 import numpy as np
 
-from sitl_plant.validate import TARGETS
+
+def _reference_bands(report: dict[str, Any], quantity: str) -> list[tuple[float, float, Any]]:
+    """(low, high, frequency or None) of the vehicle's references of one quantity."""
+    return [
+        (t["low"], t["high"], t["frequency_hz"])
+        for t in report["targets"]
+        if t.get("quantity") == quantity
+    ]
 
 
 def format_report(report: dict[str, Any]) -> str:
     """The report as a few readable tables."""
-    lines = [f"plant model: {report['model']}", "", "frequency sweep (open water, paper gait):"]
+    lines = [
+        f"vehicle: {report.get('vehicle', 'dolphin')}, plant model: {report['model']}",
+        "",
+        "frequency sweep (open water, the vehicle's gait):",
+    ]
     lines.append("  f [Hz]  U [m/s]  U [L/s]  stride [L]   St    k    P [W]  η_F   α_max [°]")
     for r in report["frequency_sweep"]["rows"]:
         lines.append(
@@ -70,6 +81,8 @@ def format_report(report: dict[str, Any]) -> str:
             else f"{v:.4g}"
         )
         lines.append(f"  [{'met' if t['met'] else 'NOT MET'}] {t['target']}: {shown} ({t['band']})")
+        if "citation" in t:
+            lines.append(f"        reference: {t['reference']} — {t['citation']}")
     return "\n".join(lines)
 
 
@@ -97,20 +110,31 @@ def write_plots(report: dict[str, Any], out_dir: Path) -> list[Path]:
     ax.set_xlabel("CPG frequency [Hz]")
     ax.set_ylabel("speed [L/s]")
     ax.legend()
+    for lo_ref, hi_ref, at in _reference_bands(report, "speed"):
+        if at is not None:
+            ax.plot([at, at], [lo_ref, hi_ref], "k-", lw=3, label=f"reference at {at:g} Hz")
+    ax.legend(fontsize=8)
     ax = axes[1]
     ax.plot(f, [r["stride_L"] for r in rows], "o-")
-    ax.axhspan(*TARGETS.stride_L, color="g", alpha=0.12, label="target band")
+    for lo_ref, hi_ref, at in _reference_bands(report, "stride"):
+        if at is None:
+            ax.axhspan(lo_ref, hi_ref, color="g", alpha=0.12, label="reference band")
+        else:
+            ax.plot([at, at], [lo_ref, hi_ref], "k-", lw=3, label=f"reference at {at:g} Hz")
     ax.set_xlabel("CPG frequency [Hz]")
     ax.set_ylabel("stride length [L per beat]")
-    ax.legend()
+    ax.legend(fontsize=8)
     ax = axes[2]
     ax.plot(f, [r["strouhal"] for r in rows], "o-", label="St")
     ax.axhspan(0.2, 0.4, color="g", alpha=0.12, label="efficient swimmers 0.2–0.4")
-    ax.plot([1.5, 1.5], TARGETS.strouhal_at_1_5_hz, "k-", lw=3, label="target at 1.5 Hz")
+    for lo_ref, hi_ref, at in _reference_bands(report, "strouhal"):
+        if at is not None:
+            ax.plot([at, at], [lo_ref, hi_ref], "k-", lw=3, label=f"reference at {at:g} Hz")
     ax.set_xlabel("CPG frequency [Hz]")
     ax.set_ylabel("Strouhal number")
     ax.legend(fontsize=8)
-    fig.suptitle(f"Frequency sweep, {report['model']} model (open water, paper amplitudes)")
+    vehicle = report.get("vehicle", "dolphin")
+    fig.suptitle(f"Frequency sweep, {vehicle}, {report['model']} model (open water, its gait)")
     fig.tight_layout()
     path = out_dir / "frequency_sweep.png"
     fig.savefig(path, dpi=110)
@@ -140,14 +164,12 @@ def write_plots(report: dict[str, Any], out_dir: Path) -> list[Path]:
     palette = {"full": "C0", "paper": "C1"}
     colours = [palette.get(t["model"], "C2") for t in report["turning"]]
     ax.bar(labels, values, color=colours)
-    ax.axhline(
-        TARGETS.turning_diameter_full_offset_L_max,
-        color="k",
-        ls="--",
-        label="target (full model, 60°)",
-    )
+    for lo_ref, hi_ref, _ in _reference_bands(report, "turning_diameter"):
+        ax.axhspan(
+            lo_ref, hi_ref, color="g", alpha=0.12, label="reference (full model, full offset)"
+        )
     ax.set_ylabel("steady turning diameter [L]")
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
     path = out_dir / "turning.png"
     fig.savefig(path, dpi=110)

@@ -34,10 +34,13 @@ from firmware_py.app.udp import DEFAULT_GCS, UdpLinks, parse_gcs_url
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
+from firmware_py.frame import Frame
+from firmware_py.params import ParamStore
 from firmware_py.persist import WriterThread
 from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from mavzenoh.config import is_loopback
+from vehicles.options import add_vehicle_option, vehicle_from_args
 
 # Input handled per pass of the main loop, so that a flood on either link cannot starve the
 # control tick (tests/integration/test_byte_flood.py): what does not fit waits for the next
@@ -50,12 +53,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dolphin-fw",
         description=(
-            "robodolphin firmware: LOS/ALOS guidance, CPG and servo output for the robotic "
-            "dolphin, speaking MAVLink 2 to a ground station (UDP) and to the plant (Zenoh)."
+            "robodolphin firmware: LOS/ALOS guidance, CPG and servo output for a multi-link "
+            "swimmer (the vehicle's frame from its file, --vehicle), speaking MAVLink 2 to a "
+            "ground station (UDP) and to the plant (Zenoh)."
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1–255)")
+    add_vehicle_option(parser)
     parser.add_argument(
         "--gcs",
         action="append",
@@ -117,6 +122,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def frame_from_args(
+    args: argparse.Namespace, parser: argparse.ArgumentParser
+) -> tuple[Frame, ParamStore]:
+    """The vehicle's frame and its parameter table, or exit 2 naming what is wrong with the
+    vehicle file (nothing has started yet)."""
+    vehicle = vehicle_from_args(args, parser)
+    try:
+        frame = Frame.from_vehicle(vehicle)
+        return frame, new_param_store(frame)
+    except ValueError as exc:  # a [parameters] entry the table refuses, an incoherent body
+        parser.error(f"--vehicle {args.vehicle}: {exc}")
+
+
 def parse_param_overrides(overrides: Sequence[str]) -> tuple[list[tuple[str, float]], list[str]]:
     """NAME=VALUE settings as (NAME, value) pairs, and the errors of those that are not."""
     pairs, errors = [], []
@@ -158,8 +176,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not is_loopback(endpoint):
             print(f"dolphin-fw: warning: Zenoh endpoint {endpoint} is off loopback", flush=True)
 
+    frame, params = frame_from_args(args, parser)
     args.state_dir.mkdir(parents=True, exist_ok=True)
-    params = new_param_store()
     keys = VehicleKeys(args.sysid)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -190,6 +208,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         params=params,
         trust_gcs_sender=gcs.trust_last_sender,
         storage=storage,
+        frame=frame,
     )
     errors += [f"--param {error}" for error in vehicle.override_errors]
     if errors:

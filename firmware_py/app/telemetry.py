@@ -40,6 +40,7 @@ from firmware_py.comms.mission_server import mission_current_message, mission_it
 from firmware_py.comms.standard_modes import current_mode_message
 from firmware_py.controller import Controller, FailsafeKind
 from firmware_py.ekf import EkfEstimator
+from firmware_py.hil import channel_pulses
 from firmware_py.modes import ModeId
 
 UINT16_MAX = 65535
@@ -209,10 +210,10 @@ class Telemetry:
         report = self.controller.last
         if report is None:
             return []
-        pwm = report.pwm_us
+        pwm = channel_pulses(report.pwm_us, self.controller.frame.channels)
         return [
             mavlink.MAVLink_servo_output_raw_message(
-                report.time_usec % (1 << 32), 0, *pwm[:8], pwm[8]
+                report.time_usec % (1 << 32), 0, *pwm[:8], *pwm[8:]
             )
         ]
 

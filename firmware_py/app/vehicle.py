@@ -40,6 +40,7 @@ from firmware_py.comms.signing import (
 from firmware_py.config import new_param_store
 from firmware_py.controller import Controller, Severity
 from firmware_py.estimation import Estimator
+from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.hil import HilDecoder, ServoEncoder
 from firmware_py.messages import SensorFrame
 from firmware_py.params import ParamStore
@@ -90,6 +91,7 @@ class Vehicle:
         unix_clock: Callable[[], float] = time.time,
         trust_gcs_sender: Callable[[], None] = lambda: None,
         storage: Storage | None = None,
+        frame: Frame | None = None,
     ) -> None:
         self.options = options
         self._unix_clock = unix_clock  # the calendar, for the signing timestamp only
@@ -97,7 +99,10 @@ class Vehicle:
         self._send_servo = send_servo
         self._recv_gcs = recv_gcs
         self._trust_gcs_sender = trust_gcs_sender  # after a datagram that held a valid packet
-        self.controller = Controller(params if params is not None else new_param_store(), estimator)
+        frame = frame if frame is not None else DOLPHIN
+        self.controller = Controller(
+            params if params is not None else new_param_store(frame), estimator, frame
+        )
         # where parameters and the mission are written; the process passes a WriterThread
         # so that no save runs beside the control tick (acknowledged once on disk)
         self.storage: Storage = storage if storage is not None else ImmediateStorage()
@@ -129,7 +134,7 @@ class Vehicle:
         self._home_version = -1
         self._home = Home.from_params(self.controller.params.values())
         self.hil = HilDecoder(self._to_ned, options.sysid)
-        self.servo_encoder = ServoEncoder(options.sysid, options.compid)
+        self.servo_encoder = ServoEncoder(options.sysid, options.compid, frame.channels)
         loop_hz = self.loop_hz
         self.frames = FrameTracker(1_000_000 // loop_hz)
         self.control = Scheduler(

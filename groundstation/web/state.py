@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from firmware_py.comms.geo import Home
-from groundstation.body import BODY_PARAMS, BodyGeometry, ServoMapping, drawing, pwm_of
+from groundstation.body import BodyGeometry, ServoMapping, drawing, is_body_param, pwm_of
 from groundstation.client import VehicleClient, decode_param, enum_name
 from groundstation.client.core import _text
 from groundstation.link import MavMessage, mavlink
@@ -90,7 +90,7 @@ class VehicleView:
         self.params[name] = float(
             decode_param(float(msg.param_value), int(msg.param_type), self.bytewise)
         )
-        if name in BODY_PARAMS:
+        if is_body_param(name):
             self._rebuild_body()
 
     def set_params(self, values: dict[str, float]) -> None:

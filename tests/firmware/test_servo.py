@@ -69,8 +69,10 @@ def test_pulses_always_within_limits(angles: list[float]) -> None:
 def test_invalid_configuration_is_refused() -> None:
     with pytest.raises(ValueError, match="min < trim < max"):
         ServoChannel(min_us=1600, trim_us=1500, max_us=2000)
-    with pytest.raises(ValueError, match="9 channels"):
-        ServoConfig(channels=(ServoChannel(),))
+    with pytest.raises(ValueError, match="at least one channel"):
+        ServoConfig(channels=())
+    three = ServoConfig(channels=(ServoChannel(),) * 3)  # any vehicle's count
+    assert servo_step(ServoState.initial(3), [0.1, 0.0, -0.1], 0.02, three)[1] == (1557, 1500, 1443)
     with pytest.raises(ValueError, match="shape"):
         servo_step(ServoState.initial(), np.zeros(7), 0.02, ServoConfig())
     assert neutral_pulses(ServoConfig()) == (1500,) * 9

@@ -25,7 +25,7 @@ from groundstation.body import (
     drawing,
     to_ned,
 )
-from sitl_plant.geometry import Geometry
+from sitl_plant.geometry import default_geometry
 from sitl_plant.kinematics import build_kinematic_model, link_kinematics
 
 DEG = math.pi / 180.0
@@ -44,7 +44,7 @@ def reported_geometry() -> BodyGeometry:
 
 
 def test_the_firmware_reports_the_plants_dimensions() -> None:
-    plant, reported = Geometry(), reported_geometry()
+    plant, reported = default_geometry(), reported_geometry()
     assert reported.length_m == plant.length_m
     assert reported.width_m == plant.width_m
     assert reported.origin_station_m == plant.origin_station_m
@@ -66,7 +66,7 @@ def test_the_firmware_reports_the_plants_dimensions() -> None:
 @pytest.mark.parametrize("name", list(JOINT_SETS_DEG))
 def test_drawn_links_are_the_plants_links(name: str) -> None:
     theta = np.array(JOINT_SETS_DEG[name]) * DEG
-    km = build_kinematic_model(Geometry())
+    km = build_kinematic_model(default_geometry())
     kin = link_kinematics(theta[None, :], np.zeros((1, 9)), km)
     drawn = body_points(theta, reported_geometry())
     np.testing.assert_allclose(drawn.joints, kin.p_joint_b[0], atol=1e-12)
@@ -78,7 +78,7 @@ def test_drawn_links_are_the_plants_links(name: str) -> None:
     np.testing.assert_allclose(drawn.flipper_tip[:, :2], km.flipper_tip_b[:, :2], atol=1e-12)
     # the fluke's span is perpendicular to the last link and as wide as reported
     span = drawn.fluke_tips[1] - drawn.fluke_tips[0]
-    assert np.linalg.norm(span) == pytest.approx(Geometry().fluke_span_m)
+    assert np.linalg.norm(span) == pytest.approx(default_geometry().fluke_span_m)
     assert abs(float(span @ (drawn.tail - drawn.joints[-1]))) < 1e-12
 
 

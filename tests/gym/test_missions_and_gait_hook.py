@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 from firmware_py import cpg
-from firmware_py.joints import N_BODY_JOINTS
+from firmware_py.frame import DOLPHIN
 from robodolphin_gym.envs import PathFollowEnv
 from robodolphin_gym.missions import PAPER_MAX_CURVATURE_PER_M, RANDOM_AMPLITUDE_M, path_points
+
+N_BODY_JOINTS = DOLPHIN.n_gait
 
 
 def curvature(points: np.ndarray) -> np.ndarray:

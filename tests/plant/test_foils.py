@@ -14,9 +14,10 @@ from sitl_plant.foils import (
     fold_angle,
     static_states,
 )
+from sitl_plant.forces import foil_coefficients
 from sitl_plant.plant import PlantConfig, plant_model
 
-FLUKE = plant_model(PlantConfig()).hm.foils[0]
+FLUKE = foil_coefficients(plant_model(PlantConfig()).hm, 0)
 CFG = FoilDynamicsConfig()
 U = 0.4  # [m/s] flow speed over the fluke
 SEMI = FLUKE.half_chord_m

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sitl_plant.geometry import Geometry, body_segments
+from sitl_plant.geometry import body_segments, default_geometry
 from sitl_plant.inertia import (
     _hull_slices,
     build_chain_inertia,
@@ -17,10 +17,11 @@ from sitl_plant.inertia import (
     lamb_k_factors,
     plate_added_mass,
 )
-from sitl_plant.kinematics import FRAME_POINT, build_kinematic_model, link_kinematics
+from sitl_plant.kinematics import build_kinematic_model, link_kinematics
 from sitl_plant.rigid_body import RigidBodyConfig, build_rigid_body_model
 
-G = Geometry()
+G = default_geometry()
+FLUKE = G.foils[0]  # the dolphin's fluke, on link 7
 KM = build_kinematic_model(G)
 CHAIN = build_chain_inertia(G, 1000.0)
 PAPER = build_rigid_body_model(G, RigidBodyConfig(model="paper"), 1000.0)
@@ -69,14 +70,14 @@ def test_jones_edge_factor_makes_the_disk_exact() -> None:
     assert math.isclose(ellipse_edge_factor(2 * r, 2 * r), math.pi / 2, rel_tol=1e-9)
     disk = plate_added_mass(2 * r, math.pi * r * r, 1000.0)
     assert math.isclose(disk.normal_kg, 8.0 / 3.0 * 1000.0 * r**3, rel_tol=1e-9)
-    fluke = plate_added_mass(G.fluke_span_m, G.fluke_area_m2, 1000.0)
+    fluke = plate_added_mass(FLUKE.span_m, FLUKE.area_m2, 1000.0)
     assert 0.25 < fluke.normal_kg < 0.35  # ≈ 0.30 kg of water moves with the fluke
 
 
 def _brute_force_momentum(theta, theta_dot, nu):
     """P = [p_x, p_y, h_z] summed slice by slice, rigid and water, by finite differences."""
     segs = body_segments(G)
-    edges = (0.0, *G.joint_station_m, G.fluke_le_station_m)
+    edges = (0.0, *G.joint_station_m, G.hull_end_station_m)
     k1, k2, _ = lamb_k_factors(G.spheroid_a_m, G.spheroid_b_m)
     h = 1e-6
 
@@ -112,7 +113,7 @@ def _brute_force_momentum(theta, theta_dot, nu):
             h_z += float((r_link @ (np.asarray(own) * omega))[2])
 
     for k in range(8):
-        point = FRAME_POINT[k]
+        point = int(CHAIN.frame_point[k])
         s, hw, hh, ds = _hull_slices(G, edges[k], edges[k + 1])
         for si, w2, h2 in zip(s, hw, hh, strict=True):
             x = segs[k].centroid_m - si
@@ -134,8 +135,8 @@ def _brute_force_momentum(theta, theta_dot, nu):
             )
             add(at, point, (dm, dm, dm), own)
             add(at, point, water)
-    fluke = plate_added_mass(G.fluke_span_m, G.fluke_area_m2, 1000.0)
-    x_f = segs[7].centroid_m - (G.fluke_le_station_m + 0.5 * G.fluke_chord_m)
+    fluke = plate_added_mass(FLUKE.span_m, FLUKE.area_m2, 1000.0)
+    x_f = segs[7].centroid_m - (FLUKE.le_station_m + 0.5 * FLUKE.chord_m)
     add(lambda kin: kin.p_b[0, 7] + x_f * kin.r_b[0, 7][:, 0], 7, (0.0, 0.0, fluke.normal_kg))
     add(lambda kin: kin.p_b[0, 7], 7, (0.0, 0.0, 0.0), (0.0, fluke.pitch_kg_m2, 0.0))
     return np.array((p[0], p[1], h_z))

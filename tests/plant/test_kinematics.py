@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sitl_plant.geometry import Geometry
+from sitl_plant.geometry import default_geometry
 from sitl_plant.kinematics import (
     build_kinematic_model,
     hull_points_b,
@@ -15,7 +15,7 @@ from sitl_plant.kinematics import (
     point_velocity_b,
 )
 
-KM = build_kinematic_model(Geometry())
+KM = build_kinematic_model(default_geometry())
 FLUKE = 8
 
 
@@ -26,7 +26,7 @@ def _kin(theta: np.ndarray, theta_dot: np.ndarray | None = None):
 
 def test_straight_body_lies_on_the_x_axis() -> None:
     frames, p_joint = joint_frames(np.zeros((1, 9)), KM)
-    g = Geometry()
+    g = default_geometry()
     np.testing.assert_allclose(frames[0], np.broadcast_to(np.eye(3), (10, 3, 3)), atol=1e-15)
     np.testing.assert_allclose(
         p_joint[0, :, 0], [g.origin_station_m - s for s in g.joint_station_m]

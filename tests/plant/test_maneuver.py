@@ -7,11 +7,11 @@ from pathlib import Path
 import pytest
 
 from sitl_plant.cli import build_parser, main
-from sitl_plant.geometry import Geometry
+from sitl_plant.geometry import default_geometry
 from sitl_plant.maneuver import ManeuverSettings, run_straight, run_turning_circle, run_zigzag
 from sitl_plant.plant import PlantConfig
 
-L = Geometry().length_m
+L = default_geometry().length_m
 FAST_TURN = ManeuverSettings(approach_s=30.0, speed_window_s=10.0, max_turns=3)
 
 

@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sitl_plant.geometry import Geometry
+from sitl_plant.geometry import default_geometry
 from sitl_plant.plant import PlantConfig
 from sitl_plant.rigid_body import (
     RigidBodyConfig,
@@ -17,7 +17,7 @@ from sitl_plant.rigid_body import (
     momentum_dot,
 )
 
-G = Geometry()
+G = default_geometry()
 PAPER = build_rigid_body_model(G, RigidBodyConfig(model="paper"), 1000.0)
 PAPER_CORIOLIS = build_rigid_body_model(G, RigidBodyConfig(model="paper", coriolis=True), 1000.0)
 FULL = build_rigid_body_model(G, RigidBodyConfig(), 1000.0)

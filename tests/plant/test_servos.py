@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 
 from sitl_plant.integrator import rk4_step_for
+from sitl_plant.plant import PlantConfig
 from sitl_plant.servos import (
-    ServoConfig,
     build_servo_model,
     pwm_to_command,
     servo_acceleration,
     validate_pwm,
 )
 
-CFG = ServoConfig()
+CFG = PlantConfig().servo  # the dolphin's servos (its vehicle file)
 SERVO = build_servo_model(CFG)
 
 
