@@ -44,7 +44,7 @@ lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff format --check .
 
 typecheck: $(TEST_STAMP)
-	$(VENV)/bin/mypy firmware_py sitl_plant groundstation sitl_runner mavzenoh robodolphin_gym bench
+	$(VENV)/bin/mypy vehicles firmware_py sitl_plant groundstation sitl_runner mavzenoh robodolphin_gym bench
 
 unit: plant $(TEST_STAMP)
 	$(VENV)/bin/pytest

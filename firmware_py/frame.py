@@ -153,6 +153,11 @@ class Frame:
         return self.gait_joints[gait_position] + 1
 
     @property
+    def gait_numbers(self) -> tuple[int, ...]:
+        """Joint numbers of the gait joints (CPG_AMPn's n), head to tail."""
+        return tuple(j + 1 for j in self.gait_joints)
+
+    @property
     def steering_numbers(self) -> tuple[int, ...]:
         """Joint numbers of the steering joints (MAP_Xn's n)."""
         return tuple(self.joint_number(k) for k in self.steering)

@@ -79,8 +79,9 @@ def cpg_targets(
 
     Amplitudes of the propelling joints (the fluke's J5–J7) follow eq. (15) and the other
     joints keep their configured amplitude; offsets of the steering joints (the yaw joints
-    J1, J3, J4) follow eq. (14), the others are centred. Eq. 15 takes ``amplitude_error_rad`` when it is given (the bend
-    ahead, firmware_py/steering.py), else the heading error as the paper does.
+    J1, J3, J4) follow eq. (14), the others are centred. Eq. 15 takes
+    ``amplitude_error_rad`` when it is given (the bend ahead, firmware_py/steering.py), else
+    the heading error as the paper does.
     """
     if not math.isfinite(heading_error_rad):
         raise ValueError(f"heading error must be finite, got {heading_error_rad}")

@@ -304,15 +304,15 @@ def cpg(frame: Frame) -> tuple[ParamDef, ...]:
         ),
         *(
             P(
-                f"CPG_AMP{frame.joint_number(k)}",
+                f"CPG_AMP{j}",
                 F,
                 amp,
                 "deg",
                 0.0,
                 frame.amplitude_max_deg,
-                f"Full swimming amplitude R{frame.joint_number(k)} of joint J{frame.joint_number(k)}",
+                f"Full swimming amplitude R{j} of joint J{j}",
             )
-            for k, amp in enumerate(frame.amplitude_deg)
+            for j, amp in zip(frame.gait_numbers, frame.amplitude_deg, strict=True)
         ),
         P(
             "CPG_AMP_GAIN",

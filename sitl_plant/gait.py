@@ -79,8 +79,8 @@ def gait_angles_rad(gait: Gait, t_s: float) -> np.ndarray:
     for k, (j, amp) in enumerate(zip(gait.gait_joints, gait.amplitude_deg, strict=True)):
         if amp != 0.0:  # a still joint stays exactly 0
             theta[j] = math.radians(amp) * math.sin(phase - (k + 1) * gait.phase_lag_rad)
-    for j in gait.steering_joints:
-        theta[j] = math.radians(gait.yaw_offset_deg)
+    for j in gait.steering_joints:  # χ + R sin(…): the offset bends the beating joint
+        theta[j] += math.radians(gait.yaw_offset_deg)
     return theta
 
 

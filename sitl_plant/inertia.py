@@ -40,7 +40,8 @@ Sources of the constants:
   spheroid (0.91), the 3-D end correction that makes the strips of the straight hull carry
   exactly the sway added mass −Y_v̇ of Lamb's k-factors. The axial added mass −X_u̇ = k₁ m_d
   (k₁ = 0.049) is spread over the strips in proportion to their volume.
-* foils (fluke, flippers, a caudal fin): the normal added mass of a thin elliptic plate of the same span b and
+* foils (fluke, flippers, a caudal fin): the normal added mass of a thin elliptic plate of
+  the same span b and
   area S, strip theory (π/4)ρc(y)² integrated over the span, times R. T. Jones's (1941, NACA
   TN 817) edge factor 1/E, E = the ellipse's semi-perimeter / span (exact for a disk:
   (8/3)ρR³); about the mid-chord, so that the rate of change of its momentum gives the

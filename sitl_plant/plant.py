@@ -111,7 +111,13 @@ class PlantConfig:
         """The plant of a vehicle (a `vehicles.Vehicle`, a shipped name or a file), with
         the other stages at their defaults unless ``changes`` names them."""
         v = vehicles.load(vehicle) if isinstance(vehicle, str) else vehicle
-        return cls(geometry=geometry_of(v), servo=ServoConfig.from_vehicle(v), **changes)  # type: ignore[arg-type]
+        base = cls(
+            geometry=geometry_of(v),
+            servo=ServoConfig.from_vehicle(v),
+            # its controller's frame period, in whole µs as the firmware reckons it
+            control_period_s=(1_000_000 // v.control.control_rate_hz) * 1e-6,
+        )
+        return replace(base, **changes)
 
     @property
     def n_joints(self) -> int:
@@ -156,6 +162,22 @@ class PlantModel(NamedTuple):
 
 _MODELS: dict[int, tuple[PlantConfig, PlantModel, ModelRef]] = {}
 
+#: RK4 on the servos' fastest pole 2ζω_n stays accurate (and far from its stability limit,
+#: 2.8) while h·2ζω_n ≤ this [-]: a stiff servo (a fish's linkage) gets shorter substeps.
+SERVO_STEP_BOUND = 1.0
+
+
+def max_substep_s(config: PlantConfig) -> float:
+    """The largest integration substep [s]: the configured one, or shorter where the
+    servos are stiff (the dolphin's, 2ζω_n = 78 s⁻¹, leave its 7 ms as it is)."""
+    fastest = max(
+        2.0 * z * w
+        for z, w in zip(
+            config.servo.damping_ratio, config.servo.natural_frequency_radps, strict=True
+        )
+    )
+    return min(config.max_substep_s, SERVO_STEP_BOUND / fastest)
+
 
 def _derived(config: PlantConfig) -> tuple[PlantModel, ModelRef]:
     """The model of `config` and the compiled step's handle on it, built once per config
@@ -175,7 +197,7 @@ def _derived(config: PlantConfig) -> tuple[PlantModel, ModelRef]:
         rb=build_rigid_body_model(g, config.rigid_body, rho),
         chain=build_chain_inertia(g, rho, km.frame_point),
         world=build_world_model(config.world),
-        max_substep_us=config.max_substep_s * 1e6,
+        max_substep_us=max_substep_s(config) * 1e6,
     )
     ref = make_ref(m)
     _MODELS[id(config)] = (config, m, ref)

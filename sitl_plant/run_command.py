@@ -53,9 +53,9 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--loop-hz",
         type=int,
-        default=Scenario.loop_hz,
+        default=None,
         help="frames per second: the firmware's SCHED_LOOP_HZ (dolphin-fw refuses to run "
-        "against another period)",
+        "against another period); default: the vehicle's control rate",
     )
     parser.add_argument(
         "--clock-start",

@@ -37,7 +37,9 @@ class Scenario:
     gps_outlier_rate_hz: float = 0.0  # random outlier bursts: Poisson rate [1/s] …
     gps_outlier_duration_s: float = 0.1  # … each this long (0.1 s: one fix at 5 Hz)
     open_water: bool = False  # no pool walls
-    loop_hz: int = 50  # frames per second = the firmware's SCHED_LOOP_HZ (they must agree)
+    # frames per second = the firmware's SCHED_LOOP_HZ (they must agree); None: the
+    # vehicle's control rate (its file's; the dolphin's 50 Hz)
+    loop_hz: int | None = None
     plant_model: str = "full"  # rigid-body model: "full" | "paper" (sitl_plant/rigid_body.py)
     vehicle: str = vehicles.DEFAULT  # a shipped vehicle's name or a vehicle file (vehicles)
 
@@ -47,16 +49,23 @@ class Scenario:
         values = (self.x_m, self.y_m, self.psi_deg, *self.current_n_mps, self.gps_sigma_m)
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"scenario values must be finite, got {values}")
-        if not 1 <= self.loop_hz <= 1000:
+        if self.loop_hz is not None and not 1 <= self.loop_hz <= 1000:
             raise ValueError(f"loop rate must be 1–1000 Hz, got {self.loop_hz}")
         for start, end in self.gps_dropouts_s + self.gps_outliers_s:
             if not 0.0 <= start < end:
                 raise ValueError(f"fault window ({start}, {end}) needs 0 ≤ start < end")
 
+    @property
+    def rate_hz(self) -> int:
+        """The frame rate: ``loop_hz``, or the vehicle's control rate."""
+        if self.loop_hz is not None:
+            return self.loop_hz
+        return vehicles.load(self.vehicle).control.control_rate_hz
+
     def plant_config(self) -> PlantConfig:
         # the period in whole µs, as the firmware reckons it (1 000 000 // SCHED_LOOP_HZ)
         base = replace(
-            _vehicle_plant(self.vehicle), control_period_s=(1_000_000 // self.loop_hz) * 1e-6
+            _vehicle_plant(self.vehicle), control_period_s=(1_000_000 // self.rate_hz) * 1e-6
         )
         sensors = replace(
             base.sensors,
@@ -93,7 +102,7 @@ class Scenario:
             "--outlier-sigma", repr(self.gps_outlier_sigma_m),
             "--outlier-rate", repr(self.gps_outlier_rate_hz),
             "--outlier-duration", repr(self.gps_outlier_duration_s),
-            "--loop-hz", str(self.loop_hz),
+            "--loop-hz", str(self.rate_hz),
             "--model", self.plant_model,
             "--vehicle", self.vehicle,
         ]  # fmt: skip

@@ -13,7 +13,8 @@ second-order loop θ̈ = ω_n²(θ_c − θ) − 2ζω_n θ̇, critically damped
 joints' rates θ̇ enter the body's momentum (recoil, reactive forces): with a first-order
 lag they would jump at every new pulse, 50 times a second, and kick the body; here θ̇ is
 continuous and θ̈ bounded. The commanded angle is held inside the joint's mechanical
-limits (the vehicle file's lower/upper angle). The saturation acts on the commanded speed, so the right-hand
+limits (the vehicle file's lower/upper angle). The saturation acts on the commanded speed,
+so the right-hand
 side stays continuous and the integrator converges through it. A pulse of 0 µs (channel
 not driven) lets the servo brake to a stop where it is (θ̈ = −2ζω_n θ̇). Pulses outside
 600–2400 µs are clamped to that range (the servo's mechanical ±90°). A non-finite pulse

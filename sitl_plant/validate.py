@@ -47,7 +47,7 @@ from sitl_plant.geometry import Axis
 from sitl_plant.inertia import centre_of_mass_b
 from sitl_plant.kinematics import link_kinematics, link_velocity_l
 from sitl_plant.maneuver import ManeuverSettings, open_water, run_turning_circle, run_zigzag
-from sitl_plant.plant import PlantConfig, plant_model, step, step_diagnostics
+from sitl_plant.plant import PlantConfig, max_substep_s, plant_model, step, step_diagnostics
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.state import PlantState
 from sitl_plant.world import WorldConfig
@@ -339,7 +339,7 @@ def dt_convergence(config: PlantConfig, s: ValidationSettings) -> dict[str, floa
             xy.append(state.eta[:2].copy())
         return np.array(xy)
 
-    h = config.max_substep_s
+    h = max_substep_s(config)
     coarse, fine, finer = track(h), track(h / 2), track(h / 4)
     return {
         "substep_s": h,

@@ -33,6 +33,7 @@ from typing import Any
 
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_runner.cli_options import run_args, scenario_args, spec_from_args
+from vehicles.options import vehicle_from_args
 from sitl_runner.cli_studies import add_study_parsers, cmd_experiment, cmd_tune
 from sitl_runner.instances import instance
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
@@ -230,6 +231,7 @@ def where_to_connect(gcs_urls: Sequence[str]) -> str:
 
 
 def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    vehicle_from_args(args, parser)  # a bad vehicle file: every problem, exit 2
     try:
         x, y, psi = (float(v) for v in args.start.split(","))
         scenario = Scenario(
@@ -241,6 +243,7 @@ def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
             gps_dropouts_s=tuple(parse_window(w) for w in args.gps_dropout),
             gps_outliers_s=tuple(parse_window(w) for w in args.gps_outliers),
             plant_model=args.model,
+            vehicle=args.vehicle,
         )
     except ValueError as exc:
         parser.error(str(exc))

@@ -9,14 +9,18 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from firmware_py.param_table import PAPER_SETTINGS
+import vehicles
+from firmware_py.frame import Frame
+from firmware_py.param_table import paper_settings
 from groundstation.cli.common import add_mission_file_option
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import parse_pair, parse_window
 from sitl_runner.run import AMP_MODES, STEER_ON, RunSpec
+from vehicles.options import add_vehicle_option, vehicle_from_args
 
 
 def scenario_args(p: argparse.ArgumentParser) -> None:
+    add_vehicle_option(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument(
         "--current", default="0,0", metavar="VN,VE", help="uniform water current, NED [m/s]"
@@ -104,7 +108,12 @@ def float_list(text: str) -> tuple[float, ...]:
 
 def run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--guidance", choices=("los", "alos"), default="alos", help="guidance law")
-    p.add_argument("--lookahead", type=float, default=1.75, help="look-ahead Δ in body lengths")
+    p.add_argument(
+        "--lookahead",
+        type=float,
+        default=None,
+        help="look-ahead Δ in body lengths (default: the vehicle's, 1.75 for the shipped ones)",
+    )
     p.add_argument(
         "--amp-control",
         action=argparse.BooleanOptionalAction,
@@ -143,24 +152,31 @@ def name_list(text: str) -> tuple[str, ...]:
     return tuple(v.strip().upper() for v in text.split(",") if v.strip())
 
 
-def steering_choice(args: argparse.Namespace) -> tuple[str, str, tuple[tuple[str, float], ...]]:
+def steering_choice(
+    args: argparse.Namespace, vehicle: vehicles.Vehicle | None = None
+) -> tuple[str, str, tuple[tuple[str, float], ...]]:
     """(steer on, amplitude mode, firmware parameters) from the steering options: the tuned
-    defaults, or with --paper-settings the paper's, each overridden by what is given."""
+    defaults, or with --paper-settings the paper's (on the vehicle's own steering joints),
+    each overridden by what is given."""
     params = tuple(parse_param(item) for item in args.param)
     if not args.paper_settings:
         return args.steer_on or "course", args.amp_mode or "preview", params
-    paper = dict(PAPER_SETTINGS)
+    paper = paper_settings(Frame.from_vehicle(vehicle if vehicle is not None else vehicles.default()))
     steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
     amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
     return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper.items(), *params)
 
 
 def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunSpec:
+    vehicle = vehicle_from_args(args, parser)  # a bad file: every problem, exit 2
+    lookahead = args.lookahead
+    if lookahead is None:
+        lookahead = vehicle.control.lookahead_body_lengths
     try:
-        steer_on, amp_mode, params = steering_choice(args)
+        steer_on, amp_mode, params = steering_choice(args, vehicle)
         return RunSpec(
             guidance=args.guidance,
-            lookahead_L=args.lookahead,
+            lookahead_L=lookahead,
             amp_control=args.amp_control,
             feedback=args.feedback,
             seed=args.seed,
@@ -174,6 +190,7 @@ def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             steer_on=steer_on,
             amp_mode=amp_mode,
             run_up_s=args.run_up,
+            vehicle=args.vehicle,
         )
     except ValueError as exc:
         parser.error(str(exc))

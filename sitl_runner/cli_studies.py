@@ -8,12 +8,14 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+import vehicles
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_runner.cli_options import (
     choice_list,
     float_list,
     int_list,
     name_list,
+    parse_param,
     run_args,
     spec_from_args,
     steering_args,
@@ -69,7 +71,12 @@ def add_study_parsers(sub: Any) -> None:
     p.add_argument(
         "--scheduler", metavar="tcp://HOST:PORT", help="run the grid on this Dask cluster"
     )
-    p.add_argument("--timeout", type=float, default=200.0, help="simulated seconds allowed per run")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=None,
+        help="simulated seconds allowed per run (default: 200; the vehicle study 300)",
+    )
     p.add_argument(
         "--param", action="append", default=[], metavar="NAME=VALUE",
         help="further firmware parameter for every run (repeatable)",
@@ -79,6 +86,17 @@ def add_study_parsers(sub: Any) -> None:
         action="store_true",
         help="also a video per look-ahead (ALOS with amplitude control, seed 0): "
         "anim_<Δ>L.mp4, its run in run_<Δ>L/ (1–2 minutes each)",
+    )
+    p.add_argument(
+        "--vehicles",
+        type=vehicle_list,
+        default=None,
+        metavar="V1,V2,…",
+        help="instead of the paper's grid, the look-ahead study across vehicles "
+        "(shipped names or files): Δ = 0.5, 1, 1.5, 1.75, 2, 3 L, ALOS with amplitude "
+        "control, each vehicle's tuned gains, the paper's path in its body lengths; "
+        "summary.md answers whether the best Δ/L is a property of body length "
+        "(sitl_runner/vehicle_study.py)",
     )
 
     tune = sub.add_parser(
@@ -129,11 +147,51 @@ def add_study_parsers(sub: Any) -> None:
     )
 
 
+def vehicle_list(text: str) -> tuple[str, ...]:
+    """Comma-separated vehicles, each checked (a bad one: argparse's error, exit 2)."""
+    names = tuple(v.strip() for v in text.split(",") if v.strip())
+    if not names:
+        raise argparse.ArgumentTypeError("name at least one vehicle")
+    for name in names:
+        try:
+            vehicles.load(name)
+        except vehicles.VehicleFileError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from exc
+    return names
+
+
+def cmd_vehicle_study(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from sitl_runner.vehicle_study import StudySettings, answer, run_study
+
+    try:
+        params = tuple(parse_param(item) for item in args.param)
+        settings = StudySettings(
+            vehicles=args.vehicles,
+            seeds=args.seeds,
+            feedback=args.feedback,
+            timeout_s=args.timeout if args.timeout is not None else StudySettings.timeout_s,
+            params=params,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    found, written = run_study(settings, args.out, jobs=args.jobs, scheduler=args.scheduler)
+    for v in found:
+        band = ", ".join(f"{d:g}" for d in v.band_L) or "none"
+        print(f"{v.vehicle} (L = {v.length_m:g} m): best Δ = {v.best_L:g} L, band {band} L")
+    print(answer(found))
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
 def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from sitl_runner.experiment import run_experiment
 
-    if args.timeout <= 0:
+    if args.timeout is not None and args.timeout <= 0:
         parser.error("--timeout must be positive")
+    if args.vehicles is not None:
+        return cmd_vehicle_study(args, parser)
+    timeout_s = args.timeout if args.timeout is not None else 200.0
     try:
         steer_on, amp_mode, params = steering_choice(args)
         settings = ExperimentSettings(
@@ -144,7 +202,7 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             steer_on=steer_on,
             amp_mode=amp_mode,
             run_up_s=args.run_up,
-            timeout_s=args.timeout,
+            timeout_s=timeout_s,
             params=params,
         )
         RunSpec(run_up_s=settings.run_up_s, params=settings.params)  # the same checks as a run

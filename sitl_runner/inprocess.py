@@ -21,6 +21,7 @@ import numpy as np
 
 from firmware_py.app.vehicle import Vehicle, VehicleOptions
 from firmware_py.config import new_param_store
+from firmware_py.frame import load_frame
 from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answers_frame
 from sitl_plant.plant import Plant, step
 from sitl_plant.scenario import Scenario
@@ -37,7 +38,8 @@ class InProcessSim:
         self.plant = Plant(
             scenario.plant_config(), seed=scenario.seed, initial=scenario.initial_state()
         )
-        params = new_param_store()
+        frame = load_frame(scenario.vehicle)  # the firmware takes the vehicle's frame
+        params = new_param_store(frame)
         for name, value in fw_params.items():
             result = params.set(name, value)
             if not result.ok:
@@ -51,9 +53,10 @@ class InProcessSim:
             send_servo=self._servo_out.append,
             recv_gcs=self._drain_inbox,
             params=params,
+            frame=frame,
         )
         self.encoder = HilEncoder(sysid, Home())
-        self.decoder = ServoDecoder()
+        self.decoder = ServoDecoder(channels=self.plant.config.servo.channels)
         self.link_clock_s = 0.0  # the vehicle's wall clock, advanced by the ground station
         self.truth: list[tuple[int, float, float, float]] = []  # (t_us, x, y, psi) per frame
         self.estimate: list[tuple[int, float, float]] = []  # (t_us, x̂, ŷ) per tick

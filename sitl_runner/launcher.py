@@ -131,6 +131,7 @@ class SitlConfig:
             "--state-dir", str(self.firmware_state_dir),
             "--stats-json", str(self.fw_stats),
             "--flight-log", str(self.flight_log),
+            "--vehicle", self.scenario.vehicle,
             *self.zenoh_security_args(),
         ]  # fmt: skip
         if self.realtime:

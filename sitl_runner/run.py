@@ -33,12 +33,8 @@ import numpy as np
 import numpy.typing as npt
 
 from firmware_py.comms.geo import Home
-from firmware_py.guidance.path import (
-    DEFAULT_POINTS,
-    PAPER_AMPLITUDE_M,
-    PAPER_LENGTH_M,
-    PAPER_PERIODS,
-)
+import vehicles
+from firmware_py.guidance.path import DEFAULT_POINTS, PAPER_PERIODS, paper_path_for
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key
 from groundstation.metrics import distance_to_polyline, tracking_figures
@@ -70,16 +66,18 @@ class RunSpec:
     gps_outliers_s: tuple[Window, ...] = ()
     mission_file: Path | None = None  # QGC WPL 110 instead of the sine path
     timeout_s: float = 200.0  # simulated seconds before the run counts as not completed
-    # the paper's path (eq. 16); n is not given by the paper
-    amplitude_m: float = PAPER_AMPLITUDE_M
+    # the paper's path (eq. 16; n is not given by the paper); amplitude and length None: the
+    # paper's scaled to the vehicle's body length (the dolphin's: the paper's 0.5 m, 10 m)
+    amplitude_m: float | None = None
     periods: float = float(PAPER_PERIODS)
-    length_m: float = PAPER_LENGTH_M
+    length_m: float | None = None
     n_points: int = DEFAULT_POINTS
     params: tuple[tuple[str, float], ...] = ()  # further firmware parameters, NAME → value
     plant_model: str = "full"  # the plant's rigid-body model: "full" | "paper" (issue 12)
     steer_on: str = "course"  # LOS_FEEDBACK: "course" χ (the default) | "heading" ψ (the paper)
     amp_mode: str = "preview"  # MAP_AMP_MODE: the bend ahead | "paper" (the heading error now)
     run_up_s: float = 0.0  # seconds of straight swimming before the sine path's origin
+    vehicle: str = vehicles.DEFAULT  # a shipped vehicle or a vehicle file (docs/vehicles.md)
 
     def __post_init__(self) -> None:
         if self.guidance not in ("los", "alos"):
@@ -112,13 +110,23 @@ class RunSpec:
 
     def scenario(self) -> Scenario:
         return Scenario(
-            loop_hz=int(dict(self.params).get("SCHED_LOOP_HZ", Scenario.loop_hz)),
+            loop_hz=int(rate) if (rate := dict(self.params).get("SCHED_LOOP_HZ")) else None,
+            vehicle=self.vehicle,
             seed=self.seed,
             current_n_mps=self.current_n_mps,
             ideal_sensors=self.feedback == "truth",
             gps_dropouts_s=self.gps_dropouts_s,
             gps_outliers_s=self.gps_outliers_s,
             plant_model=self.plant_model,
+        )
+
+    def path_m(self) -> tuple[float, float]:
+        """The sine path's amplitude and length [m]: as given, or the paper's path in the
+        vehicle's body lengths (firmware_py.guidance.path.paper_path_for)."""
+        amplitude, length = paper_path_for(vehicles.load(self.vehicle).length_m)
+        return (
+            amplitude if self.amplitude_m is None else self.amplitude_m,
+            length if self.length_m is None else self.length_m,
         )
 
     def label(self) -> str:
@@ -129,8 +137,9 @@ class RunSpec:
             if self.current_n_mps != (0.0, 0.0)
             else ""
         )
+        vehicle = "" if self.vehicle == vehicles.DEFAULT else f"{self.vehicle}: "
         return (
-            f"{self.guidance.upper()} {amp} Δ={self.lookahead_L:g}L {self.feedback}"
+            f"{vehicle}{self.guidance.upper()} {amp} Δ={self.lookahead_L:g}L {self.feedback}"
             f" on {self.steer_on}, {self.plant_model} plant{current}{extra}"
         )
 
@@ -189,9 +198,8 @@ def mission_items(spec: RunSpec, client: VehicleClient, home: Home) -> Mission:
         return Mission(items, mission_xy(items, home), 0)
     lead_m = spec.run_up_s * RUN_UP_SPEED_MPS
     xs, ys = x0 + lead_m * math.cos(heading), y0 + lead_m * math.sin(heading)
-    sine = sine_mission(
-        xs, ys, heading, home, spec.amplitude_m, spec.periods, spec.length_m, spec.n_points
-    )
+    amplitude_m, length_m = spec.path_m()
+    sine = sine_mission(xs, ys, heading, home, amplitude_m, spec.periods, length_m, spec.n_points)
     if lead_m <= 0.0:
         return Mission(sine, mission_xy(sine, home), 0)
     start = sine_mission(x0, y0, heading, home, 0.0, 1.0, lead_m, 2)[:1]

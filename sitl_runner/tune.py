@@ -29,11 +29,15 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import vehicles
+from firmware_py.frame import Frame
 from sitl_runner.batch import run_many
 from sitl_runner.comparisons import PairedDifference, paired_difference
 from sitl_runner.run import RunResult, RunSpec, run_inprocess
 
-# name → (low, high, log scale). MAP_X stands for MAP_X1 = MAP_X3 = MAP_X4.
+# name → (low, high, log scale). MAP_X stands for every steering joint's offset alike (the
+# dolphin's MAP_X1 = MAP_X3 = MAP_X4); its range is the dolphin's, and a vehicle with a
+# smaller MAP_Xn range takes a quarter of its range to its maximum (`bounds`).
 SPACE: dict[str, tuple[float, float, bool]] = {
     "LOS_DELTA_L": (0.25, 3.0, False),  # the parameter table's own lower bound
     "MAP_K": (0.3, 10.0, True),
@@ -67,12 +71,26 @@ def space_for(spec: RunSpec, names: Sequence[str] | None = None) -> list[str]:
     return out
 
 
-def firmware_params(point: dict[str, float]) -> tuple[tuple[str, float], ...]:
-    """A study's point as firmware parameters (MAP_X → the three yaw offsets)."""
+def bounds(name: str, vehicle: str = vehicles.DEFAULT) -> tuple[float, float, bool]:
+    """A parameter's search range for a vehicle (SPACE, with MAP_X inside its table's)."""
+    low, high, log = SPACE[name]
+    if name == "MAP_X":
+        top = vehicles.load(vehicle).control.steering_offset_max_deg
+        if top < high:
+            low, high = 0.25 * top, top
+    return low, high, log
+
+
+def firmware_params(
+    point: dict[str, float], vehicle: str = vehicles.DEFAULT
+) -> tuple[tuple[str, float], ...]:
+    """A study's point as firmware parameters (MAP_X → every steering joint's offset, the
+    dolphin's three yaw offsets)."""
     out: list[tuple[str, float]] = []
+    steering = Frame.from_vehicle(vehicles.load(vehicle)).steering_numbers
     for name, value in point.items():
         if name == "MAP_X":
-            out += [("MAP_X1", value), ("MAP_X3", value), ("MAP_X4", value)]
+            out += [(f"MAP_X{j}", value) for j in steering]
         else:
             out.append((name, value))
     return tuple(out)
@@ -81,7 +99,9 @@ def firmware_params(point: dict[str, float]) -> tuple[tuple[str, float], ...]:
 def with_point(base: RunSpec, point: dict[str, float], seed: int) -> RunSpec:
     """``base`` flown with the point's parameters (the look-ahead as the spec's own) on a seed."""
     params = dict(base.params)
-    params.update(firmware_params({k: v for k, v in point.items() if k != "LOS_DELTA_L"}))
+    params.update(
+        firmware_params({k: v for k, v in point.items() if k != "LOS_DELTA_L"}, base.vehicle)
+    )
     delta = point.get("LOS_DELTA_L", base.lookahead_L)
     return replace(base, seed=seed, lookahead_L=delta, params=tuple(params.items()))
 
@@ -154,7 +174,7 @@ def _objective(s: TuneSettings, names: Sequence[str]) -> Callable[[Any], float]:
     def objective(trial: Any) -> float:
         point = {}
         for name in names:
-            low, high, log = SPACE[name]
+            low, high, log = bounds(name, s.base.vehicle)
             point[name] = trial.suggest_float(name, low, high, log=log)
         seeds = list(s.train_seeds)
         random.Random(trial.number).shuffle(seeds)  # the Wilcoxon pruner's advice
@@ -265,7 +285,7 @@ def judge(study: Any, s: TuneSettings, jobs: int = 0) -> TuneReport:
         )
         if not diff.excludes_zero:
             same.append(delta * factor)
-    best_params = dict(firmware_params({k: v for k, v in point.items()}))
+    best_params = dict(firmware_params(dict(point), s.base.vehicle))
     scenario = asdict(s.base)
     scenario["mission_file"] = None if s.base.mission_file is None else str(s.base.mission_file)
     return TuneReport(

@@ -11,13 +11,23 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("firmware_py", "sitl_plant", "mavzenoh", "groundstation", "sitl_runner")
+PACKAGES = ("vehicles", "firmware_py", "sitl_plant", "mavzenoh", "groundstation", "sitl_runner")
 PACKAGES += ("robodolphin_gym", "bench")
 MAX_LINES = 600  # issue 16's limit for groundstation/ and sitl_runner/, issue 28's for the rest
-LIMITED = ("firmware_py", "sitl_plant", "groundstation", "sitl_runner")
+LIMITED = ("vehicles", "firmware_py", "sitl_plant", "groundstation", "sitl_runner")
 
 # package → the project packages it must never import (the arrows of README's layout)
 FORBIDDEN = {
+    # the vehicle file's loader is the ground floor: both sides read it, it reads neither
+    "vehicles": {
+        "firmware_py",
+        "sitl_plant",
+        "mavzenoh",
+        "groundstation",
+        "sitl_runner",
+        "robodolphin_gym",
+        "bench",
+    },
     "firmware_py": {"sitl_plant", "groundstation", "sitl_runner", "robodolphin_gym", "bench"},
     "sitl_plant": {"firmware_py", "groundstation", "sitl_runner", "robodolphin_gym"},
     "mavzenoh": {"firmware_py", "sitl_plant", "groundstation", "sitl_runner"},

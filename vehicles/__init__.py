@@ -17,6 +17,7 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
+from vehicles.check import json_schema
 from vehicles.load import VehicleFileError, load_file, loads
 from vehicles.model import (
     Control,
@@ -30,7 +31,7 @@ from vehicles.model import (
     Servo,
     Vehicle,
 )
-from vehicles.spec import FORMAT_VERSION, Problem, json_schema
+from vehicles.spec import FORMAT_VERSION, Problem
 
 DATA_DIR = Path(__file__).parent / "data"
 DEFAULT = "dolphin"  # the paper's robot

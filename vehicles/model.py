@@ -10,6 +10,7 @@ the first, and its servo channel is its own (``Servo.channel``).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -123,7 +124,7 @@ def spheroid_profile(station_m: float, length_m: float) -> float:
 
 
 def _interpolate(sections: tuple[Section, ...], station_m: float, what: str) -> float:
-    for lo, hi in zip(sections, sections[1:], strict=False):
+    for lo, hi in itertools.pairwise(sections):
         if lo.station_m <= station_m <= hi.station_m:
             span = hi.station_m - lo.station_m
             frac = 0.0 if span == 0.0 else (station_m - lo.station_m) / span

@@ -19,6 +19,18 @@ PAPER_AMPLITUDE_M = 0.5  # A [m]
 PAPER_PERIODS = 3  # N [-]
 PAPER_LENGTH_M = 10.0  # L [m]
 DEFAULT_POINTS = 31  # the paper gives no n; 31 puts ten waypoints in each period
+PAPER_BODY_LENGTH_M = 0.758  # the robot the paper drew its path for (Table I)
+
+
+def paper_path_for(body_length_m: float) -> tuple[float, float]:
+    """The paper's path for a body of this length: its amplitude and length [m] in the
+    paper's body lengths (A = 0.66 L, 13.2 L long, N = 3 periods), so that every vehicle
+    meets the same bends in its own lengths, as the look-ahead is given in them; the paper's
+    own 0.5 m and 10 m for its 0.758 m dolphin."""
+    if body_length_m == PAPER_BODY_LENGTH_M:
+        return PAPER_AMPLITUDE_M, PAPER_LENGTH_M
+    scale = body_length_m / PAPER_BODY_LENGTH_M
+    return PAPER_AMPLITUDE_M * scale, PAPER_LENGTH_M * scale
 
 
 def sine_path(
