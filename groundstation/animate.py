@@ -127,10 +127,11 @@ class _Scene:
         if self.truth is not None and truth is not None:
             self.truth.set_data(truth[:, 0], truth[:, 1])
         self.hull.set_xy(np.array(body["outline"]))
-        fluke = np.array(body["fluke"])
+        fluke = np.array(body["fluke"]).reshape(-1, 2)  # empty: no tail foil
         self.fluke.set_data(fluke[:, 0], fluke[:, 1])
-        for line, flipper in zip(self.flippers, body["flippers"], strict=True):
-            f = np.array(flipper)
+        flippers = list(body["flippers"]) or [[], []]  # a vehicle without side fins
+        for line, flipper in zip(self.flippers, flippers, strict=True):
+            f = np.array(flipper).reshape(-1, 2)
             line.set_data(f[:, 0], f[:, 1])
         joints = np.array(body["spine"])[1:-1]
         self.joints.set_data(joints[:, 0], joints[:, 1])

@@ -55,6 +55,7 @@ def body_param_names(values: Mapping[str, float]) -> tuple[str, ...]:
     """Every parameter the drawing reads, for the vehicle these values describe."""
     n_body = int(values.get("VEH_N_BODY", DOLPHIN.n_body))
     n_joints = int(values.get("VEH_NJOINT", DOLPHIN.n_joints))
+    channels = [int(values.get(f"VEH_J{j}_CH", j)) for j in range(1, n_joints + 1)]
     per_body = ("STA", "AXIS", "W")
     return (
         "VEH_LENGTH",
@@ -68,7 +69,7 @@ def body_param_names(values: Mapping[str, float]) -> tuple[str, ...]:
         *(f"VEH_FLK_{kind}" for kind in ("LE", "SPAN", "CHORD", "VERT")),
         *(f"VEH_FLP_{kind}" for kind in ("LE", "SPAN", "CHORD", "ROOT")),
         "SRV_US_PER_DEG",
-        *(f"SRV{n}_{kind}" for n in range(1, 17) for kind in ("TRIM", "REV")),
+        *(f"SRV{n}_{kind}" for n in channels for kind in ("TRIM", "REV")),
     )
 
 

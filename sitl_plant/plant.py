@@ -162,14 +162,17 @@ class PlantModel(NamedTuple):
 
 _MODELS: dict[int, tuple[PlantConfig, PlantModel, ModelRef]] = {}
 
-#: RK4 on the servos' fastest pole 2ζω_n stays accurate (and far from its stability limit,
-#: 2.8) while h·2ζω_n ≤ this [-]: a stiff servo (a fish's linkage) gets shorter substeps.
-SERVO_STEP_BOUND = 1.0
+#: The servos' fastest pole 2ζω_n times the substep h stays below this [-]: the dolphin's
+#: 7 ms substep (tests/plant/test_convergence.py) puts its servos at 0.54, and every vehicle's
+#: servos get at least that resolution — a stiff actuator (the fish's linkage, 2ζω_n = 600
+#: s⁻¹) gets shorter substeps (RK4's stability limit on a real pole is 2.8).
+SERVO_STEP_BOUND = 0.55
 
 
 def max_substep_s(config: PlantConfig) -> float:
     """The largest integration substep [s]: the configured one, or shorter where the
-    servos are stiff (the dolphin's, 2ζω_n = 78 s⁻¹, leave its 7 ms as it is)."""
+    servos are stiff (the dolphin's, 2ζω_n = 78 s⁻¹, leave its 7 ms as it is: 0.55/78 s⁻¹
+    = 7.07 ms)."""
     fastest = max(
         2.0 * z * w
         for z, w in zip(

@@ -23,6 +23,7 @@ from sitl_runner.cli_options import (
 )
 from sitl_runner.experiment import ExperimentSettings
 from sitl_runner.run import RunSpec
+from vehicles.options import add_vehicle_option, vehicle_from_args
 
 EXPERIMENT_HELP = (
     "Reproduce the paper's study: look-ahead 1.5/1.75/2.0 L x LOS/ALOS x maximum "
@@ -43,6 +44,7 @@ def add_study_parsers(sub: Any) -> None:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
+    add_vehicle_option(p)
     p.add_argument(
         "--feedback",
         choices=("ekf", "truth"),
@@ -193,8 +195,10 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
         return cmd_vehicle_study(args, parser)
     timeout_s = args.timeout if args.timeout is not None else 200.0
     try:
-        steer_on, amp_mode, params = steering_choice(args)
+        vehicle = vehicle_from_args(args, parser)
+        steer_on, amp_mode, params = steering_choice(args, vehicle)
         settings = ExperimentSettings(
+            vehicle=args.vehicle,
             seeds=args.seeds,
             feedback=args.feedback,
             plant_models=args.models,

@@ -34,6 +34,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import vehicles
 from sitl_runner.batch import run_many
 from sitl_runner.comparisons import PairedDifference, paired_difference
 from sitl_runner.figures import plot_errors, plot_fig8, plot_forest
@@ -81,6 +82,7 @@ class ExperimentSettings:
     run_up_s: float = 0.0
     timeout_s: float = 200.0
     params: tuple[tuple[str, float], ...] = field(default=())  # further firmware parameters
+    vehicle: str = vehicles.DEFAULT  # the paper's dolphin, or another vehicle (its grid)
 
     def __post_init__(self) -> None:
         if self.seeds < 1:
@@ -105,6 +107,7 @@ def grid_specs(s: ExperimentSettings) -> list[RunSpec]:
             amp_mode=s.amp_mode,
             run_up_s=s.run_up_s,
             params=s.params,
+            vehicle=s.vehicle,
         )
         for model in s.plant_models
         for current in s.cross_currents_mps

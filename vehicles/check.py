@@ -180,7 +180,7 @@ class _Checker:
                 self.add(
                     _join(path, k.name),
                     "missing",
-                    f"missing: {k.description}" + (f" (in {k.unit})" if k.unit else ""),
+                    f"missing: {k.description}",
                 )
 
     def unknown(self, path: str, name: str, known: Mapping[str, Key]) -> None:

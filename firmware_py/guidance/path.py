@@ -27,7 +27,7 @@ def paper_path_for(body_length_m: float) -> tuple[float, float]:
     paper's body lengths (A = 0.66 L, 13.2 L long, N = 3 periods), so that every vehicle
     meets the same bends in its own lengths, as the look-ahead is given in them; the paper's
     own 0.5 m and 10 m for its 0.758 m dolphin."""
-    if body_length_m == PAPER_BODY_LENGTH_M:
+    if abs(body_length_m - PAPER_BODY_LENGTH_M) <= 1e-6:  # (VEH_LENGTH crosses as float32)
         return PAPER_AMPLITUDE_M, PAPER_LENGTH_M
     scale = body_length_m / PAPER_BODY_LENGTH_M
     return PAPER_AMPLITUDE_M * scale, PAPER_LENGTH_M * scale

@@ -11,8 +11,10 @@ from pathlib import Path
 from firmware_py.guidance.path import (
     DEFAULT_POINTS,
     PAPER_AMPLITUDE_M,
+    PAPER_BODY_LENGTH_M,
     PAPER_LENGTH_M,
     PAPER_PERIODS,
+    paper_path_for,
 )
 from groundstation.cli.common import (
     EXIT_OK,
@@ -26,6 +28,7 @@ from groundstation.cli.common import (
     add_mission_file_option,
     connect,
 )
+from groundstation.client.errors import GcsError
 from groundstation.mission import (
     Waypoint,
     WplError,
@@ -54,6 +57,14 @@ def cmd_upload(args: argparse.Namespace) -> int:
                 north, east = args.origin
             if args.heading is not None:
                 heading = math.radians(args.heading)
+            if args.amplitude is None or args.length is None:  # the paper's in its body lengths
+                try:
+                    body = float(c.param_get("VEH_LENGTH").value)
+                except GcsError:  # a vehicle that does not say: the paper's metres
+                    body = PAPER_BODY_LENGTH_M
+                amplitude, length = paper_path_for(body)
+                args.amplitude = amplitude if args.amplitude is None else args.amplitude
+                args.length = length if args.length is None else args.length
             items = sine_mission(
                 north,
                 east,
@@ -114,13 +125,16 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
         parents=[conn],
     )
     add_mission_file_option(p, "upload this QGC WPL 110 file")
-    sine = p.add_argument_group("sinusoidal path (eq. 16; defaults: the paper's)")
+    sine = p.add_argument_group(
+        "sinusoidal path (eq. 16; defaults: the paper's, in the vehicle's body lengths — "
+        "its VEH_LENGTH: 0.5 m and 10 m for the paper's 0.758 m dolphin)"
+    )
     sine.add_argument(
         "--amplitude",
         type=float,
-        default=PAPER_AMPLITUDE_M,
+        default=None,
         metavar="A",
-        help="amplitude A [m] (default %(default)s)",
+        help=f"amplitude A [m] (default {PAPER_AMPLITUDE_M:g} m × L / 0.758 m)",
     )
     sine.add_argument(
         "--periods",
@@ -132,9 +146,9 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
     sine.add_argument(
         "--length",
         type=_positive(float),
-        default=PAPER_LENGTH_M,
+        default=None,
         metavar="L",
-        help="path length L [m] (default %(default)s)",
+        help=f"path length L [m] (default {PAPER_LENGTH_M:g} m × L / 0.758 m)",
     )
     sine.add_argument(
         "--points",

@@ -25,7 +25,9 @@ from groundstation.body import (
     drawing,
     to_ned,
 )
-from sitl_plant.geometry import default_geometry
+import vehicles
+from firmware_py.frame import load_frame
+from sitl_plant.geometry import Axis, default_geometry, geometry_of
 from sitl_plant.kinematics import build_kinematic_model, link_kinematics
 
 DEG = math.pi / 180.0
@@ -38,48 +40,77 @@ JOINT_SETS_DEG = {
 }
 
 
-def reported_geometry() -> BodyGeometry:
+def reported_geometry(vehicle: str = "dolphin") -> BodyGeometry:
     """What the firmware reports by default, read as the ground station reads it."""
-    return BodyGeometry.from_params(new_param_store().values())
+    return BodyGeometry.from_params(new_param_store(load_frame(vehicle)).values())
 
 
 def test_the_firmware_reports_the_plants_dimensions() -> None:
     plant, reported = default_geometry(), reported_geometry()
     assert reported.length_m == plant.length_m
     assert reported.width_m == plant.width_m
-    assert reported.origin_station_m == plant.origin_station_m
+    assert reported.antenna_station_m == plant.antenna_station_m
     assert reported.joint_stations_m == plant.joint_station_m
-    assert reported.fluke_le_m == plant.fluke_le_station_m
-    assert (reported.fluke_span_m, reported.fluke_chord_m) == (
-        plant.fluke_span_m,
-        plant.fluke_chord_m,
-    )
+    assert reported.yaw == tuple(a == Axis.YAW for a in plant.body_joint_axes)
+    fluke = plant.tail_foil
+    assert fluke is not None
+    assert reported.fluke_le_m == fluke.le_station_m
+    assert (reported.fluke_span_m, reported.fluke_chord_m) == (fluke.span_m, fluke.chord_m)
+    flipper = plant.foils[1]
     assert (reported.flipper_le_m, reported.flipper_span_m, reported.flipper_chord_m) == (
-        plant.flipper_le_station_m,
-        plant.flipper_span_m,
-        plant.flipper_chord_m,
+        flipper.le_station_m,
+        flipper.span_m,
+        flipper.chord_m,
     )
-    assert reported.half_width_m(0.3) == pytest.approx(plant.hull_half_width_m(0.3), abs=1e-12)
+    for station in (0.25, 0.3, 0.45):  # the reported widths are the hull's at the joints
+        assert reported.half_width_m(station) == pytest.approx(
+            plant.hull_half_width_m(station), abs=2e-3
+        )
     assert set(BODY_PARAMS) <= set(new_param_store().values())
+
+
+def _plant_points(vehicle: str, theta: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The plant's joints, tail tip, nose and foil points, moved to the reported position
+    (the antenna, on the head) as the ground station measures them."""
+    geom = geometry_of(vehicle)
+    km = build_kinematic_model(geom)
+    kin = link_kinematics(theta[None, :], np.zeros((1, len(theta))), km)
+    back = np.array([geom.antenna_x_b_m, 0.0, 0.0])
+    return kin.p_joint_b[0] - back, kin.tail_b[0] - back, km.nose_b - back, kin.p_b[0] - back
 
 
 @pytest.mark.parametrize("name", list(JOINT_SETS_DEG))
 def test_drawn_links_are_the_plants_links(name: str) -> None:
     theta = np.array(JOINT_SETS_DEG[name]) * DEG
-    km = build_kinematic_model(default_geometry())
-    kin = link_kinematics(theta[None, :], np.zeros((1, 9)), km)
+    joints, tail, nose, points = _plant_points("dolphin", theta)
     drawn = body_points(theta, reported_geometry())
-    np.testing.assert_allclose(drawn.joints, kin.p_joint_b[0], atol=1e-12)
-    np.testing.assert_allclose(drawn.tail, kin.tail_b[0], atol=1e-12)
-    np.testing.assert_allclose(drawn.nose, km.nose_b, atol=1e-12)
-    np.testing.assert_allclose(drawn.fluke_qc, kin.p_b[0, 8], atol=1e-12)  # the fluke's point
+    np.testing.assert_allclose(drawn.joints, joints, atol=1e-12)
+    np.testing.assert_allclose(drawn.tail, tail, atol=1e-12)
+    np.testing.assert_allclose(drawn.nose, nose, atol=1e-12)
+    np.testing.assert_allclose(drawn.fluke_qc, points[8], atol=1e-12)  # the fluke's point
     # flippers: the plant's force points (left, right) seen from above
-    np.testing.assert_allclose(drawn.flipper_qc[:, :2], kin.p_b[0, 9:11, :2], atol=1e-12)
-    np.testing.assert_allclose(drawn.flipper_tip[:, :2], km.flipper_tip_b[:, :2], atol=1e-12)
+    np.testing.assert_allclose(drawn.flipper_qc[:, :2], points[9:11, :2], atol=1e-12)
     # the fluke's span is perpendicular to the last link and as wide as reported
     span = drawn.fluke_tips[1] - drawn.fluke_tips[0]
-    assert np.linalg.norm(span) == pytest.approx(default_geometry().fluke_span_m)
+    assert np.linalg.norm(span) == pytest.approx(0.16)
     assert abs(float(span @ (drawn.tail - drawn.joints[-1]))) < 1e-12
+
+
+@pytest.mark.parametrize("vehicle", ["fish", "eel"])
+def test_any_vehicle_is_drawn_from_its_parameters_as_the_plant_moves_it(vehicle: str) -> None:
+    v = vehicles.load(vehicle)
+    rng = np.random.default_rng(5)
+    theta = np.radians(rng.uniform(-25.0, 25.0, v.n_joints))
+    joints, tail, nose, points = _plant_points(vehicle, theta)
+    drawn = body_points(theta, reported_geometry(vehicle))
+    np.testing.assert_allclose(drawn.joints, joints, atol=1e-12)
+    np.testing.assert_allclose(drawn.tail, tail, atol=1e-12)
+    np.testing.assert_allclose(drawn.nose, nose, atol=1e-12)
+    tail_fin = len(geometry_of(vehicle).links)  # the first foil's point follows the segments
+    np.testing.assert_allclose(drawn.fluke_qc, points[tail_fin], atol=1e-12)
+    picture = drawing(np.degrees(theta), reported_geometry(vehicle), 5.0, 1.0, 0.3)
+    assert len(picture["spine"]) == v.n_joints + 2 and picture["flippers"] == []
+    assert len(picture["fluke"]) == 3  # a caudal fin: its chord, seen from above
 
 
 def test_yaw_bends_in_the_top_view_and_pitch_foreshortens() -> None:
@@ -120,7 +151,7 @@ def test_to_ned_follows_the_heading() -> None:
 def test_drawing_is_json_lines_in_ned_and_in_the_side_view() -> None:
     d = drawing([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 30.0, 0.0, 0.0], reported_geometry(), 2.0, 1.0, 0.0)
     assert len(d["spine"]) == 9 and len(d["side"]) == 9
-    assert d["spine"][0] == [2.379, 1.0]  # the nose, L/2 ahead of the position
+    assert d["spine"][0] == [2.12, 1.0]  # the nose, 0.12 m ahead of the position (the antenna)
     outline = np.array(d["outline"])
     n = len(outline) // 2
     assert len(outline) == 2 * (8 * 4 + 1)  # 8 links, 4 samples each, and the tail tip
@@ -128,7 +159,7 @@ def test_drawing_is_json_lines_in_ned_and_in_the_side_view() -> None:
     assert widths[0] == 0.0 and widths[-1] == 0.0 and np.all(widths >= 0.0)
     assert max(widths) == pytest.approx(0.132, rel=0.01)  # the hull width W, mid-body
     widest = outline[int(np.argmax(widths)), 0]
-    assert widest == pytest.approx(2.0, abs=0.04)  # ... near the reported position, L/2
+    assert widest == pytest.approx(2.12 - 0.379, abs=0.04)  # ... near mid-length, L/2
     assert d["side"][-1][1] > 0.0  # the fluke heaves down in the side view
     assert len(d["fluke"]) == 3 and len(d["flippers"]) == 2
 

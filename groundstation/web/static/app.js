@@ -198,7 +198,7 @@ function drawSide(s) {
   const c = $("side"), ctx = c.getContext("2d");
   ctx.clearRect(0, 0, c.width, c.height);
   ctx.fillStyle = "#556"; ctx.font = "12px sans-serif";
-  ctx.fillText("side view: pitch joints J2, J5–J7 (down is down)", 6, 14);
+  ctx.fillText("side view: the pitch joints bend it (down is down)", 6, 14);
   if (!s || !s.body) return;
   const pts = s.body.side;  // body frame: x forward, z down [m]
   // scale: the body's length L across (the nose is L/2 ahead of the origin), and ±0.24 L of
