@@ -5,6 +5,7 @@ paper's experiment (sitl_runner/experiment.py) and the controller's tuning
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -90,7 +91,10 @@ def add_study_parsers(sub: Any) -> None:
             "uses them) for the run the options describe: Optuna's TPE sampler, trials pruned "
             "seed by seed (Wilcoxon), in parallel, stored in --storage so that running the "
             "same command again resumes the study. The best point and the defaults are then "
-            "flown on held-out seeds and compared pair by pair."
+            "flown on held-out seeds and compared pair by pair, and the best look-ahead "
+            "profiled there (× 0.8, 0.9, 1.1, 1.2; a point outside LOS_DELTA_L's range is "
+            "skipped and said so). A held-out run that fails is listed in the report, which "
+            "is still written; the exit code is then 1."
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -206,4 +210,10 @@ def cmd_tune(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if args.json is not None:
         write_json(report, args.json)
         print(f"wrote {args.json}")
+    if report.failed_runs:  # the report is whole but for these runs: say so in the exit code
+        print(
+            f"dolphin-sitl tune: {len(report.failed_runs)} held-out runs failed (listed above)",
+            file=sys.stderr,
+        )
+        return 1
     return 0

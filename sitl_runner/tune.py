@@ -14,7 +14,10 @@ journal, or SQLite for a ``.db`` path), so a study can be stopped and resumed.
 The study never sees the held-out seeds: the best parameters and the defaults are flown on
 them afterwards and compared pair by pair (bootstrap interval, ``comparisons``), and the
 look-ahead is profiled there — the best Δ moved by ±10 % and ±20 % — to say which Δ in body
-lengths cannot be told from the best. Only the controller is tuned, never the plant.
+lengths cannot be told from the best. A profile point outside the parameter's range (the
+firmware's table: a best Δ near 0.25 L times 0.8) is skipped, and the report says so; a
+held-out run that raises is recorded in the report with its error, and the judge goes on
+with the seeds that ran. Only the controller is tuned, never the plant.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from firmware_py.param_table import PARAMS
 from sitl_runner.batch import run_many
 from sitl_runner.comparisons import PairedDifference, paired_difference
 from sitl_runner.run import RunResult, RunSpec, run_inprocess
@@ -48,6 +52,7 @@ SPACE: dict[str, tuple[float, float, bool]] = {
 # give the sampler nothing to learn from).
 INCOMPLETE_PENALTY_M = 0.5
 DELTA_PROFILE = (0.8, 0.9, 1.1, 1.2)  # the best Δ times these, on the held-out seeds
+PARAM_DEFS = {definition.name: definition for definition in PARAMS}
 
 
 def space_for(spec: RunSpec, names: Sequence[str] | None = None) -> list[str]:
@@ -76,6 +81,15 @@ def firmware_params(point: dict[str, float]) -> tuple[tuple[str, float], ...]:
         else:
             out.append((name, value))
     return tuple(out)
+
+
+def out_of_range(point: dict[str, float]) -> str:
+    """Why the firmware would refuse ``point`` (a parameter outside its table's range), or ""."""
+    for name, value in firmware_params(point):
+        _, reason = PARAM_DEFS[name].check(value)
+        if reason:
+            return reason
+    return ""
 
 
 def with_point(base: RunSpec, point: dict[str, float], seed: int) -> RunSpec:
@@ -220,8 +234,8 @@ class TuneReport:
     """What `dolphin-sitl tune --json` writes (parameter names as docs/parameters.md)."""
 
     best_params: dict[str, float]
-    best_rmse_m: float  # mean over the held-out seeds
-    default_rmse_m: float  # the same scenario with the firmware's defaults, held-out seeds
+    best_rmse_m: float | None  # mean over the held-out seeds (None: every run failed)
+    default_rmse_m: float | None  # the scenario with the firmware's defaults, held-out seeds
     improvement: str  # best vs defaults, paired over the held-out seeds, with its interval
     improvement_excludes_zero: bool
     best_lookahead_L: float
@@ -233,18 +247,42 @@ class TuneReport:
     test_seeds: list[int]
     storage: str
     scenario: dict[str, Any] = field(default_factory=dict)
+    # each point of the look-ahead profile: factor, lookahead_L, verdict ("not told apart",
+    # "worse", "better", "skipped": outside the range, "failed": no run of it finished),
+    # and the paired difference to the best (or the reason it has none)
+    lookahead_profile: list[dict[str, Any]] = field(default_factory=list)
+    # held-out runs that raised: which point ("tuned", "defaults", "Δ × 0.8"), seed, error
+    failed_runs: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _held_out(
-    base: RunSpec, point: dict[str, float], seeds: Sequence[int], jobs: int
+    base: RunSpec,
+    point: dict[str, float],
+    seeds: Sequence[int],
+    jobs: int,
+    what: str,
+    failures: list[dict[str, Any]],
 ) -> dict[int, float]:
+    """Scores by seed of ``point`` on the held-out ``seeds``; a run that raises is appended
+    to ``failures`` (``what`` names the point) and has no score."""
+
+    def failed(spec: RunSpec, exc: Exception) -> None:
+        error = f"{type(exc).__name__}: {exc}"
+        failures.append({"what": what, "seed": spec.seed, "error": error})
+        print(f"held-out run {what}, seed {spec.seed} failed: {error}", file=sys.stderr)
+
     specs = [with_point(base, point, seed) for seed in seeds]
-    results = run_many(specs, jobs, what="held-out runs")
+    results = run_many(specs, jobs, what=f"held-out runs ({what})", on_error=failed)
     return {r.spec.seed: score(r) for r in results}
 
 
+def _mean(values: dict[int, float]) -> float | None:
+    return sum(values.values()) / len(values) if values else None
+
+
 def judge(study: Any, s: TuneSettings, jobs: int = 0) -> TuneReport:
-    """Fly the best point and the defaults on the held-out seeds; profile the look-ahead."""
+    """Fly the best point and the defaults on the held-out seeds; profile the look-ahead.
+    Whatever happens to a held-out run, the report is made (``failed_runs``)."""
     import optuna
 
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
@@ -253,25 +291,41 @@ def judge(study: Any, s: TuneSettings, jobs: int = 0) -> TuneReport:
         raise RuntimeError("no trial of the study completed: nothing to judge")
     best = study.best_trial
     point = dict(best.params)
-    tuned = _held_out(s.base, point, s.test_seeds, jobs)
-    default = _held_out(s.base, {}, s.test_seeds, jobs)
+    failures: list[dict[str, Any]] = []
+
+    def held_out(what: str, p: dict[str, float]) -> dict[int, float]:
+        return _held_out(s.base, p, s.test_seeds, jobs, what, failures)
+
+    tuned = held_out("tuned", point)
+    default = held_out("defaults", {})
     vs_default: PairedDifference = paired_difference("tuned vs defaults", tuned, default)
     delta = point.get("LOS_DELTA_L", s.base.lookahead_L)
     same = [delta]
+    profile: list[dict[str, Any]] = []
     for factor in DELTA_PROFILE:
+        what = f"Δ × {factor}"
         moved = {**point, "LOS_DELTA_L": delta * factor}
-        diff = paired_difference(
-            f"Δ × {factor}", _held_out(s.base, moved, s.test_seeds, jobs), tuned
-        )
-        if not diff.excludes_zero:
+        entry: dict[str, Any] = {"factor": factor, "lookahead_L": delta * factor}
+        reason = out_of_range(moved)
+        if reason:
+            profile.append({**entry, "verdict": "skipped", "reason": reason})
+            continue
+        diff = paired_difference(what, held_out(what, moved), tuned)
+        if diff.n == 0:
+            verdict = "failed"
+        elif not diff.excludes_zero:
+            verdict = "not told apart"
             same.append(delta * factor)
+        else:
+            verdict = "better" if diff.high_rel < 0.0 else "worse"
+        profile.append({**entry, "verdict": verdict, "difference": diff.shown(), "seeds": diff.n})
     best_params = dict(firmware_params({k: v for k, v in point.items()}))
     scenario = asdict(s.base)
     scenario["mission_file"] = None if s.base.mission_file is None else str(s.base.mission_file)
     return TuneReport(
         best_params=best_params,
-        best_rmse_m=sum(tuned.values()) / len(tuned),
-        default_rmse_m=sum(default.values()) / len(default),
+        best_rmse_m=_mean(tuned),
+        default_rmse_m=_mean(default),
         improvement=vs_default.shown(),
         improvement_excludes_zero=vs_default.excludes_zero and vs_default.mean_rel < 0.0,
         best_lookahead_L=delta,
@@ -283,24 +337,39 @@ def judge(study: Any, s: TuneSettings, jobs: int = 0) -> TuneReport:
         test_seeds=list(s.test_seeds),
         storage=str(s.storage),
         scenario=scenario,
+        lookahead_profile=profile,
+        failed_runs=failures,
     )
+
+
+def _metres(value: float | None) -> str:
+    return "n/a (no run finished)" if value is None else f"{value:.4f} m"
 
 
 def format_report(r: TuneReport) -> str:
     params = ", ".join(f"{k} = {v:.4g}" for k, v in r.best_params.items())
     lo, hi = min(r.lookahead_L_indistinguishable), max(r.lookahead_L_indistinguishable)
-    return "\n".join(
-        [
-            f"{r.trials_complete} trials complete, {r.trials_pruned} pruned ({r.storage})",
-            f"best: {params}",
-            f"training seeds {r.train_seeds}: RMSE {r.train_best_rmse_m:.4f} m",
-            f"held-out seeds {r.test_seeds}: tuned {r.best_rmse_m:.4f} m, defaults "
-            f"{r.default_rmse_m:.4f} m; tuned vs defaults {r.improvement}"
-            f"{'' if r.improvement_excludes_zero else ' (not shown to be better)'}",
-            f"look-ahead: Δ = {r.best_lookahead_L:.2f} L; not told apart from it on the held-out "
-            f"seeds: {lo:.2f}–{hi:.2f} L",
-        ]
-    )
+    lines = [
+        f"{r.trials_complete} trials complete, {r.trials_pruned} pruned ({r.storage})",
+        f"best: {params}",
+        f"training seeds {r.train_seeds}: RMSE {r.train_best_rmse_m:.4f} m",
+        f"held-out seeds {r.test_seeds}: tuned {_metres(r.best_rmse_m)}, defaults "
+        f"{_metres(r.default_rmse_m)}; tuned vs defaults {r.improvement}"
+        f"{'' if r.improvement_excludes_zero else ' (not shown to be better)'}",
+        f"look-ahead: Δ = {r.best_lookahead_L:.2f} L; not told apart from it on the held-out "
+        f"seeds: {lo:.2f}–{hi:.2f} L",
+    ]
+    for point in r.lookahead_profile:
+        if point["verdict"] in ("skipped", "failed"):
+            why = point.get("reason") or "none of its held-out runs finished"
+            lines.append(
+                f"  profile point Δ × {point['factor']} = {point['lookahead_L']:.3f} L "
+                f"{point['verdict']}: {why}"
+            )
+    if r.failed_runs:
+        lines.append(f"{len(r.failed_runs)} held-out runs failed (failed_runs in the JSON):")
+        lines += [f"  {f['what']}, seed {f['seed']}: {f['error']}" for f in r.failed_runs]
+    return "\n".join(lines)
 
 
 def write_json(r: TuneReport, path: Path) -> None:
