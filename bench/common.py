@@ -52,11 +52,20 @@ def machine_label(m: dict[str, Any]) -> str:
 
 @dataclass
 class Figures:
-    """Flat numeric figures (the median of the repeats) and, beside each, its spread."""
+    """Flat numeric figures (the median of the repeats) and, beside each, its spread; and
+    the figures that could not be measured, each with its reason (``unmeasured``): the JSON
+    holds null for them and ``<name>_reason`` beside, never a number that was not read."""
 
     values: dict[str, float] = field(default_factory=dict)
     spreads: dict[str, dict[str, float]] = field(default_factory=dict)
     notes: dict[str, str] = field(default_factory=dict)
+    reasons: dict[str, str] = field(default_factory=dict)  # unmeasured figure → why
+
+    def unmeasured(self, key: str, reason: str) -> None:
+        """``key`` was not measured: null in the JSON, ``key_reason`` saying why."""
+        self.values.pop(key, None)
+        self.spreads.pop(key, None)
+        self.reasons[key] = reason
 
     def add(self, key: str, samples: Sequence[float], note: str = "") -> float:
         """Record the median of ``samples`` under ``key`` and min/max/n under key_spread."""
@@ -82,6 +91,9 @@ class Figures:
         for key, value in self.values.items():
             out[key] = value
             out[f"{key}_spread"] = self.spreads[key]
+        for key, reason in self.reasons.items():
+            out[key] = None
+            out[f"{key}_reason"] = reason
         return out
 
 
@@ -120,13 +132,19 @@ def cpu_burner() -> Iterator[subprocess.Popen[bytes]]:
 
 
 def rss_kib(pid: int) -> tuple[int, int]:
-    """(resident now, peak resident) of process ``pid`` [KiB], from /proc (Linux)."""
-    rss = hwm = 0
+    """(resident now, peak resident) of process ``pid`` [KiB], from /proc (Linux).
+
+    ProcessLookupError when ``pid`` is not running: gone, or exited but not yet reaped (a
+    zombie's status has no memory lines — read as 0 they made an exited plant's last
+    reading 0 MB and its growth −237 MB, issue 28 item 5)."""
+    rss = hwm = None
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
             rss = int(line.split()[1])
         elif line.startswith("VmHWM:"):
             hwm = int(line.split()[1])
+    if rss is None or hwm is None:
+        raise ProcessLookupError(f"process {pid} is not running (no resident set)")
     return rss, hwm
 
 

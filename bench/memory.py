@@ -3,19 +3,27 @@
 The two processes fly the paper's mission and then hold (the vehicle armed in HOLD: the
 estimator, CPG and servo mapping still run every tick) for ``sim_s`` simulated seconds in
 lockstep — one simulated hour by default — while the ground station stays connected and
-telemetry flows. Every ``SAMPLE_S`` of wall clock the resident
-set of both is read from /proc. The growth is the resident set at the end minus the one
-after the warm-up (the first ``WARMUP_FRACTION`` of the run: imports, first allocations,
-the sample buffers filling up); the slope is a least-squares line through the readings
-after the warm-up, in MB per simulated hour; the peak is the kernel's high-water mark.
+telemetry flows. Every ``SAMPLE_S`` of wall clock the resident set of each process is read
+from /proc while it runs (``read_while_running``: never after it has exited, when a zombie's
+status has no memory lines). Every figure comes from those readings, the series the JSON
+keeps (``rss_series_mb``): the growth is the last reading minus the first after the warm-up
+(the first ``WARMUP_FRACTION`` of the readings: imports, first allocations, the sample
+buffers filling up); the slope is a least-squares line through the readings after the
+warm-up, in MB per simulated hour; the end is the last reading; the peak is the kernel's
+high-water mark at the last reading. A figure the readings cannot give — no reading, fewer
+than ``MIN_READINGS`` after the warm-up, or a last reading more than ``MAX_GAP_S`` before the
+sampling stopped — is written as null with ``<name>_reason`` (``Figures.unmeasured``).
 """
 
 from __future__ import annotations
 
 import json
+import math
+import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,11 +37,96 @@ from sitl_runner.run import fly_mission
 PROGRESS_S = 30.0  # wall time between progress lines
 SAMPLE_S = 1.0  # wall clock between two readings of the resident sets
 WARMUP_FRACTION = 0.1
+MIN_READINGS = 3  # after the warm-up, for a growth and a slope
+MAX_GAP_S = 3.0 * SAMPLE_S  # the last reading at most this long before the sampling stopped
 MIB = 1024.0
+SERIES_POINTS = 60  # the series in the JSON, thinned to about this many readings
+LABELS = {"fw": "firmware", "plant": "plant"}
+
+
+@dataclass
+class Readings:
+    """One process's resident set, read only while it ran."""
+
+    wall_s: list[float] = field(default_factory=list)  # since the run's start
+    rss_kib: list[int] = field(default_factory=list)
+    peak_kib: int = 0  # the kernel's high-water mark (VmHWM) at the last reading
+    sampled_until_s: float = math.nan  # when the sampling stopped (the plant had finished)
+
+    def add(self, wall_s: float, rss_kib: int, peak_kib: int) -> None:
+        self.wall_s.append(wall_s)
+        self.rss_kib.append(rss_kib)
+        self.peak_kib = max(self.peak_kib, peak_kib)
+
+    def series_mb(self) -> list[list[float]]:
+        """[wall s, MB], thinned to about ``SERIES_POINTS``, the first and the last kept."""
+        n = len(self.rss_kib)
+        keep = list(range(0, n, max(1, n // SERIES_POINTS)))
+        if n and keep[-1] != n - 1:
+            keep.append(n - 1)
+        return [[round(self.wall_s[i], 1), round(self.rss_kib[i] / MIB, 2)] for i in keep]
+
+
+def read_while_running(proc: subprocess.Popen[bytes]) -> tuple[int, int] | None:
+    """(resident, peak) [KiB] of ``proc`` while it runs; None once it has exited (reaped or
+    a zombie) — an exited process has no resident set to report."""
+    if proc.poll() is not None:
+        return None
+    try:
+        return rss_kib(proc.pid)
+    except OSError:  # ProcessLookupError: it exited between poll() and the read
+        return None
+
+
+def add_process_figures(
+    figures: Figures, name: str, r: Readings, wall_s: float, sim_s: float
+) -> None:
+    """``rss_<name>_{growth_mb, slope_mb_per_sim_h, end_mb, peak_mb}`` from ``r``, each null
+    with its reason where the readings cannot give it."""
+    label = LABELS.get(name, name)
+    growth, slope = f"rss_{name}_growth_mb", f"rss_{name}_slope_mb_per_sim_h"
+    end, peak = f"rss_{name}_end_mb", f"rss_{name}_peak_mb"
+    if not r.rss_kib:
+        for key in (growth, slope, end, peak):
+            figures.unmeasured(key, f"no reading of the {label}'s resident set while it ran")
+        return
+    figures.add(peak, [r.peak_kib / MIB])
+    gap = r.sampled_until_s - r.wall_s[-1]
+    if not gap <= MAX_GAP_S:  # NaN too: the end of the sampling is not known
+        reason = (
+            f"the last reading of the {label} was {gap:.1f} s before the sampling stopped "
+            f"(more than {MAX_GAP_S:g} s): its end is not known"
+        )
+        for key in (growth, slope, end):
+            figures.unmeasured(key, reason)
+        return
+    figures.add(end, [r.rss_kib[-1] / MIB])
+    first = int(len(r.rss_kib) * WARMUP_FRACTION)
+    t = np.array(r.wall_s[first:])
+    mb = np.array(r.rss_kib[first:]) / MIB
+    if len(mb) < MIN_READINGS:
+        reason = f"{len(mb)} readings of the {label} after the warm-up (fewer than {MIN_READINGS})"
+        figures.unmeasured(growth, reason)
+        figures.unmeasured(slope, reason)
+        return
+    figures.add(growth, [float(mb[-1] - mb[0])])
+    slope_per_wall_s = float(np.polyfit(t, mb, 1)[0])
+    figures.add(slope, [slope_per_wall_s * wall_s / sim_s * 3600])
+
+
+def add_growth_figure(figures: Figures) -> None:
+    """``rss_growth_mb``: the larger of the two processes' growth, when both were measured."""
+    missing = [n for n in LABELS if f"rss_{n}_growth_mb" not in figures.values]
+    if missing:
+        names = " and ".join(LABELS[n] for n in missing)
+        figures.unmeasured("rss_growth_mb", f"the {names}'s growth was not measured")
+        return
+    growth = max(figures.values["rss_fw_growth_mb"], figures.values["rss_plant_growth_mb"])
+    figures.add("rss_growth_mb", [growth], note="the larger of the two processes' growth")
 
 
 def measure(sim_s: float) -> tuple[Figures, dict[str, list[list[float]]]]:
-    """The figures, and the resident sets over the run ([wall s, MB], thinned to ~60)."""
+    """The figures, and the readings they come from ([wall s, MB], thinned to ~60)."""
     figures = Figures()
     series: dict[str, list[list[float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -44,15 +137,14 @@ def measure(sim_s: float) -> tuple[Figures, dict[str, list[list[float]]]]:
             duration_s=sim_s,
             start_paused=True,
         )
-        samples: dict[str, list[tuple[float, int]]] = {"fw": [], "plant": []}
-        hwm: dict[str, int] = {}
+        readings = {name: Readings() for name in LABELS}
         t0 = time.perf_counter()
         with UdpTransport(gcs_in) as link, SitlProcesses(config) as procs:
             client = VehicleClient(link)
             fly_mission(SPEC, client)
             procs.release()
             assert procs.firmware is not None and procs.plant is not None
-            pids = {"fw": procs.firmware.pid, "plant": procs.plant.pid}
+            running = {"fw": procs.firmware, "plant": procs.plant}
             next_sample = next_progress = time.perf_counter()
             while not procs.plant_finished():
                 procs.check_alive_firmware()
@@ -60,19 +152,18 @@ def measure(sim_s: float) -> tuple[Figures, dict[str, list[list[float]]]]:
                 now = time.perf_counter()
                 if now >= next_sample:
                     next_sample = now + SAMPLE_S
-                    for name, pid in pids.items():
-                        try:
-                            rss, peak = rss_kib(pid)
-                        except OSError:
-                            continue  # it has just exited
-                        samples[name].append((now - t0, rss))
-                        hwm[name] = peak
+                    for name, proc in running.items():
+                        reading = read_while_running(proc)
+                        if reading is not None:
+                            readings[name].add(now - t0, *reading)
                 if now >= next_progress:  # a long run says how it goes
                     next_progress = now + PROGRESS_S
-                    resident = ", ".join(f"{n} {rows[-1][1] / MIB:.1f} MB" for n, rows in
-                                         samples.items() if rows)  # fmt: skip
+                    resident = ", ".join(f"{n} {r.rss_kib[-1] / MIB:.1f} MB" for n, r in
+                                         readings.items() if r.rss_kib)  # fmt: skip
                     print(f"bench memory: {now - t0:.0f} s wall, resident {resident}",
                           file=sys.stderr, flush=True)  # fmt: skip
+            for r in readings.values():
+                r.sampled_until_s = time.perf_counter() - t0
             codes = procs.stop()
         wall_s = time.perf_counter() - t0
         if codes.get("dolphin-plant") != 0 or codes.get("dolphin-fw") != 0:
@@ -80,21 +171,10 @@ def measure(sim_s: float) -> tuple[Figures, dict[str, list[list[float]]]]:
         plant = json.loads(config.plant_stats.read_text())
         if abs(float(plant["sim_s"]) - sim_s) > 0.05 or int(plant["frames_dropped"]) != 0:
             raise AssertionError(f"the memory run did not complete cleanly: {plant}")
-    for name, rows in samples.items():
-        warm = rows[int(len(rows) * WARMUP_FRACTION) :]
-        start, end = warm[0][1], warm[-1][1]
-        figures.add(f"rss_{name}_growth_mb", [(end - start) / MIB])
-        t = np.array([r[0] for r in warm])
-        mb = np.array([r[1] for r in warm]) / MIB
-        slope_per_wall_s = float(np.polyfit(t, mb, 1)[0]) if len(warm) > 2 else float("nan")
-        figures.add(f"rss_{name}_slope_mb_per_sim_h", [slope_per_wall_s * wall_s / sim_s * 3600])
-        series[name] = [
-            [round(a, 1), round(b / MIB, 2)] for a, b in rows[:: max(1, len(rows) // 60)]
-        ]
-        figures.add(f"rss_{name}_end_mb", [end / MIB])
-        figures.add(f"rss_{name}_peak_mb", [hwm[name] / MIB])
-    growth = max(figures.values["rss_fw_growth_mb"], figures.values["rss_plant_growth_mb"])
-    figures.add("rss_growth_mb", [growth], note="the larger of the two processes' growth")
+    for name, r in readings.items():
+        add_process_figures(figures, name, r, wall_s, sim_s)
+        series[name] = r.series_mb()
+    add_growth_figure(figures)
     figures.add("memory_run_sim_s", [sim_s])
     figures.add("memory_run_wall_s", [wall_s])
     return figures, series

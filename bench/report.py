@@ -19,6 +19,8 @@ def markdown(r: dict[str, Any]) -> str:
     """One row per figure: the median of the repeats, and its range where it was repeated."""
 
     def v(key: str, digits: int = 0) -> str:
+        if r.get(f"{key}_reason"):
+            return "not measured¹"
         return _fmt(r.get(key), digits)
 
     def rng(key: str, digits: int = 0) -> str:
@@ -121,4 +123,8 @@ def markdown(r: dict[str, Any]) -> str:
         "|---|---|",
     ]
     lines += [f"| {name} | {cell()} |" for name, cell in rows]
+    unmeasured = sorted(k.removesuffix("_reason") for k in r if k.endswith("_reason"))
+    if unmeasured:
+        lines += ["", "¹ not measured:"]
+        lines += [f"* `{key}`: {r[f'{key}_reason']}" for key in unmeasured]
     return "\n".join(lines) + "\n"

@@ -4,10 +4,12 @@
 
 Each figure is measured ``--repeat`` times (the one-hour memory run, the speed-up search
 and the sweep scaling once); the JSON holds the median under the figure's name, as a number, and
-``<name>_spread`` = {min, max, n} beside it, and names the machine (``machine``) and its
-load average before each section (``load_avg``). These are measurements, never pass/fail:
-CI does not run them, and only correctness checks inside them (a mission that must
-complete, a mission that must come back as it was uploaded) can fail. Sections, in order:
+``<name>_spread`` = {min, max, n} beside it — or, for a figure that could not be measured,
+null and ``<name>_reason`` beside it (never a number that was not read) — and names the
+machine (``machine``) and its load average before each section (``load_avg``). These are
+measurements, never pass/fail: CI does not run them, and only correctness checks inside
+them (a mission that must complete, a mission that must come back as it was uploaded) can
+fail. Sections, in order:
 
     speed     plant_compile_s, plant_cache_load_s, rtf_inprocess, rtf_lockstep_zenoh, the
               time split of a lockstep step, tick_us_*, plant_step_us_*, ekf_us_*
@@ -110,11 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         results.update(figures.as_json())
         results["notes"].update(figures.notes)
         print(f"bench: {name} took {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-    for key, value in previous.items():
-        if key not in results:
-            results[key] = value
-        elif isinstance(value, dict) and key in ("load_avg", "notes"):
-            results[key] = {**value, **results[key]}
+    keep_previous(results, previous)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=1, default=float) + "\n")
     table = markdown(results)
@@ -125,12 +123,26 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def keep_previous(results: dict[str, Any], previous: dict[str, Any]) -> None:
+    """Into ``results``, the figures of ``previous`` (a partial run's other sections) that
+    this run did not measure — but never a figure's old spread or reason beside its new
+    value or null (``X_spread``, ``X_reason`` go with ``X``)."""
+    this_run = set(results)
+    for key, value in previous.items():
+        base = key.removesuffix("_spread").removesuffix("_reason")
+        if key not in this_run and base not in this_run:
+            results[key] = value
+        elif isinstance(value, dict) and key in ("load_avg", "notes"):
+            results[key] = {**value, **results[key]}
+
+
 def merge(*parts: Figures) -> Figures:
     out = Figures()
     for part in parts:
         out.values.update(part.values)
         out.spreads.update(part.spreads)
         out.notes.update(part.notes)
+        out.reasons.update(part.reasons)
     return out
 
 
