@@ -85,6 +85,8 @@ class Seen:
     fence: list[Any] | None = None  # None: skipped (QGC's supported() was false)
     rally: list[Any] | None = None
     skipped: list[str] = field(default_factory=list)
+    modes_monitor_seq: int = -1  # StandardModes::_lastSeq
+    modes_requests: int = 0  # re-requests of the list a monitor started
     log: list[str] = field(default_factory=list)  # the steps, for docs/mavlink.md
 
     def mode_name(self, custom_mode: int) -> str:
@@ -321,6 +323,26 @@ class QgcReplay:
         return items
 
     # -- after connecting ----------------------------------------------------------------
+    def monitor_modes(self, listen_s: float) -> Sequence:
+        """What mainline QGC does with AVAILABLE_MODES_MONITOR once the initial connect is
+        over (``Vehicle.cc`` passes it on only then): ``StandardModes::
+        availableModesMonitorReceived`` re-requests the whole list when ``seq`` differs from
+        the last one seen — and ``_lastSeq`` starts at −1, so the first monitor does too. A
+        failed re-request keeps the list QGC had (``gotMessage`` commits only a complete
+        one). Listens for ``listen_s``."""
+        deadline = self.now_s + listen_s
+        while self.now_s < deadline:
+            monitor = yield self._wait_for(
+                lambda m: m.get_type() == "AVAILABLE_MODES_MONITOR", deadline - self.now_s
+            )
+            if monitor is None:
+                return
+            if int(monitor.seq) != self.seen.modes_monitor_seq:
+                self.seen.modes_monitor_seq = int(monitor.seq)
+                self.seen.modes_requests += 1
+                self.note(f"AVAILABLE_MODES_MONITOR seq {monitor.seq}: re-requesting the modes")
+                yield from self._standard_modes()
+
     def set_flight_mode(self, name: str) -> Sequence:
         """Vehicle::setFlightMode for the generic plugin: SET_MODE, no acknowledgement;
         QGC then sees the mode in the HEARTBEATs."""

@@ -12,6 +12,7 @@ import pytest
 from firmware_py.app.telemetry import LoopFigures, Telemetry
 from firmware_py.comms.codec import mavlink
 from firmware_py.comms.gcs import GcsEndpoint
+from firmware_py.comms.standard_modes import available_modes_monitor_message
 from firmware_py.controller import Controller
 from firmware_py.messages import PositionFix, SensorFrame
 from firmware_py.modes import ModeId
@@ -27,8 +28,12 @@ LATENCY_S = 0.005
 class Link:
     """The vehicle's protocols and telemetry, QGC's replay, and a seeded lossy link."""
 
-    def __init__(self, loss: float = 0.0, seed: int = 0) -> None:
+    def __init__(self, loss: float = 0.0, seed: int = 0, monitor_period_s: float = 0.0) -> None:
         self.wire = Wire(gcs=(255, 190))
+        # > 0: also stream AVAILABLE_MODES_MONITOR (seq 0) at this period, which the vehicle
+        # does not (the spec streams it only after the set of modes has changed once)
+        self.monitor_period_s = monitor_period_s
+        self.next_monitor_s = 0.0
         self.rng = random.Random(seed)
         self.loss = loss
         self.ctrl = Controller()
@@ -71,6 +76,9 @@ class Link:
         self.ctrl.tick(SensorFrame(t_us, 0.0, 0.0, PositionFix(t_us, 1.0, 1.0)))
         self.endpoint.poll(self.t)
         self.telemetry.run(self.t, t_us // 1000)
+        if self.monitor_period_s and self.t >= self.next_monitor_s:
+            self.next_monitor_s = self.t + self.monitor_period_s
+            self._down(available_modes_monitor_message())
         while self.queue and self.queue[0][0] <= self.t:
             _, _, direction, msg = heapq.heappop(self.queue)
             if direction == "up":
@@ -166,3 +174,21 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
     assert link.endpoint.errors == 0
     if loss:
         assert link.dropped["up"] and link.dropped["down"]
+
+
+@pytest.mark.parametrize(("loss", "seed"), [(0.0, 0), (0.2, 2)])
+def test_a_streamed_modes_monitor_buys_qgc_one_more_try_not_a_retry(loss: float, seed: int) -> None:
+    # Issue 28 item 7: what would make QGC ask for AVAILABLE_MODES again? Mainline QGC
+    # re-requests the list when AVAILABLE_MODES_MONITOR's seq differs from the last seen,
+    # which starts at −1: a vehicle streaming the monitor (seq 0) gets one more enumeration
+    # after the connect, and no other — the seq never changes, since the set never does.
+    # The vehicle does not stream it (docs/mavlink.md, "QGroundControl on a lossy link").
+    link = Link(loss, seed, monitor_period_s=1 / 0.3)
+    link.preload_mission(20)
+    link.run(link.qgc.connect())
+    assert link.qgc.seen.modes_requests == 0  # monitors during the connect are not passed on
+    link.run(link.qgc.monitor_modes(30.0))  # nine monitors
+    seen = link.qgc.seen
+    assert seen.modes_requests == 1, seen.log
+    if loss == 0.0:
+        assert [m.name for m in seen.modes] == ["Mission", "Position", "Standby", "Failsafe"]
