@@ -61,7 +61,7 @@ class Frame:
     width_m: float  # largest hull width [m] (VEH_WIDTH)
     antenna_station_m: float  # the fix's point aft of the nose [m] (VEH_ANT_NOSE)
     joint_stations_m: tuple[float, ...]  # body joints aft of the nose [m] (VEH_Jn_STA)
-    joint_widths_m: tuple[float, ...]  # hull width at each body joint [m] (VEH_Jn_W)
+    joint_widths: tuple[float, ...]  # hull width at each body joint ÷ width_m [-] (VEH_Jn_W)
     hull_end_m: float  # where the hull ends [m] (VEH_HULL_END)
     tail_foil: FoilShape | None  # the fluke or caudal fin on the last link (VEH_FLK_*)
     side_fin: FoilShape | None  # one of the side fins, flippers or pectorals (VEH_FLP_*)
@@ -113,8 +113,9 @@ class Frame:
             width_m=v.hull.width_m,
             antenna_station_m=v.sensors.gps_antenna_station_m,
             joint_stations_m=stations,
-            joint_widths_m=tuple(
-                round(2.0 * v.hull.half_width_m(s, v.length_m), 4) for s in stations
+            joint_widths=tuple(
+                round(2.0 * v.hull.half_width_m(s, v.length_m) / v.hull.width_m, 4)
+                for s in stations
             ),
             hull_end_m=v.hull.end_station_m,
             tail_foil=shape(tail),

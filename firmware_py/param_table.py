@@ -120,11 +120,11 @@ def body_shape(frame: Frame) -> tuple[ParamDef, ...]:
             P(
                 f"VEH_J{j}_W",
                 F,
-                frame.joint_widths_m[j - 1],
-                "m",
+                frame.joint_widths[j - 1],
+                "W",
                 0.0,
-                2.0,
-                f"Hull width at joint J{j}, for drawing",
+                1.0,
+                f"Hull width at joint J{j} in VEH_WIDTHs, for drawing",
             )
             for j in body
         ),

@@ -95,7 +95,7 @@ class BodyGeometry:
     antenna_station_m: float = DOLPHIN.antenna_station_m  # the reported position's point
     joint_stations_m: tuple[float, ...] = DOLPHIN.joint_stations_m  # body joints
     yaw: tuple[bool, ...] = DOLPHIN.yaw[: DOLPHIN.n_body]  # body joints: yaw, else pitch
-    joint_widths_m: tuple[float, ...] = DOLPHIN.joint_widths_m  # hull width at each
+    joint_widths: tuple[float, ...] = DOLPHIN.joint_widths  # hull width at each ÷ width_m
     hull_end_m: float = DOLPHIN.hull_end_m
     fluke_le_m: float = _tail("le_station_m", DOLPHIN.hull_end_m)  # the tail foil
     fluke_span_m: float = _tail("span_m", 0.0)
@@ -109,7 +109,7 @@ class BodyGeometry:
     def __post_init__(self) -> None:
         n = len(self.joint_stations_m)
         problem = body_shape_problem(self.length_m, self.joint_stations_m, self.fluke_le_m)
-        if len(self.yaw) != n or len(self.joint_widths_m) != n or problem:
+        if len(self.yaw) != n or len(self.joint_widths) != n or problem:
             raise ValueError(problem or "one axis and one width per body joint")
 
     @classmethod
@@ -136,7 +136,7 @@ class BodyGeometry:
             antenna_station_m=get("VEH_ANT_NOSE", d.antenna_station_m),
             joint_stations_m=per_joint("STA", d.joint_stations_m),
             yaw=tuple(a == 0.0 for a in per_joint("AXIS", [0.0 if y else 1.0 for y in d.yaw])),
-            joint_widths_m=per_joint("W", d.joint_widths_m),
+            joint_widths=per_joint("W", d.joint_widths),
             hull_end_m=get("VEH_HULL_END", d.hull_end_m),
             fluke_le_m=get("VEH_FLK_LE", d.fluke_le_m),
             fluke_span_m=get("VEH_FLK_SPAN", d.fluke_span_m),
@@ -156,7 +156,8 @@ class BodyGeometry:
         """Hull half-width at a station [m], from the reported widths: an elliptic nose
         ahead of the first joint, linear between the joints, tapering to nothing at the
         hull's end."""
-        st, w = self.joint_stations_m, self.joint_widths_m
+        st = self.joint_stations_m
+        w = [self.width_m * fraction for fraction in self.joint_widths]
         if not 0.0 <= station_m <= self.hull_end_m:
             return 0.0
         if station_m < st[0]:

@@ -28,11 +28,12 @@ from sitl_plant.compiled import CACHE_DIR
 
 def warm_up() -> None:
     """Call every compiled function with the argument types the project uses."""
+    from sitl_plant.diagnostics import step_diagnostics
     from sitl_plant.forces import dropped_wrench, link_forces, point_forces_b
     from sitl_plant.gait import Gait, gait_pwm_us
     from sitl_plant.inertia import chain_momentum_terms
     from sitl_plant.kinematics import hull_points_b, joint_frames, link_kinematics
-    from sitl_plant.plant import PlantConfig, plant_model, step, step_diagnostics
+    from sitl_plant.plant import PlantConfig, plant_model, step
     from sitl_plant.state import PlantState, wrap_pi
     from sitl_plant.world import WorldConfig
 

@@ -271,7 +271,7 @@ def point_forces_b(
 
 
 def settled_foil_states(
-    v_l: np.ndarray | Sequence[float], pitch_rates: Sequence[float], hm: HydroModel
+    v_l: np.ndarray | Sequence[float], pitch_rates: np.ndarray | Sequence[float], hm: HydroModel
 ) -> np.ndarray:
     """The foils' states (4F,) in a steady flow with these velocities (what they relax to)."""
     out: list[float] = []

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,7 @@ class Gait:
             raise ValueError("one amplitude per gait joint")
 
     @classmethod
-    def of(cls, vehicle: vehicles.Vehicle, **changes: float) -> Gait:
+    def of(cls, vehicle: vehicles.Vehicle, **changes: Any) -> Gait:
         """The vehicle's own gait from its file (frequency, amplitudes, lag, roles)."""
         g = vehicle.gait
         gait = cls(

@@ -41,13 +41,14 @@ from typing import Any
 import numpy as np
 
 import vehicles
+from sitl_plant.diagnostics import step_diagnostics
 from sitl_plant.forces import link_forces, n_foils, settled_foil_states
 from sitl_plant.gait import Gait, gait_pwm_us
 from sitl_plant.geometry import Axis
 from sitl_plant.inertia import centre_of_mass_b
 from sitl_plant.kinematics import link_kinematics, link_velocity_l
 from sitl_plant.maneuver import ManeuverSettings, open_water, run_turning_circle, run_zigzag
-from sitl_plant.plant import PlantConfig, max_substep_s, plant_model, step, step_diagnostics
+from sitl_plant.plant import PlantConfig, max_substep_s, plant_model, step
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.state import PlantState
 from sitl_plant.world import WorldConfig

@@ -33,12 +33,12 @@ from typing import Any
 
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_runner.cli_options import run_args, scenario_args, spec_from_args
-from vehicles.options import vehicle_from_args
 from sitl_runner.cli_studies import add_study_parsers, cmd_experiment, cmd_tune
 from sitl_runner.instances import instance
 from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
 from sitl_runner.run import RunResult, run_inprocess, run_processes
 from sitl_runner.sweep import parse_grid, rank, run_sweep, write_csv
+from vehicles.options import vehicle_from_args
 
 SUBCOMMANDS = ("launch", "run", "sweep", "experiment", "tune")
 

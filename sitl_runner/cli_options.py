@@ -161,7 +161,8 @@ def steering_choice(
     params = tuple(parse_param(item) for item in args.param)
     if not args.paper_settings:
         return args.steer_on or "course", args.amp_mode or "preview", params
-    paper = paper_settings(Frame.from_vehicle(vehicle if vehicle is not None else vehicles.default()))
+    frame = Frame.from_vehicle(vehicle if vehicle is not None else vehicles.default())
+    paper = paper_settings(frame)
     steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
     amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
     return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper.items(), *params)

@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from firmware_py.comms.geo import Home
 import vehicles
+from firmware_py.comms.geo import Home
 from firmware_py.guidance.path import DEFAULT_POINTS, PAPER_PERIODS, paper_path_for
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key

@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 
 import groundstation
+import vehicles
 from firmware_py.config import controller_config, new_param_store
+from firmware_py.frame import load_frame
 from firmware_py.servo import ServoChannel, ServoConfig, ServoState, servo_step
 from groundstation.body import (
     BODY_PARAMS,
@@ -25,8 +27,6 @@ from groundstation.body import (
     drawing,
     to_ned,
 )
-import vehicles
-from firmware_py.frame import load_frame
 from sitl_plant.geometry import Axis, default_geometry, geometry_of
 from sitl_plant.kinematics import build_kinematic_model, link_kinematics
 

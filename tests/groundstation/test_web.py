@@ -204,7 +204,12 @@ def test_live_commands_answer_with_the_vehicles_words(sitl_vehicle: Any, tmp_pat
         assert (await _next(ws, "hello"))["source"] == "live"
         while "connected" not in (await _next(ws, "status"))["text"]:
             pass
-        state = await _next(ws, "state")
+        # the body is drawn once SERVO_OUTPUT_RAW has come (its stream is asked for on
+        # connect): the first states may be without it; 30 s each, at most 50 of them
+        for _ in range(50):
+            state = await _next(ws, "state")
+            if state["body"] is not None:
+                break
         assert state["geometry_source"] == "vehicle" and state["body"] is not None
         width = _hull_width(state["body"])
         assert width == pytest.approx(0.132, rel=0.02)

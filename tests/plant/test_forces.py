@@ -41,7 +41,7 @@ def _tau(kin, nu_r):
 @settings(deadline=None)  # the first call loads the compiled code (sitl_plant/compiled.py)
 @given(angles)
 def test_still_body_and_still_joints_feel_no_force(theta) -> None:
-    tau, rates = link_forces(_kin(theta), 0, np.zeros(3), initial_foil_states(), M.hm)
+    tau, rates = link_forces(_kin(theta), 0, np.zeros(3), initial_foil_states(3), M.hm)
     assert np.all(tau == 0.0) and np.all(np.asarray(rates) == 0.0)
 
 

@@ -47,7 +47,7 @@ def test_the_robot_weighs_6_kg_and_floats() -> None:
 def test_straight_body_mass_matrix_agrees_with_lambs_eq4() -> None:
     """The strips of the straight body carry Lamb's sway added mass (k₂ makes them); surge and
     yaw come out within a few per cent of eq. (4) without being made to."""
-    m, b = chain_momentum_terms(_kin([0.0] * 7, [0.0] * 7), CHAIN.inertia)
+    m, b = chain_momentum_terms(_kin([0.0] * 7, [0.0] * 7), CHAIN.inertia, CHAIN.frame_point)
     np.testing.assert_allclose(b[0], 0.0, atol=1e-15)
     diag = np.diag(m[0])
     np.testing.assert_allclose(diag, PAPER.m_diag, rtol=0.03)
@@ -151,7 +151,7 @@ def _brute_force_momentum(theta, theta_dot, nu):
 def test_momentum_matches_a_slice_by_slice_sum(theta, theta_dot, nu) -> None:
     """P = M ν_r + b agrees with the momentum of every slice of robot and water computed from
     its own motion — an independent path through the same strip model."""
-    m, b = chain_momentum_terms(_kin(theta, theta_dot), CHAIN.inertia)
+    m, b = chain_momentum_terms(_kin(theta, theta_dot), CHAIN.inertia, CHAIN.frame_point)
     model = m[0] @ np.asarray(nu) + b[0]
     np.testing.assert_allclose(
         model, _brute_force_momentum(theta, theta_dot, nu), rtol=1e-6, atol=1e-8
@@ -161,8 +161,10 @@ def test_momentum_matches_a_slice_by_slice_sum(theta, theta_dot, nu) -> None:
 @settings(deadline=None)  # the first call loads the compiled code (sitl_plant/compiled.py)
 @given(joint_angles, joint_rates)
 def test_mass_matrix_is_symmetric_positive_definite_and_b_linear_in_the_rates(theta, rates) -> None:
-    m, b = chain_momentum_terms(_kin(theta, rates), CHAIN.inertia)
-    _, b2 = chain_momentum_terms(_kin(theta, [2.0 * x for x in rates]), CHAIN.inertia)
+    m, b = chain_momentum_terms(_kin(theta, rates), CHAIN.inertia, CHAIN.frame_point)
+    _, b2 = chain_momentum_terms(
+        _kin(theta, [2.0 * x for x in rates]), CHAIN.inertia, CHAIN.frame_point
+    )
     np.testing.assert_allclose(m[0], m[0].T, atol=1e-12)
     assert np.all(np.linalg.eigvalsh(m[0]) > 0.01)  # [kg·m²]: the yaw inertia sets the scale
     np.testing.assert_allclose(b2[0], 2.0 * b[0], rtol=1e-9, atol=1e-12)
@@ -176,7 +178,7 @@ def test_bending_moves_the_centre_of_mass_and_changes_the_yaw_inertia() -> None:
     mass = float(CHAIN.mass_kg.sum())
 
     def yaw_inertia_about_com(kin, c):
-        m = chain_momentum_terms(kin, CHAIN.rigid)[0][0]
+        m = chain_momentum_terms(kin, CHAIN.rigid, CHAIN.frame_point)[0][0]
         # the coupling terms are the first moment of the mass about the origin: m·c
         np.testing.assert_allclose((m[1, 2], -m[0, 2]), mass * c[:2], rtol=1e-9, atol=1e-12)
         assert math.isclose(m[0, 0], mass, rel_tol=1e-12)  # rigid mass is mass
@@ -191,9 +193,9 @@ def test_bending_moves_the_centre_of_mass_and_changes_the_yaw_inertia() -> None:
 def test_a_yaw_joint_makes_lateral_momentum_and_a_pitch_joint_none(joint) -> None:
     rates = [0.0] * 7
     rates[joint] = 1.0
-    b = chain_momentum_terms(_kin([0.0] * 7, rates), CHAIN.inertia)[1][0]
+    b = chain_momentum_terms(_kin([0.0] * 7, rates), CHAIN.inertia, CHAIN.frame_point)[1][0]
     assert abs(b[1]) > 0.05 and abs(b[0]) < 1e-12
     rates = [0.0] * 7
     rates[5] = 1.0  # J6 pitches the tail: vertical momentum only, dropped by the 3-DOF model
-    b = chain_momentum_terms(_kin([0.0] * 7, rates), CHAIN.inertia)[1][0]
+    b = chain_momentum_terms(_kin([0.0] * 7, rates), CHAIN.inertia, CHAIN.frame_point)[1][0]
     np.testing.assert_allclose(b, 0.0, atol=1e-12)

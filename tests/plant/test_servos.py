@@ -20,7 +20,7 @@ SERVO = build_servo_model(CFG)
 
 
 def _command(pwm: np.ndarray):
-    return pwm_to_command(validate_pwm(pwm), SERVO)
+    return pwm_to_command(validate_pwm(pwm, 9), SERVO)
 
 
 @numba.njit
@@ -68,7 +68,7 @@ def test_zero_pulse_brakes_a_moving_servo_to_a_stop_nearby() -> None:
     theta, rate = _run(pwm, 0.5, theta_dot=1.0)
     np.testing.assert_allclose(rate, 0.0, atol=1e-6)
     # the motor's lag lets it coast 1/(2ζω_n) · θ̇ before it stops
-    np.testing.assert_allclose(theta, 0.3 + 1.0 / (2.0 * CFG.natural_frequency_radps), rtol=1e-3)
+    np.testing.assert_allclose(theta, 0.3 + 1.0 / (2.0 * CFG.natural_frequency_radps[0]), rtol=1e-3)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
@@ -76,18 +76,18 @@ def test_non_finite_pulse_raises(bad: float) -> None:
     pwm = np.full(9, 1500.0)
     pwm[4] = bad
     with pytest.raises(ValueError, match="finite"):
-        validate_pwm(pwm)
+        validate_pwm(pwm, 9)
 
 
 def test_wrong_shape_raises() -> None:
     with pytest.raises(ValueError, match="shape"):
-        validate_pwm(np.full(8, 1500.0))
+        validate_pwm(np.full(8, 1500.0), 9)
 
 
 def test_small_step_is_critically_damped_and_settles_in_0_15_s() -> None:
     """A 2° step (below the speed limit) follows 1 − (1 + ω_n t) e^(−ω_n t): no overshoot, 2 %
     settling at 5.83/ω_n = 0.15 s (the servo class of ServoConfig's comment)."""
-    wn = CFG.natural_frequency_radps
+    wn = CFG.natural_frequency_radps[0]
     target = math.radians(2.0) + 0.3  # _run starts at 0.3 rad
     pwm = np.full(9, 1500.0 + 10.0 * math.degrees(target))
     for t in (0.05, 0.15):
@@ -102,8 +102,8 @@ def test_small_step_is_critically_damped_and_settles_in_0_15_s() -> None:
 def test_large_step_runs_at_the_speed_limit() -> None:
     _, rate = _run(np.full(9, 2400.0), 0.1)
     # the motor approaches the limit with its lag 1/(2ζω_n) = 13 ms: within 0.05 % after 0.1 s
-    np.testing.assert_allclose(np.degrees(rate), CFG.rate_limit_deg_s, rtol=5e-4)
-    assert np.all(np.degrees(rate) <= CFG.rate_limit_deg_s)
+    np.testing.assert_allclose(np.degrees(rate), CFG.rate_limit_deg_s[0], rtol=5e-4)
+    assert np.all(np.degrees(rate) <= CFG.rate_limit_deg_s[0])
 
 
 def test_the_joint_rate_is_continuous_across_a_new_pulse() -> None:

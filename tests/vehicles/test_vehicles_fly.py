@@ -62,8 +62,8 @@ def test_each_completes_the_papers_mission_scaled_to_it_in_process(name: str) ->
     assert result.completed, result.summary()
     assert result.wall_contacts == 0
     # the scored path is the paper's in this vehicle's lengths
-    base = np.linalg.norm(result.path_xy[-1] - result.path_xy[0])
-    assert base == pytest.approx(paper_path_for(length)[1], rel=1e-6)
+    base = np.linalg.norm(result.path_xy[-1] - result.path_xy[0])  # (its items in 1e-7°)
+    assert base == pytest.approx(paper_path_for(length)[1], abs=0.02)
     assert math.isfinite(result.rmse_m) and result.rmse_m < 0.5 * length
 
 
