@@ -12,6 +12,7 @@ from firmware_py.body import body_shape_problem
 from firmware_py.cpg import CpgConfig
 from firmware_py.ekf import EkfConfig
 from firmware_py.failsafe import FailsafeConfig, FenceConfig, GcsAction
+from firmware_py.guidance.lookahead import AdaptiveLookahead, LookaheadMode
 from firmware_py.guidance.los import GuidanceConfig, Switching
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
 from firmware_py.mapping import MappingConfig
@@ -31,6 +32,7 @@ class ControllerConfig:
     loop_hz: int
     estimator: EstimatorType
     body_length_m: float
+    lookahead_mode: LookaheadMode
     guidance: GuidanceConfig
     steering: SteeringConfig
     mapping: MappingConfig
@@ -46,6 +48,14 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
     coherent (each stage's constructor checks its own invariants)."""
     rad = math.radians
     body_length = float(p["VEH_LENGTH"])
+    lookahead_mode = LookaheadMode(int(p["LOS_DELTA_MODE"]))
+    adaptive_lookahead = None
+    if lookahead_mode is LookaheadMode.ADAPTIVE:
+        adaptive_lookahead = AdaptiveLookahead(
+            min_m=float(p["LOS_DMIN_L"]) * body_length,
+            max_m=float(p["LOS_DMAX_L"]) * body_length,
+            gamma_per_m2=float(p["LOS_DGAMMA"]) / (body_length * body_length),
+        )
     guidance = GuidanceConfig(
         lookahead_m=float(p["LOS_DELTA_L"]) * body_length,
         adaptive=bool(p["LOS_ADAPTIVE"]),
@@ -53,6 +63,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
         beta_max_rad=rad(p["LOS_BETA_MAX"]),
         switching=Switching(int(p["WP_SWITCH"])),
         switch_radius_m=float(p["WP_RADIUS"]),
+        adaptive_lookahead=adaptive_lookahead,
     )
     steering = SteeringConfig(
         feedback=Feedback(int(p["LOS_FEEDBACK"])),
@@ -93,6 +104,7 @@ def controller_config(p: Mapping[str, Value]) -> ControllerConfig:
         loop_hz=int(p["SCHED_LOOP_HZ"]),
         estimator=EstimatorType(int(p["EST_TYPE"])),
         body_length_m=body_length,
+        lookahead_mode=lookahead_mode,
         guidance=guidance,
         steering=steering,
         mapping=mapping,
@@ -139,7 +151,11 @@ def ekf_config(p: Mapping[str, Value]) -> EkfConfig:
     )
 
 
-def _coherence(p: Mapping[str, Value]) -> str:
+def _coherence(p: Mapping[str, Value], policy_kind: str = "") -> str:
+    if int(p["LOS_DELTA_MODE"]) == LookaheadMode.LEARNED and policy_kind != "lookahead":
+        return (
+            "LOS_DELTA_MODE 2 (learned) needs a look-ahead policy file (dolphin-fw --policy FILE)"
+        )
     stations = [float(p[f"VEH_J{j}_STA"]) for j in range(1, N_BODY_JOINTS + 1)]
     shape = body_shape_problem(float(p["VEH_LENGTH"]), stations, float(p["VEH_FLK_LE"]))
     if shape:
@@ -151,6 +167,7 @@ def _coherence(p: Mapping[str, Value]) -> str:
     return ""
 
 
-def new_param_store() -> ParamStore:
-    """A store of the whole table at its defaults, refusing incoherent combinations."""
-    return ParamStore(PARAMS, validator=_coherence)
+def new_param_store(policy_kind: str = "") -> ParamStore:
+    """A store of the whole table at its defaults, refusing incoherent combinations; with
+    ``policy_kind`` ("lookahead": a policy file is loaded) the learned mode may be chosen."""
+    return ParamStore(PARAMS, validator=lambda p: _coherence(p, policy_kind))

@@ -27,9 +27,12 @@ from firmware_py.config import ControllerConfig, EstimatorType, controller_confi
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
 from firmware_py.failsafe import GcsAction, circle_heading_error, fence_breach, turn_away_sign
-from firmware_py.guidance.los import GuidanceOutput, GuidanceState, los_step
+from firmware_py.guidance.lookahead import LookaheadMode
+from firmware_py.guidance.los import GuidanceConfig, GuidanceOutput, GuidanceState, los_step
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
+from firmware_py.learned.mlp import MlpPolicy
+from firmware_py.learned.observation import lookahead_observation
 from firmware_py.mapping import cpg_targets
 from firmware_py.messages import NavState, SensorFrame, ServoFrame
 from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
@@ -81,6 +84,16 @@ class Steering:
 
 
 @dataclass(frozen=True)
+class LookaheadCommand:
+    """A look-ahead from outside the configured law: Δ = base × ``scale``, where the base is
+    ``lookahead_m`` [m] or, when None, the law of ``LOS_DELTA_MODE`` 0/1 (fixed or adaptive).
+    A learned policy's decision, or a learning agent's (``Controller.command_lookahead``)."""
+
+    scale: float = 1.0  # [-], > 0
+    lookahead_m: float | None = None  # [m], > 0; None: the configured law's
+
+
+@dataclass(frozen=True)
 class TickReport:
     """What one tick saw and decided, for telemetry and tests."""
 
@@ -95,10 +108,18 @@ class TickReport:
 
 
 class Controller:
-    """``estimator`` overrides the one parameter EST_TYPE selects (tests use this)."""
+    """``estimator`` overrides the one parameter EST_TYPE selects (tests use this);
+    ``policy`` is the learned look-ahead that ``LOS_DELTA_MODE`` = 2 flies (its store must
+    know it is there: ``new_param_store(policy.kind)``)."""
 
-    def __init__(self, params: ParamStore | None = None, estimator: Estimator | None = None):
+    def __init__(
+        self,
+        params: ParamStore | None = None,
+        estimator: Estimator | None = None,
+        policy: MlpPolicy | None = None,
+    ):
         self.params = params if params is not None else new_param_store()
+        self.policy = policy
         self._fixed_estimator = estimator is not None
         self.estimator: Estimator = estimator if estimator is not None else DirectFeedback()
         self._estimator_type: EstimatorType | None = None
@@ -127,6 +148,14 @@ class Controller:
         self._last_time_usec: int | None = None
         self._nav = NavState.invalid()
         self._gait_command: cpg.CpgCommand | None = None  # command_gait: targets from outside
+        self._lookahead_command: LookaheadCommand | None = None  # command_lookahead
+        # the learned look-ahead: its decision in force, ticks to its next one, the last
+        # guidance output while following (what the policy observes) and the guidance
+        # configuration its base makes (cached: (config it came from, base) → config)
+        self._policy_command = LookaheadCommand()
+        self._policy_countdown = 1
+        self._policy_guidance: GuidanceOutput | None = None
+        self._command_guidance: tuple[GuidanceConfig, float, GuidanceConfig] | None = None
         self.last: TickReport | None = None
 
     # -- configuration --------------------------------------------------------------------
@@ -230,6 +259,18 @@ class Controller:
             command = cpg.CpgCommand(amp, offset)  # floats, as the tick's own targets are
         self._gait_command = command
 
+    def command_lookahead(self, command: LookaheadCommand | None) -> None:
+        """Steer by ``command``'s look-ahead instead of the configured law's (None gives the
+        law back): a learning agent's action (``robodolphin_gym``'s PathFollow-v1), which
+        takes precedence over a learned policy (``LOS_DELTA_MODE`` = 2)."""
+        if command is not None:
+            base = command.lookahead_m
+            if not (math.isfinite(command.scale) and command.scale > 0.0):
+                raise ValueError(f"look-ahead scale must be positive, got {command.scale}")
+            if base is not None and not (math.isfinite(base) and base > 0.0):
+                raise ValueError(f"look-ahead must be positive, got {base}")
+        self._lookahead_command = command
+
     @property
     def failsafe_reason(self) -> str:
         """The active failsafes' reasons, "" when none."""
@@ -312,6 +353,10 @@ class Controller:
 
     def on_mode_enter(self, mode: ModeId) -> None:
         self._circling = 0.0
+        if mode == ModeId.AUTO:
+            # a learned look-ahead decides first on the second tick, on the first's report
+            self._policy_command, self._policy_countdown = LookaheadCommand(), 1
+            self._policy_guidance = None
         if mode == ModeId.AUTO and self._guidance.finished:
             self._guidance = GuidanceState()
         if mode == ModeId.STANDBY:
@@ -409,9 +454,19 @@ class Controller:
         assert self.mission is not None
         if self.mission_started_usec is None:
             self.mission_started_usec = time_usec
-        self._guidance, guidance = los_step(
-            self.mission, self._guidance, nav.x_m, nav.y_m, dt, cfg.guidance
-        )
+        command = self._lookahead_command
+        if command is None and cfg.lookahead_mode is LookaheadMode.LEARNED:
+            command = self._learned_lookahead(cfg)
+        if command is None:
+            self._guidance, guidance = los_step(
+                self.mission, self._guidance, nav.x_m, nav.y_m, dt, cfg.guidance
+            )
+        else:
+            self._guidance, guidance = los_step(
+                self.mission, self._guidance, nav.x_m, nav.y_m, dt,
+                self._guidance_for(cfg.guidance, command.lookahead_m), command.scale,
+            )  # fmt: skip
+        self._policy_guidance = guidance
         last = self._last_waypoint
         if last is not None and last in guidance.reached:  # MISSION_START's last item
             upto = guidance.reached.index(last) + 1
@@ -422,16 +477,44 @@ class Controller:
         self._steering, errors = steer_step(
             self._steering, guidance, self.mission, nav, dt, cfg.steering
         )
-        command = self._gait_command
-        if command is None:
-            command = cpg.CpgCommand(
+        gait = self._gait_command
+        if gait is None:
+            gait = cpg.CpgCommand(
                 *cpg_targets(errors.heading_error_rad, cfg.mapping, errors.amplitude_error_rad)
             )
         if guidance.finished:
             self.mission_completed_usec = time_usec
             self.say(Severity.INFO, "mission complete")
             self._request(ModeId.HOLD)
-        return Steering(guidance, errors.heading_error_rad, command, errors.on_course)
+        return Steering(guidance, errors.heading_error_rad, gait, errors.on_course)
+
+    def _learned_lookahead(self, cfg: ControllerConfig) -> LookaheadCommand:
+        """Stage 2a (``LOS_DELTA_MODE`` = 2) — the policy decides every decision period, on
+        the observation of the last tick (``firmware_py.learned.observation``: what the
+        learning environment shows it after a step), and its look-ahead holds in between."""
+        policy, mission = self.policy, self.mission
+        assert policy is not None, "the store refuses the learned mode without a policy"
+        assert mission is not None, "only while following a mission"
+        if self._policy_countdown == 0 and self.last is not None:
+            obs = lookahead_observation(
+                self.last.nav, self.last.heading_error_rad, self._policy_guidance,
+                mission, cfg.body_length_m,
+            )  # fmt: skip
+            base_L, scale = policy.lookahead(float(policy.act(obs)[0]))
+            self._policy_command = LookaheadCommand(scale, base_L * cfg.body_length_m)
+            self._policy_countdown = max(1, round(policy.decision_period_s * cfg.loop_hz))
+        self._policy_countdown = max(self._policy_countdown - 1, 0)
+        return self._policy_command
+
+    def _guidance_for(self, guidance: GuidanceConfig, lookahead_m: float | None) -> GuidanceConfig:
+        """``guidance`` with a fixed look-ahead of ``lookahead_m`` (None: as it is)."""
+        if lookahead_m is None:
+            return guidance
+        cached = self._command_guidance
+        if cached is None or cached[0] is not guidance or cached[1] != lookahead_m:
+            made = replace(guidance, lookahead_m=lookahead_m, adaptive_lookahead=None)
+            self._command_guidance = cached = (guidance, lookahead_m, made)
+        return cached[2]
 
     def _gait(
         self, behaviour: Behaviour, command: cpg.CpgCommand, dt: float, cfg: ControllerConfig

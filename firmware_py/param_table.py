@@ -284,6 +284,24 @@ FENCE = (
     P("FENCE_TURN_R", F, 0.38, "m", 0.0, 10.0, "Fence: radius the vehicle turns away on"),
 )
 
+# How long the look-ahead is (firmware_py/guidance/lookahead.py): fixed (the paper), adaptive
+# (Lekkas & Fossen 2012) or a learned policy's (dolphin-fw --policy FILE). A group of its
+# own (issue 27); the adaptive law's defaults are the tuned ones of docs/gym.md.
+LOOKAHEAD_LAW = (
+    P(
+        "LOS_DELTA_MODE",
+        INT,
+        0,
+        "",
+        0,
+        2,
+        "Look-ahead: 0 = fixed LOS_DELTA_L (the paper), 1 = adaptive Δ(y_e), 2 = learned policy",
+    ),
+    P("LOS_DMIN_L", F, 0.75, "L", 0.25, 10.0, "Adaptive look-ahead: Δmin, far from the path"),
+    P("LOS_DMAX_L", F, 1.75, "L", 0.25, 10.0, "Adaptive look-ahead: Δmax, on the path"),
+    P("LOS_DGAMMA", F, 4.0, "1/L^2", 0.0, 1000.0, "Adaptive look-ahead: γ_Δ of exp(−γ_Δ·(y_e/L)²)"),
+)
+
 PARAMS: tuple[ParamDef, ...] = (
     VEHICLE_AND_LOOP
     + BODY_SHAPE
@@ -295,6 +313,7 @@ PARAMS: tuple[ParamDef, ...] = (
     + HOME
     + FAILSAFE
     + FENCE
+    + LOOKAHEAD_LAW
 )
 
 # The paper's controller, one setting away from the defaults (`dolphin-sitl run|experiment

@@ -1,15 +1,17 @@
 """Gymnasium environments around the SITL: learning on the controller that flies the robot.
 
-``robodolphin/PathFollow-v0`` (the agent sets the look-ahead Δ/L) and ``robodolphin/Gait-v0``
-(it sets the CPG's targets), both flying missions on the in-process runner — the firmware's
-tick and the plant of every other run (``robodolphin_gym.envs``, docs/gym.md)::
+``robodolphin/PathFollow-v1`` (the agent sets the look-ahead, actions in [−1, 1], a residual
+on the firmware's own law; ``robodolphin_gym.residual``), ``robodolphin/PathFollow-v0``
+(the first version: Δ/L in physical units), ``robodolphin/Gait-v0`` (the CPG's targets),
+all flying missions on the in-process runner — the firmware's tick and the plant of every
+other run (docs/gym.md)::
 
     import gymnasium, robodolphin_gym
-    env = gymnasium.make("robodolphin/PathFollow-v0", plant_model="paper")
+    env = gymnasium.make("robodolphin/PathFollow-v1", plant_model="paper")
 
-Importing this package registers both; so does Gymnasium's ``gymnasium.envs`` plugin
-entry point where Gymnasium still loads it, and the id prefix
-``"robodolphin_gym:robodolphin/PathFollow-v0"`` without an import.
+As Gymnasium 1.x packages do, importing this package registers them; the id prefix
+``"robodolphin_gym:robodolphin/PathFollow-v1"`` imports it, so ``gymnasium.make`` works with
+that id in a fresh interpreter (and in vector-environment workers) without an import.
 """
 
 from __future__ import annotations
@@ -17,15 +19,17 @@ from __future__ import annotations
 import gymnasium as gym
 
 NAMESPACE = "robodolphin"
-ENV_IDS = (f"{NAMESPACE}/PathFollow-v0", f"{NAMESPACE}/Gait-v0")
+PATH_FOLLOW_V1 = f"{NAMESPACE}/PathFollow-v1"
+ENV_IDS = (f"{NAMESPACE}/PathFollow-v0", f"{NAMESPACE}/Gait-v0", PATH_FOLLOW_V1)
 _ENTRY_POINTS = {
     ENV_IDS[0]: "robodolphin_gym.envs:PathFollowEnv",
     ENV_IDS[1]: "robodolphin_gym.envs:GaitEnv",
+    PATH_FOLLOW_V1: "robodolphin_gym.residual:LookaheadEnv",
 }
 
 
 def register_envs() -> None:
-    """Register both environments with Gymnasium (again is a no-op)."""
+    """Register the environments with Gymnasium (again is a no-op)."""
     for env_id, entry_point in _ENTRY_POINTS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry_point, disable_env_checker=False)

@@ -122,7 +122,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self.time_limit_s = time_limit_s
         self.weights = reward if reward is not None else RewardWeights()
         self.render_mode = render_mode
-        self.observation_space: gym.spaces.Box = box(FIRMWARE_VIEW)
+        self.observation_space: gym.spaces.Box = box(self.observation_fields())
         self.action_space: gym.spaces.Box = box(self.action_fields())
         self._episode: Episode | None = None
         self._ticks_per_step = 1
@@ -133,6 +133,26 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     # -- what subclasses declare ------------------------------------------------------------
     def action_fields(self) -> tuple[Field, ...]:
         raise NotImplementedError
+
+    def observation_fields(self) -> tuple[Field, ...]:
+        return FIRMWARE_VIEW
+
+    def observe(self, episode: Episode) -> ObsArray:
+        """The observation after a step (``observation_fields``), float32 in its bounds."""
+        mission = episode.controller.mission
+        assert mission is not None, "the episode's mission is uploaded"
+        return clip(firmware_view(episode.report, episode.guidance, mission), FIRMWARE_VIEW)
+
+    def tick_cost(self, error_m: float, effort: float, dt_s: float) -> float:
+        """What one control tick costs (the reward is minus the step's sum): v0's
+        dt·(time_cost + e/e₀ + w_u·u)."""
+        w = self.weights
+        return dt_s * (w.time_cost + error_m / w.error_scale_m + w.effort_weight * effort)
+
+    def failsafe_cost(self, mission_s: float) -> float:
+        """What stopping at a failsafe ``mission_s`` into the mission costs: v0 charges every
+        second left to the time limit."""
+        return self.weights.failsafe_cost_per_s * max(self.time_limit_s - mission_s, 0.0)
 
     def apply(self, action: FloatArray, episode: Episode) -> None:
         """Hand ``action`` (inside ``action_space``) to the firmware."""
@@ -168,7 +188,6 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             np.asarray(action, dtype=np.float64), self.action_space.low, self.action_space.high
         )
         self.apply(a, episode)
-        w = self.weights
         reward = 0.0
         errors = []
         for _ in range(self._ticks_per_step):
@@ -177,9 +196,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             rates = (angles - self._previous_angles) / episode.period_s
             self._previous_angles = angles
             effort = float(np.sum(rates**2)) / EFFORT_REF
-            reward -= episode.period_s * (
-                w.time_cost + error / w.error_scale_m + w.effort_weight * effort
-            )
+            reward -= self.tick_cost(error, effort, episode.period_s)
             errors.append(error)
             if episode.outcome().over or episode.mission_s >= self.time_limit_s:
                 break
@@ -187,7 +204,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         terminated = outcome.over
         truncated = not terminated and episode.mission_s >= self.time_limit_s
         if outcome.failsafe:
-            reward -= w.failsafe_cost_per_s * max(self.time_limit_s - episode.mission_s, 0.0)
+            reward -= self.failsafe_cost(episode.mission_s)
         self._over = terminated or truncated
         return (
             self._observe(),
@@ -213,10 +230,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
 
     # -- helpers --------------------------------------------------------------------------
     def _observe(self) -> ObsArray:
-        episode = self.episode
-        mission = episode.controller.mission
-        assert mission is not None, "the episode's mission is uploaded"
-        return clip(firmware_view(episode.report, episode.guidance, mission), FIRMWARE_VIEW)
+        return self.observe(self.episode)
 
     def _info(self, step_error_m: float) -> dict[str, Any]:
         episode = self.episode

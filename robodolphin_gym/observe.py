@@ -1,7 +1,9 @@
 """What the agent sees: what the firmware knows, never the plant's truth.
 
 Each entry of an observation is declared once (``Field``: name, bounds, unit, meaning); the
-``Box`` of an environment and the tables of docs/gym.md are built from these. Values are
+``Box`` of an environment and the tables of docs/gym.md are built from these.
+``FIRMWARE_VIEW`` is PathFollow-v0's and Gait-v0's; PathFollow-v1 sees the firmware's own
+``firmware_py.learned.observation.LOOKAHEAD_VIEW``, the one its learned mode builds. Values are
 clipped to their bounds, and a quantity the firmware does not have yet (the EKF's velocity
 before its σ is small) is 0.
 """
@@ -10,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
@@ -20,21 +21,11 @@ from firmware_py.angles import wrap_pi
 from firmware_py.controller import TickReport
 from firmware_py.guidance.los import GuidanceOutput
 from firmware_py.guidance.path import WaypointPath, course_ahead
+from firmware_py.learned.observation import Field
 from firmware_py.steering import speed_over_ground
 
 FloatArray = npt.NDArray[np.float64]
 NEAR_M, FAR_M = 0.5, 1.5  # how far ahead the path's curvature is averaged [m]
-
-
-@dataclass(frozen=True)
-class Field:
-    """One entry of a Box: its bounds, unit and meaning."""
-
-    name: str
-    low: float
-    high: float
-    unit: str
-    meaning: str
 
 
 def box(fields: Sequence[Field]) -> gym.spaces.Box:

@@ -7,8 +7,10 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
+from firmware_py.learned.mlp import PolicyFileError, load_policy
 from firmware_py.param_table import PAPER_SETTINGS
 from groundstation.cli.common import add_mission_file_option
 from sitl_plant.rigid_body import PLANT_MODELS
@@ -128,6 +130,11 @@ def run_args(p: argparse.ArgumentParser) -> None:
         "--param", action="append", default=[], metavar="NAME=VALUE",
         help="further firmware parameter for the run (repeatable)",
     )  # fmt: skip
+    p.add_argument(
+        "--policy", type=Path, metavar="FILE.npz",
+        help="fly this learned look-ahead (an MLP weight file; LOS_DELTA_MODE = 2 unless "
+        "--param sets it): checked before the run, refused with the reason",
+    )  # fmt: skip
 
 
 def int_list(text: str) -> tuple[int, ...]:
@@ -156,6 +163,12 @@ def steering_choice(args: argparse.Namespace) -> tuple[str, str, tuple[tuple[str
 
 
 def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunSpec:
+    policy = getattr(args, "policy", None)
+    if policy is not None:
+        try:
+            load_policy(policy)  # refused here, with the reason, before anything starts
+        except PolicyFileError as exc:
+            parser.error(f"--policy {exc}")
     try:
         steer_on, amp_mode, params = steering_choice(args)
         return RunSpec(
@@ -174,6 +187,7 @@ def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             steer_on=steer_on,
             amp_mode=amp_mode,
             run_up_s=args.run_up,
+            policy_file=policy,
         )
     except ValueError as exc:
         parser.error(str(exc))

@@ -21,6 +21,7 @@ import numpy as np
 
 from firmware_py.app.vehicle import Vehicle, VehicleOptions
 from firmware_py.config import new_param_store
+from firmware_py.learned.mlp import MlpPolicy
 from sitl_plant.hil import HilEncoder, Home, ServoDecoder, answers_frame
 from sitl_plant.plant import Plant, step
 from sitl_plant.scenario import Scenario
@@ -30,14 +31,21 @@ HOLD_RESEND_S = 0.2  # a held frame is offered again this often (as dolphin-plan
 
 
 class InProcessSim:
-    """One vehicle and its plant. ``exchange()`` is one lockstep frame; ``advance()`` steps."""
+    """One vehicle and its plant. ``exchange()`` is one lockstep frame; ``advance()`` steps.
+    ``policy``: the firmware's learned look-ahead (``dolphin-fw --policy``)."""
 
-    def __init__(self, scenario: Scenario, fw_params: Mapping[str, float], sysid: int = 1) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        fw_params: Mapping[str, float],
+        sysid: int = 1,
+        policy: MlpPolicy | None = None,
+    ) -> None:
         self.scenario = scenario
         self.plant = Plant(
             scenario.plant_config(), seed=scenario.seed, initial=scenario.initial_state()
         )
-        params = new_param_store()
+        params = new_param_store(policy.kind if policy is not None else "")
         for name, value in fw_params.items():
             result = params.set(name, value)
             if not result.ok:
@@ -51,6 +59,7 @@ class InProcessSim:
             send_servo=self._servo_out.append,
             recv_gcs=self._drain_inbox,
             params=params,
+            policy=policy,
         )
         self.encoder = HilEncoder(sysid, Home())
         self.decoder = ServoDecoder()

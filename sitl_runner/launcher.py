@@ -62,6 +62,7 @@ class SitlConfig:
     signing_key: Path | None = None  # the firmware's MAVLink 2 signing key file
     zenoh_acl: bool = False  # both processes: only this vehicle's key space on their links
     zenoh_tls: tuple[Path, Path, Path] | None = None  # both: TLS with (CA, cert, key) PEMs
+    policy_file: Path | None = None  # the firmware's learned look-ahead (dolphin-fw --policy)
 
     @property
     def firmware_state_dir(self) -> Path:
@@ -139,6 +140,8 @@ class SitlConfig:
             cmd += ["--param", f"{name}={value!r}"]
         if self.signing_key is not None:
             cmd += ["--signing-key", str(self.signing_key)]
+        if self.policy_file is not None:
+            cmd += ["--policy", str(self.policy_file)]
         return cmd
 
 

@@ -39,6 +39,7 @@ from firmware_py.guidance.path import (
     PAPER_LENGTH_M,
     PAPER_PERIODS,
 )
+from firmware_py.learned.mlp import load_policy
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key
 from groundstation.metrics import distance_to_polyline, tracking_figures
@@ -80,6 +81,7 @@ class RunSpec:
     steer_on: str = "course"  # LOS_FEEDBACK: "course" χ (the default) | "heading" ψ (the paper)
     amp_mode: str = "preview"  # MAP_AMP_MODE: the bend ahead | "paper" (the heading error now)
     run_up_s: float = 0.0  # seconds of straight swimming before the sine path's origin
+    policy_file: Path | None = None  # the firmware's learned look-ahead (dolphin-fw --policy)
 
     def __post_init__(self) -> None:
         if self.guidance not in ("los", "alos"):
@@ -107,6 +109,8 @@ class RunSpec:
             "EST_TYPE": 1.0 if self.feedback == "ekf" else 0.0,
             "LOS_FEEDBACK": float(STEER_ON.index(self.steer_on)),
             "MAP_AMP_MODE": float(AMP_MODES.index(self.amp_mode)),
+            # a policy given is a policy flown (LOS_DELTA_MODE 2), unless params say otherwise
+            **({"LOS_DELTA_MODE": 2.0} if self.policy_file is not None else {}),
             **dict(self.params),
         }
 
@@ -124,6 +128,8 @@ class RunSpec:
     def label(self) -> str:
         amp = f"amp-control ({self.amp_mode})" if self.amp_control else "max-amplitude"
         extra = f" run-up {self.run_up_s:g} s" if self.run_up_s > 0 else ""
+        if self.policy_file is not None:
+            extra += f" policy {self.policy_file.name}"
         current = (
             f" current {self.current_n_mps[0]:g},{self.current_n_mps[1]:g} m/s"
             if self.current_n_mps != (0.0, 0.0)
@@ -161,6 +167,7 @@ class RunResult:
         body = {k: v for k, v in asdict(self).items() if k not in ("path_xy", "track_xy")}
         spec = body.pop("spec")
         spec["mission_file"] = str(spec["mission_file"]) if spec["mission_file"] else None
+        spec["policy_file"] = str(spec["policy_file"]) if spec["policy_file"] else None
         return {**body, "spec": spec}
 
     def to_json(self) -> str:
@@ -279,7 +286,8 @@ def _result(
 
 def run_inprocess(spec: RunSpec) -> RunResult:
     t0 = time.perf_counter()
-    sim = InProcessSim(spec.scenario(), spec.firmware_params())
+    policy = load_policy(spec.policy_file) if spec.policy_file is not None else None
+    sim = InProcessSim(spec.scenario(), spec.firmware_params(), policy=policy)
     sim.exchange()  # frame 0: the firmware sees the vehicle before the mission is made
     client = VehicleClient(InMemoryTransport(sim))
     mission = fly_mission(spec, client)
@@ -335,6 +343,7 @@ def run_processes(
         zenoh_router=zenoh_router,
         zenoh_acl=zenoh_acl,
         signing_key=signing_key,
+        policy_file=spec.policy_file,
     )
     key = read_signing_key(signing_key) if signing_key is not None else None
     with (

@@ -3,7 +3,7 @@
     dolphin-fw [--sysid 1] [--gcs udpout:127.0.0.1:14550 --gcs udpout:127.0.0.1:14551]
                [--zenoh-connect tcp/127.0.0.1:7450]
                [--state-dir DIR] [--lockstep | --realtime [--speedup X]] [--param NAME=VALUE]
-               [--signing-key FILE]
+               [--signing-key FILE] [--policy FILE.npz]
 
 Talks MAVLink 2 to ground stations over UDP (every ``--gcs`` output gets the same stream:
 by default 14550 for a live view or a stock GCS and 14551 for ``dolphin-gcs`` commands, as
@@ -15,6 +15,9 @@ the mission persist in the state directory. SIGINT/SIGTERM stop it cleanly; --st
 writes the loop and frame counters on the way out. With --signing-key (a file of 32 bytes,
 ``dolphin-gcs keygen FILE``) the ground-station link is MAVLink 2 signed: only messages
 signed with that key are obeyed, and everything sent is signed (comms/signing.py).
+With --policy a learned look-ahead (a plain MLP weight file, firmware_py/learned/mlp.py) is
+loaded and checked at start — a missing or malformed file is refused with the reason, exit
+code 2 — and ``LOS_DELTA_MODE`` = 2 flies it.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from firmware_py.app.udp import DEFAULT_GCS, UdpLinks, UdpUrl
 from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
+from firmware_py.learned.mlp import MlpPolicy, PolicyFileError, load_policy
 from firmware_py.persist import WriterThread
 from mavzenoh import FrameLink, VehicleKeys
 from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
@@ -107,6 +111,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="MAVLink 2 signing key (32 bytes; `dolphin-gcs keygen FILE`): refuse every "
         "ground-station message not signed with it, sign everything sent",
     )
+    parser.add_argument(
+        "--policy",
+        type=Path,
+        metavar="FILE.npz",
+        help="a learned look-ahead (MLP weight file, robodolphin_gym.export), checked at start "
+        "and flown when LOS_DELTA_MODE = 2",
+    )
     parser.add_argument("--stats-json", type=Path, help="write loop and frame counters on exit")
     parser.add_argument("--flight-log", type=Path, help="write one CSV row per control tick")
     parser.add_argument(
@@ -154,12 +165,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             signing_key = load_key(args.signing_key)
         except (OSError, ValueError) as exc:
             parser.error(f"--signing-key: {exc}")
+    policy: MlpPolicy | None = None
+    if args.policy is not None:
+        try:
+            policy = load_policy(args.policy)
+        except PolicyFileError as exc:
+            print(f"dolphin-fw: error: --policy {exc}", file=sys.stderr)
+            return 2
     for endpoint in endpoints.listen + endpoints.connect:
         if not is_loopback(endpoint):
             print(f"dolphin-fw: warning: Zenoh endpoint {endpoint} is off loopback", flush=True)
 
     args.state_dir.mkdir(parents=True, exist_ok=True)
-    params = new_param_store()
+    params = new_param_store(policy.kind if policy is not None else "")
     keys = VehicleKeys(args.sysid)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -190,6 +208,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         params=params,
         trust_gcs_sender=gcs.trust_last_sender,
         storage=storage,
+        policy=policy,
     )
     errors += [f"--param {error}" for error in vehicle.override_errors]
     if errors:

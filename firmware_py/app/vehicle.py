@@ -41,6 +41,7 @@ from firmware_py.config import new_param_store
 from firmware_py.controller import Controller, Severity
 from firmware_py.estimation import Estimator
 from firmware_py.hil import HilDecoder, ServoEncoder
+from firmware_py.learned.mlp import MlpPolicy
 from firmware_py.messages import SensorFrame
 from firmware_py.params import ParamStore
 from firmware_py.persist import ImmediateStorage, Storage
@@ -90,6 +91,7 @@ class Vehicle:
         unix_clock: Callable[[], float] = time.time,
         trust_gcs_sender: Callable[[], None] = lambda: None,
         storage: Storage | None = None,
+        policy: MlpPolicy | None = None,
     ) -> None:
         self.options = options
         self._unix_clock = unix_clock  # the calendar, for the signing timestamp only
@@ -97,7 +99,9 @@ class Vehicle:
         self._send_servo = send_servo
         self._recv_gcs = recv_gcs
         self._trust_gcs_sender = trust_gcs_sender  # after a datagram that held a valid packet
-        self.controller = Controller(params if params is not None else new_param_store(), estimator)
+        if params is None:
+            params = new_param_store(policy.kind if policy is not None else "")
+        self.controller = Controller(params, estimator, policy)
         # where parameters and the mission are written; the process passes a WriterThread
         # so that no save runs beside the control tick (acknowledged once on disk)
         self.storage: Storage = storage if storage is not None else ImmediateStorage()

@@ -14,6 +14,7 @@ from enum import IntEnum
 import numpy as np
 
 from firmware_py.angles import wrap_pi
+from firmware_py.guidance.lookahead import AdaptiveLookahead, adaptive_lookahead
 from firmware_py.guidance.path import WaypointPath
 
 ALONG_TRACK_MAX_FRACTION = 0.9  # along-track switching: R is capped at this × segment length
@@ -41,6 +42,8 @@ class GuidanceConfig:
         the estimate cannot wind up while the vehicle cannot yet follow (turning onto the
         path, a bend it cannot make).
     switching, switch_radius_m : waypoint switching rule and its default radius R [m].
+    adaptive_lookahead : None keeps Δ = ``lookahead_m`` (the paper); Lekkas & Fossen's law
+        makes Δ a function of the cross-track error (``firmware_py.guidance.lookahead``).
     """
 
     lookahead_m: float
@@ -49,6 +52,7 @@ class GuidanceConfig:
     beta_max_rad: float = math.radians(30.0)
     switching: Switching = Switching.ALONG_TRACK
     switch_radius_m: float = 0.25
+    adaptive_lookahead: AdaptiveLookahead | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lookahead_m) and self.lookahead_m > 0.0):
@@ -76,6 +80,7 @@ class GuidanceOutput:
     beta_hat_rad: float  # β̂ [rad] (0 for plain LOS)
     reached: tuple[int, ...]  # waypoints reached during this update, in order
     finished: bool  # the last waypoint has been reached
+    lookahead_m: float = math.nan  # the look-ahead Δ this update steered by [m]
 
 
 def path_tangential_angle(x_k: float, y_k: float, x_k1: float, y_k1: float) -> float:
@@ -174,13 +179,15 @@ def los_step(
     y_m: float,
     dt_s: float,
     cfg: GuidanceConfig,
+    lookahead_scale: float = 1.0,
 ) -> tuple[GuidanceState, GuidanceOutput]:
     """One guidance update at the control tick.
 
     Switches waypoints (several in one update if the vehicle passed them), computes the
     errors on the active segment, the desired course by LOS or ALOS, and integrates β̂ by
     one forward-Euler step of the projected eq. (12) over ``dt_s`` [s] (dt = 0 leaves β̂
-    unchanged).
+    unchanged). Δ is ``cfg``'s (fixed, or adaptive on this update's y_e) times
+    ``lookahead_scale`` (a learned policy's or an agent's residual; 1 leaves it as it is).
     After the last waypoint the state is ``finished`` and the output keeps steering along
     the last segment's line (the mode decides what to do then).
     """
@@ -201,9 +208,14 @@ def los_step(
     pi_p = float(path.course_rad[segment])
     along, cross = track_errors(x_m, y_m, float(x_k), float(y_k), pi_p)
     beta_hat = state.beta_hat_rad if cfg.adaptive else 0.0
-    course = los_course(pi_p, cross, cfg.lookahead_m, beta_hat)
+    lookahead = cfg.lookahead_m
+    if cfg.adaptive_lookahead is not None:
+        lookahead = adaptive_lookahead(cross, cfg.adaptive_lookahead)
+    if lookahead_scale != 1.0:
+        lookahead *= lookahead_scale
+    course = los_course(pi_p, cross, lookahead, beta_hat)
     if cfg.adaptive and not finished:
-        rate = beta_hat_rate(cross, cfg.lookahead_m, cfg.gamma)
+        rate = beta_hat_rate(cross, lookahead, cfg.gamma)
         beta_hat += dt_s * projected_rate(beta_hat, rate, cfg.beta_max_rad)
     new_state = replace(state, segment=segment, beta_hat_rad=beta_hat, finished=finished)
     output = GuidanceOutput(
@@ -215,6 +227,7 @@ def los_step(
         beta_hat_rad=beta_hat,
         reached=tuple(reached),
         finished=finished,
+        lookahead_m=lookahead,
     )
     return new_state, output
 

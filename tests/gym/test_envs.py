@@ -4,7 +4,6 @@ vectorised. Every episode here is a few simulated seconds."""
 
 from __future__ import annotations
 
-import importlib.metadata
 import subprocess
 import sys
 
@@ -41,25 +40,32 @@ def test_gymnasium_checker_passes(env_id: str) -> None:
     env.close()
 
 
-def test_entry_point_registers_both() -> None:
-    # The package declares Gymnasium's plugin entry point, and what it names registers both.
-    (entry,) = [e for e in importlib.metadata.entry_points(group="gymnasium.envs")
-                if e.name == "robodolphin"]  # fmt: skip
-    for env_id in robodolphin_gym.ENV_IDS:
-        gym.registry.pop(env_id, None)
-    entry.load()()
-    assert all(env_id in gym.registry for env_id in robodolphin_gym.ENV_IDS)
+def test_importing_the_package_registers_every_environment() -> None:
+    # As Gymnasium 1.x packages do (it loads no plugin entry points): the import registers,
+    # and registering again is a no-op.
+    code = (
+        "import gymnasium as gym; before = sorted(i for i in gym.registry if 'robodolphin' in i);"
+        " import robodolphin_gym; robodolphin_gym.register_envs();"
+        " print(before, sorted(i for i in gym.registry if i.startswith('robodolphin/')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == f"[] {sorted(robodolphin_gym.ENV_IDS)}"
 
 
-def test_made_by_module_prefixed_id_in_a_fresh_interpreter() -> None:
+@pytest.mark.parametrize(
+    ("env_id", "cls", "width"),
+    [("PathFollow-v0", "PathFollowEnv", 8), ("PathFollow-v1", "LookaheadEnv", 8)],
+)
+def test_made_by_module_prefixed_id_in_a_fresh_interpreter(env_id: str, cls: str, width: int):
     # Without importing the package first, the "module:id" form makes the environment.
     code = (
-        "import gymnasium as gym; e = gym.make('robodolphin_gym:robodolphin/PathFollow-v0');"
+        f"import gymnasium as gym; e = gym.make('robodolphin_gym:robodolphin/{env_id}');"
         " print(type(e.unwrapped).__name__, e.observation_space.shape)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["PathFollowEnv", f"({len(FIRMWARE_VIEW)},)"]
+    assert out.stdout.split() == [cls, f"({width},)"]
 
 
 def test_spaces_are_documented_boxes_with_units() -> None:
