@@ -24,6 +24,10 @@ the per-call costs of the firmware's tick and the plant's step.
     plant_cache_load_s    the same command with that cache in place: what a process pays to
                           load the compiled plant (interpreter start and imports excluded)
     ekf_us_p50/p99        the EKF's share of a tick: one predict and that frame's updates
+    tick_policy_us_p50/p99   the tick flying the shipped learned look-ahead
+                          (``LOS_DELTA_MODE`` 2, docs/gym/lookahead-policy.npz): the policy
+                          decides every 25th tick, so p99 holds the deciding ticks
+    policy_decision_us_p50   one decision: the observation and the MLP's forward pass
 """
 
 from __future__ import annotations
@@ -91,16 +95,22 @@ def lockstep(repeat: int) -> Figures:
     return figures
 
 
-def tick_and_step_costs() -> dict[str, float]:
+def tick_and_step_costs(policy_file: Path | None = None) -> dict[str, float]:
     """Per-call costs over one in-process mission: the control task's own timing (the
-    scheduler measures every run of it) and the wall time of each plant step."""
+    scheduler measures every run of it) and the wall time of each plant step; with
+    ``policy_file`` the firmware flies that learned look-ahead."""
+    from dataclasses import replace
+
+    from firmware_py.learned.mlp import load_policy
     from groundstation.client import VehicleClient
     from sitl_runner.inprocess import InMemoryTransport, InProcessSim
     from sitl_runner.run import fly_mission
 
-    sim = InProcessSim(SPEC.scenario(), SPEC.firmware_params())
+    spec = replace(SPEC, policy_file=policy_file)
+    policy = load_policy(policy_file) if policy_file is not None else None
+    sim = InProcessSim(spec.scenario(), spec.firmware_params(), policy=policy)
     sim.exchange()
-    fly_mission(SPEC, VehicleClient(InMemoryTransport(sim)))
+    fly_mission(spec, VehicleClient(InMemoryTransport(sim)))
     controller = sim.vehicle.controller
     ekf_ns: list[int] = []
     update = controller.estimator.update
@@ -112,7 +122,7 @@ def tick_and_step_costs() -> dict[str, float]:
         return out
 
     controller.estimator.update = timed_update  # type: ignore[method-assign]
-    while controller.mission_completed_usec is None and sim.sim_s < SPEC.timeout_s:
+    while controller.mission_completed_usec is None and sim.sim_s < spec.timeout_s:
         sim.advance()
     tick = sim.vehicle.control.stats["control"].time
     steps = np.array(sim.step_ns) / 1000.0
@@ -130,9 +140,39 @@ def tick_and_step_costs() -> dict[str, float]:
     }
 
 
+SHIPPED_POLICY = Path(__file__).resolve().parent.parent / "docs" / "gym" / "lookahead-policy.npz"
+
+
+def policy_costs(policy_file: Path = SHIPPED_POLICY) -> dict[str, float]:
+    """The tick flying a learned look-ahead, and one decision's cost (the observation and
+    the MLP's forward pass) timed alone, 500 times, on a state of the paper's mission."""
+    from firmware_py.guidance.los import GuidanceOutput
+    from firmware_py.guidance.path import WaypointPath, sine_path
+    from firmware_py.learned.mlp import load_policy
+    from firmware_py.learned.observation import lookahead_observation
+
+    flown = tick_and_step_costs(policy_file)
+    policy = load_policy(policy_file)
+    nav = NavState(0, 1.0, 1.0, 0.1, 0.2, True, 0.2, 0.01)
+    path = WaypointPath(sine_path(0.5, 3, 10.0, 31))
+    guidance = GuidanceOutput(0.1, 0.05, 0.2, 0, 0.0, 0.01, (), False)
+    times = []
+    for _ in range(500):
+        t0 = time.perf_counter_ns()
+        policy.act(lookahead_observation(nav, 0.1, guidance, path, 0.758))
+        times.append(time.perf_counter_ns() - t0)
+    return {
+        "tick_policy_us_p50": flown["tick_us_p50"],
+        "tick_policy_us_p99": flown["tick_us_p99"],
+        "policy_decision_us_p50": float(np.percentile(times, 50)) / 1000.0,
+    }
+
+
 def costs(repeat: int) -> Figures:
     figures = Figures()
     figures.add_repeats([tick_and_step_costs() for _ in range(repeat)])
+    if SHIPPED_POLICY.exists():
+        figures.add_repeats([policy_costs() for _ in range(repeat)])
     return figures
 
 

@@ -16,6 +16,10 @@ dolphin-sitl experiment --out DIR [--seeds K] [--models paper,full] [--currents 
     model (and the paper's, when asked), in still water and a cross current, every claim
     tested over paired seeds;
     ``make run``. (``dolphin-gcs experiment``, its first name, hands over to this command.)
+dolphin-sitl learn --algo ppo|sac --out DIR [--timesteps N] [--budget-s S] [--resume] ...
+    train a look-ahead policy on robodolphin/PathFollow-v1 (stable-baselines3, the ``rl``
+    extra); hands over to ``python -m robodolphin_gym.train`` (the runner does not import
+    the learning package, which imports it), whose --help lists its options.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import tempfile
@@ -39,7 +44,8 @@ from sitl_runner.launcher import ProcessDied, SitlConfig, SitlProcesses
 from sitl_runner.run import RunResult, run_inprocess, run_processes
 from sitl_runner.sweep import parse_grid, rank, run_sweep, write_csv
 
-SUBCOMMANDS = ("launch", "run", "sweep", "experiment", "tune")
+SUBCOMMANDS = ("launch", "run", "sweep", "experiment", "tune", "learn")
+LEARN_MODULE = "robodolphin_gym.train"  # dolphin-sitl learn hands over to it
 
 
 def _fleet_args(p: argparse.ArgumentParser) -> None:
@@ -140,6 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     add_study_parsers(sub)
+    sub.add_parser(
+        "learn",
+        add_help=False,
+        help="train a look-ahead policy (PPO, SAC) on PathFollow-v1: `dolphin-sitl learn --help`",
+    )
     return parser
 
 
@@ -295,6 +306,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] not in (*SUBCOMMANDS, "-h", "--help"):
         argv.insert(0, "launch")
+    if argv[0] == "learn":  # the same process becomes the trainer: its output, its exit code
+        os.execv(sys.executable, [sys.executable, "-m", LEARN_MODULE, *argv[1:]])
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = {

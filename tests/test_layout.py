@@ -121,3 +121,29 @@ def test_no_file_of_the_ground_station_or_the_runner_is_over_600_lines(package: 
         if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES
     }
     assert not long, f"split these (issue 16: none over {MAX_LINES} lines): {long}"
+
+
+def test_the_firmware_flies_a_policy_without_a_learning_library(tmp_path: Path) -> None:
+    # Statically (above: FORBIDDEN) and at run time: the firmware process, a policy loaded
+    # and evaluated in its tick, has not imported torch, stable-baselines3 or Gymnasium.
+    import subprocess
+    import sys
+
+    from tests.gym.test_learning_envs import random_policy_file
+
+    policy = random_policy_file(tmp_path / "p.npz")
+    code = (
+        "import sys, numpy as np; import firmware_py.app.main;"
+        "from firmware_py.learned.mlp import load_policy;"
+        "from firmware_py.learned.observation import LOOKAHEAD_VIEW;"
+        f"p = load_policy({str(policy)!r}); p.act(np.zeros(len(LOOKAHEAD_VIEW), np.float32));"
+        "print(sorted(m for m in ('torch', 'stable_baselines3', 'gymnasium') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+    # and the static rule would catch an import of one
+    bad = tmp_path / "bad.py"
+    bad.write_text("def f():\n    import torch\n")
+    assert "torch" in imports(bad, "firmware_py.bad", module_level_only=False)
+    assert "torch" in FORBIDDEN["firmware_py"] and "stable_baselines3" in FORBIDDEN["firmware_py"]

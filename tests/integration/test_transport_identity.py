@@ -95,3 +95,20 @@ def test_another_loop_rate_is_applied_to_plant_and_firmware_alike(tmp_path: Path
     assert np.array_equal(over_zenoh.track_xy, in_process.track_xy)
     truth = np.loadtxt(tmp_path / "zenoh" / "truth.csv", delimiter=",", skiprows=1, ndmin=2)
     assert set(np.diff(truth[:, 0]).astype(int)) == {40_000}  # 25 Hz frames
+
+
+def test_a_learned_lookahead_flies_the_same_in_process_and_over_zenoh(tmp_path: Path) -> None:
+    # dolphin-sitl run --policy FILE: the firmware loads the weight file in both (dolphin-fw
+    # --policy over Zenoh), flies it (LOS_DELTA_MODE 2), and transport changes nothing.
+    from tests.gym.test_learning_envs import random_policy_file
+
+    policy = random_policy_file(tmp_path / "lookahead-policy.npz", seed=2)
+    spec = RunSpec(seed=4, timeout_s=20.0, policy_file=policy)
+    assert spec.firmware_params()["LOS_DELTA_MODE"] == 2.0
+    over_zenoh = run_processes(spec, tmp_path / "zenoh")
+    in_process = run_inprocess(spec)
+    fixed = run_inprocess(RunSpec(seed=4, timeout_s=20.0))
+    assert over_zenoh.samples == in_process.samples > 500
+    assert np.array_equal(over_zenoh.track_xy, in_process.track_xy)
+    assert over_zenoh.rmse_m == in_process.rmse_m
+    assert not np.array_equal(in_process.track_xy, fixed.track_xy[: len(in_process.track_xy)])
