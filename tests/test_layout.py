@@ -14,9 +14,12 @@ PACKAGES = ("firmware_py", "sitl_plant", "mavzenoh", "groundstation", "sitl_runn
 PACKAGES += ("robodolphin_gym", "bench")
 MAX_LINES = 600  # the issue's limit for groundstation/ and sitl_runner/
 
-# package → the project packages it must never import (the arrows of README's layout)
+# package → the project packages it must never import (the arrows of README's layout); the
+# firmware evaluates a learned policy in numpy: never torch, stable-baselines3 or Gymnasium
+LEARNING_LIBRARIES = {"torch", "stable_baselines3", "gymnasium"}
 FORBIDDEN = {
-    "firmware_py": {"sitl_plant", "groundstation", "sitl_runner", "robodolphin_gym", "bench"},
+    "firmware_py": {"sitl_plant", "groundstation", "sitl_runner", "robodolphin_gym", "bench"}
+    | LEARNING_LIBRARIES,
     "sitl_plant": {"firmware_py", "groundstation", "sitl_runner", "robodolphin_gym"},
     "mavzenoh": {"firmware_py", "sitl_plant", "groundstation", "sitl_runner"},
     "groundstation": {"sitl_plant", "robodolphin_gym", "bench"},
