@@ -108,8 +108,18 @@ def markdown(r: dict[str, Any]) -> str:
             lambda: f"{v('rss_fw_growth_mb', 2)} / {v('rss_plant_growth_mb', 2)} MB",
         ),
         (
-            "Gymnasium PathFollow-v0 steps per second (0.5 s each): one env / one per core",
+            "Gymnasium PathFollow-v1 steps per second (0.5 s each): one env / one per core",
             lambda: f"{rng('gym_steps_per_s')} / {rng('gym_vec_steps_per_s')}",
+        ),
+        (
+            "vectorised ÷ alone; workers busy; CPU per step alone / in a worker",
+            lambda: f"{v('gym_vec_scaling', 2)}; {v('gym_vec_worker_busy', 2)}; "
+            f"{v('gym_cpu_ms_per_step', 1)} / {v('gym_vec_cpu_ms_per_step', 1)} ms",
+        ),
+        (
+            "control tick flying the learned look-ahead, p50 / p99; one decision",
+            lambda: f"{v('tick_policy_us_p50')} / {v('tick_policy_us_p99')} µs; "
+            f"{v('policy_decision_us_p50')} µs",
         ),
     ]
     m = r.get("machine", {})

@@ -20,8 +20,8 @@ complete, a mission that must come back as it was uploaded) can fail. Sections, 
     upload    upload10_s, upload100_s, upload1000_s over UDP loopback       (bench/upload.py)
     memory    rss_growth_mb and the peak resident memory of both processes over one
               simulated hour in lockstep                                   (bench/memory.py)
-    gym       gym_steps_per_s, gym_vec_steps_per_s: robodolphin/PathFollow-v0 alone and
-              one copy per core in AsyncVectorEnv                             (bench/gym_steps.py)
+    gym       gym_steps_per_s, gym_vec_steps_per_s, gym_vec_scaling and where the time goes:
+              PathFollow-v1 alone and one copy per core in AsyncVectorEnv     (bench/gym_steps.py)
 
 It also writes ``bench/results.md``, the table that the README's Benchmarks section shows.
 """

@@ -33,7 +33,7 @@ from firmware_py.guidance.path import WaypointPath
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
 from firmware_py.learned.mlp import MlpPolicy
 from firmware_py.learned.observation import lookahead_observation
-from firmware_py.mapping import cpg_targets
+from firmware_py.mapping import MappingResidual, cpg_targets, residual_targets
 from firmware_py.messages import NavState, SensorFrame, ServoFrame
 from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
 from firmware_py.params import ParamStore
@@ -149,6 +149,7 @@ class Controller:
         self._nav = NavState.invalid()
         self._gait_command: cpg.CpgCommand | None = None  # command_gait: targets from outside
         self._lookahead_command: LookaheadCommand | None = None  # command_lookahead
+        self._mapping_residual: MappingResidual | None = None  # command_mapping
         # the learned look-ahead: its decision in force, ticks to its next one, the last
         # guidance output while following (what the policy observes) and the guidance
         # configuration its base makes (cached: (config it came from, base) → config)
@@ -270,6 +271,15 @@ class Controller:
             if base is not None and not (math.isfinite(base) and base > 0.0):
                 raise ValueError(f"look-ahead must be positive, got {base}")
         self._lookahead_command = command
+
+    def command_mapping(self, residual: MappingResidual | None) -> None:
+        """Add ``residual`` to eq. 14–15's targets at every following tick (None: the
+        mapping as configured): a learning agent's mapping function (Mapping-v0)."""
+        if residual is not None and not (
+            math.isfinite(residual.offset) and math.isfinite(residual.gain)
+        ):
+            raise ValueError(f"mapping residual must be finite, got {residual}")
+        self._mapping_residual = residual
 
     @property
     def failsafe_reason(self) -> str:
@@ -478,7 +488,14 @@ class Controller:
             self._steering, guidance, self.mission, nav, dt, cfg.steering
         )
         gait = self._gait_command
-        if gait is None:
+        residual = self._mapping_residual
+        if gait is None and residual is not None:
+            gait = cpg.CpgCommand(
+                *residual_targets(
+                    errors.heading_error_rad, cfg.mapping, errors.amplitude_error_rad, residual
+                )
+            )
+        elif gait is None:
             gait = cpg.CpgCommand(
                 *cpg_targets(errors.heading_error_rad, cfg.mapping, errors.amplitude_error_rad)
             )

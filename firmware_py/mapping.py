@@ -83,3 +83,35 @@ def cpg_targets(
     for i, value in zip(_YAW, yaw_offsets(heading_error_rad, cfg), strict=True):
         offset[i] = value
     return amplitude, tuple(offset)
+
+
+@dataclass(frozen=True)
+class MappingResidual:
+    """A residual on eq. 14–15 — a learned mapping function's, or a learning agent's
+    (``robodolphin_gym``'s Mapping-v0): the yaw offsets become X̄_i + ``offset``·X_i,
+    within ±X_i, and the fluke factor of eq. 15 becomes g + ``gain``, within [0, 1]. Zero
+    for both is the paper's mapping exactly."""
+
+    offset: float = 0.0  # [-], a fraction of each X_i; + turns to starboard
+    gain: float = 0.0  # [-], added to eq. 15's factor exp(−½((e − c)/b)²)
+
+
+def residual_targets(
+    heading_error_rad: float,
+    cfg: MappingConfig,
+    amplitude_error_rad: float | None,
+    residual: MappingResidual,
+) -> tuple[Joints, Joints]:
+    """``cpg_targets`` with ``residual`` added (the class docstring)."""
+    amplitude, offset = cpg_targets(heading_error_rad, cfg, amplitude_error_rad)
+    if residual.offset == 0.0 and residual.gain == 0.0:
+        return amplitude, offset
+    amp_input = heading_error_rad if amplitude_error_rad is None else amplitude_error_rad
+    gain = min(max(fluke_gain(amp_input, cfg) + residual.gain, 0.0), 1.0)
+    amplitude = tuple(
+        a * gain if fluke else a for a, fluke in zip(cfg.amp_max_rad, _FLUKE, strict=True)
+    )
+    shifted = list(offset)
+    for i, limit in zip(_YAW, cfg.yaw_max_rad, strict=True):
+        shifted[i] = min(max(offset[i] + residual.offset * limit, -limit), limit)
+    return amplitude, tuple(shifted)

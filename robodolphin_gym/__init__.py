@@ -1,10 +1,11 @@
 """Gymnasium environments around the SITL: learning on the controller that flies the robot.
 
 ``robodolphin/PathFollow-v1`` (the agent sets the look-ahead, actions in [−1, 1], a residual
-on the firmware's own law; ``robodolphin_gym.residual``), ``robodolphin/PathFollow-v0``
-(the first version: Δ/L in physical units), ``robodolphin/Gait-v0`` (the CPG's targets),
-all flying missions on the in-process runner — the firmware's tick and the plant of every
-other run (docs/gym.md)::
+on the firmware's own law; ``robodolphin_gym.residual``), ``robodolphin/Mapping-v0`` (a
+learned mapping function: residuals on eq. 14–15's yaw offsets and fluke amplitudes),
+``robodolphin/PathFollow-v0`` (the first version: Δ/L in physical units),
+``robodolphin/Gait-v0`` (the CPG's targets), all flying missions on the in-process
+runner — the firmware's tick and the plant of every other run (docs/gym.md)::
 
     import gymnasium, robodolphin_gym
     env = gymnasium.make("robodolphin/PathFollow-v1", plant_model="paper")
@@ -20,11 +21,13 @@ import gymnasium as gym
 
 NAMESPACE = "robodolphin"
 PATH_FOLLOW_V1 = f"{NAMESPACE}/PathFollow-v1"
-ENV_IDS = (f"{NAMESPACE}/PathFollow-v0", f"{NAMESPACE}/Gait-v0", PATH_FOLLOW_V1)
+MAPPING_V0 = f"{NAMESPACE}/Mapping-v0"
+ENV_IDS = (f"{NAMESPACE}/PathFollow-v0", f"{NAMESPACE}/Gait-v0", PATH_FOLLOW_V1, MAPPING_V0)
 _ENTRY_POINTS = {
     ENV_IDS[0]: "robodolphin_gym.envs:PathFollowEnv",
     ENV_IDS[1]: "robodolphin_gym.envs:GaitEnv",
     PATH_FOLLOW_V1: "robodolphin_gym.residual:LookaheadEnv",
+    MAPPING_V0: "robodolphin_gym.residual:MappingEnv",
 }
 
 

@@ -35,6 +35,7 @@ from typing import Any
 from firmware_py.controller import LookaheadCommand
 from firmware_py.guidance.lookahead import absolute_lookahead_L, residual_scale
 from firmware_py.learned.observation import LOOKAHEAD_VIEW, Field, lookahead_observation
+from firmware_py.mapping import MappingResidual
 from robodolphin_gym.envs import DolphinEnv, FloatArray, ObsArray
 from robodolphin_gym.episode import Episode
 
@@ -130,3 +131,50 @@ class LookaheadEnv(LearningEnv):
         controller = episode.controller
         command = self.lookahead_command(float(action[0]), controller.config.body_length_m)
         controller.command_lookahead(command)
+
+
+class MappingEnv(LearningEnv):
+    """``robodolphin/Mapping-v0``: a learned mapping function on top of guidance — the agent
+    adds residuals to what eq. 14–15 compute, every decision period (0.2 s, a ninth of a
+    tail beat), from the same observation (heading error, the path's curvature ahead, …):
+
+    * a₀ ∈ [−1, 1]: the yaw offsets X̄1, X̄3, X̄4 shifted by a₀ · ``offset_scale`` · X_i
+      (within ±X_i), + turning to starboard;
+    * a₁ ∈ [−1, 1]: the fluke amplitudes' factor (eq. 15's Gaussian, or 1 at maximum
+      amplitude) shifted by a₁ · ``gain_scale`` (within [0, 1]).
+
+    a = 0 is the configured mapping (``MAP_AMP_CTRL``, ``MAP_AMP_MODE``) frame for frame. The
+    look-ahead is the firmware's (``LOS_DELTA_L``). Swimming slower on the path costs time
+    (``DenseReward.time_cost``, 0.5 per second here), so that crawling is not a policy."""
+
+    DECISION_PERIOD_S = 0.2
+
+    def __init__(
+        self,
+        *,
+        offset_scale: float = 0.5,
+        gain_scale: float = 0.5,
+        reward: DenseReward | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if not (0.0 < offset_scale <= 2.0 and 0.0 < gain_scale <= 1.0):
+            raise ValueError(f"scales must be in (0, 2] and (0, 1], got {offset_scale, gain_scale}")
+        self.offset_scale, self.gain_scale = float(offset_scale), float(gain_scale)
+        super().__init__(reward=reward if reward is not None else DenseReward(time_cost=0.5),
+                         **kwargs)  # fmt: skip
+
+    def action_fields(self) -> tuple[Field, ...]:
+        return (
+            Field("yaw_offset", -1.0, 1.0, UNIT_ACTION,
+                  f"yaw offsets X̄1,3,4 of eq. 14 + a·{self.offset_scale:g}·X_i, within ±X_i"),
+            Field("fluke_gain", -1.0, 1.0, UNIT_ACTION,
+                  f"fluke amplitudes' factor of eq. 15 + a·{self.gain_scale:g}, within [0, 1]"),
+        )  # fmt: skip
+
+    def apply(self, action: FloatArray, episode: Episode) -> None:
+        episode.controller.command_mapping(
+            MappingResidual(
+                offset=float(action[0]) * self.offset_scale,
+                gain=float(action[1]) * self.gain_scale,
+            )
+        )

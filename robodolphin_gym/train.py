@@ -1,9 +1,11 @@
 """Training as a command: ``dolphin-sitl learn`` (or ``python -m robodolphin_gym.train``).
 
-    dolphin-sitl learn --algo ppo|sac --out DIR [--timesteps N] [--budget-s S] [--seed 0]
+    dolphin-sitl learn --algo ppo|sac [--env lookahead|mapping] --out DIR [--timesteps N]
+                       [--budget-s S] [--seed 0]
                        [--envs 0] [--param NAME=VALUE ...] [--hp KEY=VALUE ...] [--resume]
 
-stable-baselines3 PPO or SAC on ``robodolphin/PathFollow-v1`` (random missions, the full
+stable-baselines3 PPO or SAC on ``robodolphin/PathFollow-v1`` (``--env lookahead``; or
+``Mapping-v0``, ``--env mapping``: residuals on eq. 14–15) (random missions, the full
 plant, the EKF on noisy sensors), one ``SubprocVecEnv`` worker per core (``--envs 0``),
 ``VecNormalize`` of observations and rewards with the algorithm's γ, seeded (the
 environments' reset seeds are ``seed``, ``seed + 1``, …; torch's too). Every
@@ -39,7 +41,11 @@ import numpy as np
 import robodolphin_gym
 from robodolphin_gym.export import export, predict_reference
 
-ENV_ID = f"robodolphin_gym:{robodolphin_gym.PATH_FOLLOW_V1}"  # imports the package in workers
+# the "module:" prefix imports the package in the workers
+ENV_IDS = {
+    "lookahead": f"robodolphin_gym:{robodolphin_gym.PATH_FOLLOW_V1}",
+    "mapping": f"robodolphin_gym:{robodolphin_gym.MAPPING_V0}",
+}
 VALIDATION_SEED = 9_999  # the fixture's mission: neither training (< 9 999) nor held out
 # Kept after the trials of docs/gym.md ("Training"): γ 0.98 (a look-ahead acts within a
 # few seconds: 25 s of horizon at 0.5 s per step), small nets (kilobytes in the firmware).
@@ -65,6 +71,11 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("--algo", choices=sorted(HYPER), default="ppo")
+    p.add_argument(
+        "--env", choices=sorted(ENV_IDS), default="lookahead",
+        help="lookahead: PathFollow-v1 (exported for the firmware); mapping: Mapping-v0 "
+        "(residuals on eq. 14–15; the model only)",
+    )  # fmt: skip
     p.add_argument("--out", type=Path, required=True, help="the run's directory")
     p.add_argument("--timesteps", type=int, default=200_000, help="environment steps in all")
     p.add_argument("--budget-s", type=float, default=math.inf, help="stop after this wall time")
@@ -101,14 +112,15 @@ def parse_pairs(items: list[str], what: str, as_json: bool) -> dict[str, Any]:
 
 
 def env_config(args: argparse.Namespace) -> dict[str, Any]:
-    """PathFollow-v1's options for this run (what the export reads back)."""
-    return {
+    """The environment's options for this run (what the export reads back)."""
+    config: dict[str, Any] = {
         "plant_model": args.plant_model,
         "time_limit_s": args.time_limit,
         "params": tuple(parse_pairs(args.param, "--param", as_json=False).items()),
-        "residual": not args.absolute,
-        "residual_ratio": args.ratio,
     }
+    if args.env == "lookahead":
+        config.update(residual=not args.absolute, residual_ratio=args.ratio)
+    return config
 
 
 def latest_checkpoint(folder: Path, algo: str) -> tuple[Path, Path, int] | None:
@@ -191,12 +203,14 @@ def plot_curve(out: Path, title: str) -> Path | None:
     return path
 
 
-def record_fixture(model: Any, normalizer: Any, config: dict[str, Any], path: Path) -> float:
+def record_fixture(
+    model: Any, normalizer: Any, env_id: str, config: dict[str, Any], path: Path
+) -> float:
     """Fly one validation mission with the trained policy; keep its raw observations and
     SB3's deterministic actions on them (``predict-fixture.npz``). Returns its RMSE [m]."""
     import gymnasium as gym
 
-    env = gym.make(robodolphin_gym.PATH_FOLLOW_V1, **config)
+    env = gym.make(env_id, **config)
     obs, info = env.reset(seed=VALIDATION_SEED)
     observations = []
     while True:
@@ -236,8 +250,9 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)  # the cores are the simulators'
     started = time.perf_counter()
     venv = make_vec_env(
-        ENV_ID, n_envs=args.n_envs, seed=args.seed, env_kwargs=config, vec_env_cls=SubprocVecEnv
-    )
+        ENV_IDS[args.env], n_envs=args.n_envs, seed=args.seed, env_kwargs=config,
+        vec_env_cls=SubprocVecEnv,
+    )  # fmt: skip
     resume = latest_checkpoint(args.out / "checkpoints", args.algo) if args.resume else None
     if args.resume and resume is None:
         print(f"dolphin-sitl learn: no checkpoint in {args.out / 'checkpoints'}", file=sys.stderr)
@@ -270,9 +285,13 @@ def main(argv: list[str] | None = None) -> int:
     command = "dolphin-sitl learn " + " ".join(sys.argv[1:] if argv is None else argv)
     training = {"command": command, "algorithm": args.algo.upper(), "steps": model.num_timesteps,
                 "seed": args.seed, "hyper": hyper}  # fmt: skip
-    policy = export(model, normalizer, config, args.out / "lookahead-policy.npz", training)
-    validation_rmse = record_fixture(model, normalizer, config, args.out / "predict-fixture.npz")
-    curve = plot_curve(args.out, f"{args.algo.upper()} on PathFollow-v1 (random missions)")
+    policy = args.out / "model.zip"
+    if args.env == "lookahead":  # the firmware flies it: its weight file
+        policy = export(model, normalizer, config, args.out / "lookahead-policy.npz", training)
+    fixture = args.out / "predict-fixture.npz"
+    validation_rmse = record_fixture(model, normalizer, ENV_IDS[args.env], config, fixture)
+    name = ENV_IDS[args.env].split("/")[-1]
+    curve = plot_curve(args.out, f"{args.algo.upper()} on {name} (random missions)")
     summary = {
         **training, "envs": args.n_envs, "env": config, "steps_this_run": steps,
         "train_wall_s": train_s, "steps_per_s": steps / train_s if train_s > 0 else math.nan,

@@ -147,3 +147,24 @@ def test_the_firmware_flies_a_policy_as_the_environment_does(tmp_path: Path) -> 
     assert len(track) >= 12.0 * 50
     np.testing.assert_array_equal(track, run.track_xy[: len(track)])
     assert not math.isnan(run.rmse_m)
+
+
+def test_mapping_env_residual_zero_is_the_papers_mapping_and_actions_act() -> None:
+    from robodolphin_gym.residual import MappingEnv
+
+    # a = 0: the configured mapping (eq. 14–15), frame for frame
+    env = MappingEnv(path="sine", sensor_seed=3, time_limit_s=6.0)
+    env.reset(seed=0)
+    assert env.action_space.shape == (2,) and env.decision_period_s == 0.2
+    fly(env, lambda _obs: np.zeros(2, dtype=np.float32))
+    run = run_inprocess(RunSpec(seed=3, timeout_s=7.0))
+    track = mission_track(env)
+    np.testing.assert_array_equal(track, run.track_xy[: len(track)])
+    # a full starboard offset bends the body's yaw joints to their limit; no fluke stills it
+    env = MappingEnv(path="sine", sensor_seed=3, time_limit_s=4.0, offset_scale=2.0, gain_scale=1.0)
+    env.reset(seed=0)
+    fly(env, lambda _obs: np.array([1.0, -1.0], dtype=np.float32), steps=10)
+    angles = env.episode.report.joint_angles_rad
+    x_max = np.radians(41.0)
+    assert angles[0] > 0.9 * x_max  # J1 offset at +X1 (the CPG's amplitude there is 0)
+    assert all(abs(angles[j]) < 0.05 for j in (4, 5, 6))  # flukes still: amplitude 0
