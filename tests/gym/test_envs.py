@@ -234,6 +234,11 @@ def test_docs_show_the_spaces_the_code_declares() -> None:
     from robodolphin_gym.envs import AMP_SCALE, LOOKAHEAD, MAP_K
     from robodolphin_gym.observe import markdown
 
+    from firmware_py.learned.observation import LOOKAHEAD_VIEW
+    from robodolphin_gym.residual import LookaheadEnv, MappingEnv
+
     doc = (Path(__file__).parents[2] / "docs" / "gym.md").read_text()
-    for fields in (FIRMWARE_VIEW, (LOOKAHEAD, MAP_K, AMP_SCALE), GAIT_ACTIONS):
+    v1 = (LookaheadEnv().action_fields(), LookaheadEnv(residual=False).action_fields())
+    for fields in (FIRMWARE_VIEW, (LOOKAHEAD, MAP_K, AMP_SCALE), GAIT_ACTIONS, LOOKAHEAD_VIEW,
+                   *v1, MappingEnv().action_fields()):  # fmt: skip
         assert markdown(fields) in doc

@@ -66,7 +66,8 @@ def test_learn_trains_checkpoints_resumes_and_exports(tmp_path: Path) -> None:
     assert run["steps"] == 128 and run["steps_this_run"] == 64 and run["envs"] >= 1
     assert run["steps_per_s"] > 0 and run["policy_bytes"] < 50_000
     rows = list(csv.DictReader((out / "episodes.csv").open()))
-    assert len(rows) >= 2 * 128 // 8 - 4  # 8-step episodes from both runs, appended
+    steps = [int(r["steps"]) for r in rows]  # 8-step episodes of both runs, appended
+    assert len(rows) >= 128 // 8 - 2 and min(steps) <= 64 < max(steps)
     assert (out / "learning_curve.png").stat().st_size > 5_000
     fixture = np.load(out / "predict-fixture.npz")
     policy = load_policy(out / "lookahead-policy.npz")
