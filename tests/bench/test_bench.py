@@ -62,6 +62,13 @@ def test_the_table_names_the_machine_and_shows_missing_figures_as_dashes() -> No
 
 
 def test_the_table_shows_the_gym_throughput() -> None:
-    results = {"gym_steps_per_s": 55.9, "gym_vec_steps_per_s": 101.2, "repeat": 1}
-    assert "PathFollow-v0 steps per second" in markdown(results)
-    assert "| 56 / 101 |" in markdown(results)
+    results = {"gym_steps_per_s": 55.9, "gym_vec_steps_per_s": 101.2, "repeat": 1,
+               "gym_vec_scaling": 1.81, "gym_vec_worker_busy": 0.93,
+               "gym_cpu_ms_per_step": 9.4, "gym_vec_cpu_ms_per_step": 9.9,
+               "tick_policy_us_p50": 161.0, "tick_policy_us_p99": 420.0,
+               "policy_decision_us_p50": 88.0}  # fmt: skip
+    table = markdown(results)
+    assert "PathFollow-v1 steps per second" in table
+    assert "| 56 / 101 |" in table
+    assert "| 1.81; 0.93; 9.4 / 9.9 ms |" in table
+    assert "| 161 / 420 µs; 88 µs |" in table
