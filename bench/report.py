@@ -113,13 +113,17 @@ def markdown(r: dict[str, Any]) -> str:
         ),
         (
             "vectorised ÷ alone; workers busy; CPU per step alone / in a worker",
-            lambda: f"{v('gym_vec_scaling', 2)}; {v('gym_vec_worker_busy', 2)}; "
-            f"{v('gym_cpu_ms_per_step', 1)} / {v('gym_vec_cpu_ms_per_step', 1)} ms",
+            lambda: (
+                f"{v('gym_vec_scaling', 2)}; {v('gym_vec_worker_busy', 2)}; "
+                f"{v('gym_cpu_ms_per_step', 1)} / {v('gym_vec_cpu_ms_per_step', 1)} ms"
+            ),
         ),
         (
             "control tick flying the learned look-ahead, p50 / p99; one decision",
-            lambda: f"{v('tick_policy_us_p50')} / {v('tick_policy_us_p99')} µs; "
-            f"{v('policy_decision_us_p50')} µs",
+            lambda: (
+                f"{v('tick_policy_us_p50')} / {v('tick_policy_us_p99')} µs; "
+                f"{v('policy_decision_us_p50')} µs"
+            ),
         ),
     ]
     m = r.get("machine", {})

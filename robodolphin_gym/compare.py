@@ -1,7 +1,7 @@
 """Judged against the baselines: the look-ahead policies on held-out random missions, paired.
 
     python -m robodolphin_gym.compare --out DIR [--held-out 20] [--jobs 0]
-        [--fixed 0.5,0.75,1,1.25,1.75] [--adaptive DMIN,DMAX,GAMMA | --tune-adaptive]
+        [--fixed 0.375,0.5,0.75,1,1.75] [--adaptive DMIN,DMAX,GAMMA | --tune-adaptive]
         [--policy NAME=FILE.npz ...]
 
 Every configuration flies the same missions: reset seeds 10 000, 10 001, … of PathFollow-v1
@@ -46,7 +46,13 @@ from sitl_runner.comparisons import PairedDifference, paired_difference
 
 HELD_OUT_START = 10_000
 OPTUNA_SCHEDULE = (0.860, -0.472)  # docs/gym.md: Δ₀ [L], g [L·m] on |κ_far| [1/m]
-ADAPTIVE_GRID = {"LOS_DMIN_L": (0.4, 0.6), "LOS_DMAX_L": (0.8, 1.2), "LOS_DGAMMA": (25.0, 100.0)}
+# Lekkas & Fossen's three parameters: Δmin, Δmax [L] about the best fixed Δ (≈ 0.5 L), and
+# γ_Δ [1/L²] such that the law adapts at the cross-track errors seen (0.05–0.2 L)
+ADAPTIVE_GRID = {
+    "LOS_DMIN_L": (0.375, 0.5),
+    "LOS_DMAX_L": (0.75, 1.25),
+    "LOS_DGAMMA": (25.0, 100.0),
+}
 
 
 @dataclass(frozen=True)
@@ -145,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--held-out", type=int, default=20, help="missions: seeds 10 000 …")
     p.add_argument("--jobs", type=int, default=0, help="processes; 0 = one per core")
-    p.add_argument("--fixed", type=parse_floats, default=(0.5, 0.75, 1.0, 1.25, 1.75))
+    p.add_argument("--fixed", type=parse_floats, default=(0.375, 0.5, 0.75, 1.0, 1.75))
     group = p.add_mutually_exclusive_group()
     group.add_argument("--adaptive", type=parse_floats, metavar="DMIN,DMAX,GAMMA")
     group.add_argument("--tune-adaptive", action="store_true")

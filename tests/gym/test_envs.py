@@ -231,10 +231,9 @@ def test_evaluation_scores_a_policy_on_held_out_seeds() -> None:
 def test_docs_show_the_spaces_the_code_declares() -> None:
     from pathlib import Path
 
+    from firmware_py.learned.observation import LOOKAHEAD_VIEW
     from robodolphin_gym.envs import AMP_SCALE, LOOKAHEAD, MAP_K
     from robodolphin_gym.observe import markdown
-
-    from firmware_py.learned.observation import LOOKAHEAD_VIEW
     from robodolphin_gym.residual import LookaheadEnv, MappingEnv
 
     doc = (Path(__file__).parents[2] / "docs" / "gym.md").read_text()
