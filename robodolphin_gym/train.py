@@ -96,6 +96,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-every", type=int, default=20_000, help="steps between saves")
     p.add_argument("--resume", action="store_true", help="continue from the latest checkpoint")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--finish", action="store_true",
+        help="train nothing: from DIR's model.zip and vecnormalize.pkl write the weight file, "
+        "the fixture, the curve and run.json again (after a run that stopped before them)",
+    )  # fmt: skip
     return p
 
 
@@ -246,6 +251,8 @@ def main(argv: list[str] | None = None) -> int:
     algo_cls: Any = {"ppo": PPO, "sac": SAC}[args.algo]
     hyper = {**HYPER[args.algo], **overrides}
     args.n_envs = args.envs or os.cpu_count() or 1
+    if args.finish:
+        return finish(args, config, hyper, algo_cls)
     args.out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)  # the cores are the simulators'
     started = time.perf_counter()
@@ -281,8 +288,16 @@ def main(argv: list[str] | None = None) -> int:
     model.save(args.out / "model.zip")
     normalizer.save(str(args.out / "vecnormalize.pkl"))
     venv.close()
-    normalizer.training = False  # from here on the statistics are the policy's, fixed
     command = "dolphin-sitl learn " + " ".join(sys.argv[1:] if argv is None else argv)
+    return write_outputs(args, config, hyper, model, normalizer, command, steps, train_s)
+
+
+def write_outputs(
+    args: argparse.Namespace, config: dict[str, Any], hyper: dict[str, Any], model: Any,
+    normalizer: Any, command: str, steps: int, train_s: float,
+) -> int:  # fmt: skip
+    """After training: the weight file, the fixture, the learning curve and run.json."""
+    normalizer.training = False  # from here on the statistics are the policy's, fixed
     training = {"command": command, "algorithm": args.algo.upper(), "steps": model.num_timesteps,
                 "seed": args.seed, "hyper": hyper}  # fmt: skip
     policy = args.out / "model.zip"
@@ -306,6 +321,28 @@ def main(argv: list[str] | None = None) -> int:
         + (f", {curve}" if curve else "")
     )
     return 0
+
+
+def finish(args: argparse.Namespace, config: dict[str, Any], hyper: dict[str, Any],
+           algo_cls: Any) -> int:  # fmt: skip
+    """--finish: the outputs of a trained run again, from its saved model and normaliser;
+    the training's wall time is then the last training episode's (episodes.csv)."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    model_file, norm_file = args.out / "model.zip", args.out / "vecnormalize.pkl"
+    if not (model_file.exists() and norm_file.exists()):
+        print(f"dolphin-sitl learn: no model.zip and vecnormalize.pkl in {args.out}",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    env = DummyVecEnv([lambda: gym.make(ENV_IDS[args.env], **config)])
+    normalizer = VecNormalize.load(str(norm_file), env)
+    model = algo_cls.load(str(model_file), env=normalizer, device="cpu")
+    rows = list(csv.DictReader((args.out / "episodes.csv").open()))
+    train_s = float(rows[-1]["wall_s"]) if rows else math.nan
+    command = "dolphin-sitl learn " + " ".join(a for a in sys.argv[1:] if a != "--finish")
+    return write_outputs(args, config, hyper, model, normalizer, command, model.num_timesteps,
+                         train_s)  # fmt: skip
 
 
 if __name__ == "__main__":
