@@ -286,7 +286,8 @@ FENCE = (
 
 # How long the look-ahead is (firmware_py/guidance/lookahead.py): fixed (the paper), adaptive
 # (Lekkas & Fossen 2012) or a learned policy's (dolphin-fw --policy FILE). A group of its
-# own (issue 27); the adaptive law's defaults are the tuned ones of docs/gym.md.
+# own (issue 27). The adaptive law's defaults are the best of a 2 × 2 × 2 grid on two
+# training missions (`python -m robodolphin_gym.compare --tune-adaptive`, docs/gym.md).
 LOOKAHEAD_LAW = (
     P(
         "LOS_DELTA_MODE",
@@ -297,9 +298,17 @@ LOOKAHEAD_LAW = (
         2,
         "Look-ahead: 0 = fixed LOS_DELTA_L (the paper), 1 = adaptive Δ(y_e), 2 = learned policy",
     ),
-    P("LOS_DMIN_L", F, 0.75, "L", 0.25, 10.0, "Adaptive look-ahead: Δmin, far from the path"),
-    P("LOS_DMAX_L", F, 1.75, "L", 0.25, 10.0, "Adaptive look-ahead: Δmax, on the path"),
-    P("LOS_DGAMMA", F, 4.0, "1/L^2", 0.0, 1000.0, "Adaptive look-ahead: γ_Δ of exp(−γ_Δ·(y_e/L)²)"),
+    P("LOS_DMIN_L", F, 0.375, "L", 0.25, 10.0, "Adaptive look-ahead: Δmin, far from the path"),
+    P("LOS_DMAX_L", F, 1.25, "L", 0.25, 10.0, "Adaptive look-ahead: Δmax, on the path"),
+    P(
+        "LOS_DGAMMA",
+        F,
+        100.0,
+        "1/L^2",
+        0.0,
+        10000.0,
+        "Adaptive look-ahead: γ_Δ of exp(−γ_Δ·(y_e/L)²)",
+    ),
 )
 
 PARAMS: tuple[ParamDef, ...] = (
