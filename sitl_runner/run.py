@@ -128,15 +128,18 @@ class RunSpec:
     def label(self) -> str:
         amp = f"amp-control ({self.amp_mode})" if self.amp_control else "max-amplitude"
         extra = f" run-up {self.run_up_s:g} s" if self.run_up_s > 0 else ""
+        delta = f"Δ={self.lookahead_L:g}L"
         if self.policy_file is not None:
-            extra += f" policy {self.policy_file.name}"
+            flown = self.firmware_params()["LOS_DELTA_MODE"] == 2.0
+            delta = f"Δ learned ({self.policy_file.name})" if flown else delta
+            extra += "" if flown else f" ({self.policy_file.name} loaded, not flown)"
         current = (
             f" current {self.current_n_mps[0]:g},{self.current_n_mps[1]:g} m/s"
             if self.current_n_mps != (0.0, 0.0)
             else ""
         )
         return (
-            f"{self.guidance.upper()} {amp} Δ={self.lookahead_L:g}L {self.feedback}"
+            f"{self.guidance.upper()} {amp} {delta} {self.feedback}"
             f" on {self.steer_on}, {self.plant_model} plant{current}{extra}"
         )
 
