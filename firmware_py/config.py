@@ -13,6 +13,7 @@ from firmware_py.cpg import CpgConfig
 from firmware_py.ekf import EkfConfig
 from firmware_py.failsafe import FailsafeConfig, FenceConfig, GcsAction
 from firmware_py.frame import DOLPHIN, Frame
+from firmware_py.guidance.lookahead import AdaptiveLookahead, LookaheadMode
 from firmware_py.guidance.los import GuidanceConfig, Switching
 from firmware_py.mapping import MappingConfig
 from firmware_py.param_table import params_for
@@ -31,6 +32,7 @@ class ControllerConfig:
     loop_hz: int
     estimator: EstimatorType
     body_length_m: float
+    lookahead_mode: LookaheadMode
     guidance: GuidanceConfig
     steering: SteeringConfig
     mapping: MappingConfig
@@ -46,6 +48,14 @@ def controller_config(p: Mapping[str, Value], frame: Frame = DOLPHIN) -> Control
     values are not coherent (each stage's constructor checks its own invariants)."""
     rad = math.radians
     body_length = float(p["VEH_LENGTH"])
+    lookahead_mode = LookaheadMode(int(p["LOS_DELTA_MODE"]))
+    adaptive_lookahead = None
+    if lookahead_mode is LookaheadMode.ADAPTIVE:
+        adaptive_lookahead = AdaptiveLookahead(
+            min_m=float(p["LOS_DMIN_L"]) * body_length,
+            max_m=float(p["LOS_DMAX_L"]) * body_length,
+            gamma_per_m2=float(p["LOS_DGAMMA"]) / (body_length * body_length),
+        )
     guidance = GuidanceConfig(
         lookahead_m=float(p["LOS_DELTA_L"]) * body_length,
         adaptive=bool(p["LOS_ADAPTIVE"]),
@@ -53,6 +63,7 @@ def controller_config(p: Mapping[str, Value], frame: Frame = DOLPHIN) -> Control
         beta_max_rad=rad(p["LOS_BETA_MAX"]),
         switching=Switching(int(p["WP_SWITCH"])),
         switch_radius_m=float(p["WP_RADIUS"]),
+        adaptive_lookahead=adaptive_lookahead,
     )
     steering = SteeringConfig(
         feedback=Feedback(int(p["LOS_FEEDBACK"])),
@@ -96,6 +107,7 @@ def controller_config(p: Mapping[str, Value], frame: Frame = DOLPHIN) -> Control
         loop_hz=int(p["SCHED_LOOP_HZ"]),
         estimator=EstimatorType(int(p["EST_TYPE"])),
         body_length_m=body_length,
+        lookahead_mode=lookahead_mode,
         guidance=guidance,
         steering=steering,
         mapping=mapping,
@@ -142,11 +154,17 @@ def ekf_config(p: Mapping[str, Value]) -> EkfConfig:
     )
 
 
-def coherence(frame: Frame) -> Callable[[Mapping[str, Value]], str]:
+def coherence(frame: Frame, policy_kind: str = "") -> Callable[[Mapping[str, Value]], str]:
     """The store's check of a whole table for ``frame``: the frame's structure unchanged
-    (it is the vehicle file's), a body that can be drawn, every stage constructible."""
+    (it is the vehicle file's), the learned look-ahead only with a policy file loaded
+    (``policy_kind`` "lookahead"), a body that can be drawn, every stage constructible."""
 
     def check(p: Mapping[str, Value]) -> str:
+        if int(p["LOS_DELTA_MODE"]) == LookaheadMode.LEARNED and policy_kind != "lookahead":
+            return (
+                "LOS_DELTA_MODE 2 (learned) needs a look-ahead policy file "
+                "(dolphin-fw --policy FILE)"
+            )
         structure = {"VEH_NJOINT": frame.n_joints, "VEH_N_BODY": frame.n_body}
         structure |= {f"VEH_J{j}_CH": c for j, c in enumerate(frame.channels, start=1)}
         structure |= {
@@ -168,7 +186,8 @@ def coherence(frame: Frame) -> Callable[[Mapping[str, Value]], str]:
     return check
 
 
-def new_param_store(frame: Frame = DOLPHIN) -> ParamStore:
+def new_param_store(frame: Frame = DOLPHIN, policy_kind: str = "") -> ParamStore:
     """A store of the vehicle's whole table at its defaults, refusing incoherent
-    combinations (the dolphin's unless another frame is given)."""
-    return ParamStore(params_for(frame), validator=coherence(frame))
+    combinations (the dolphin's unless another frame is given); with ``policy_kind``
+    ("lookahead": a policy file is loaded) the learned mode may be chosen."""
+    return ParamStore(params_for(frame), validator=coherence(frame, policy_kind))

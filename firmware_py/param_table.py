@@ -490,6 +490,33 @@ FENCE = (
     P("FENCE_TURN_R", F, 0.38, "m", 0.0, 10.0, "Fence: radius the vehicle turns away on"),
 )
 
+# How long the look-ahead is (firmware_py/guidance/lookahead.py): fixed (the paper), adaptive
+# (Lekkas & Fossen 2012) or a learned policy's (dolphin-fw --policy FILE). A group of its
+# own (issue 27). The adaptive law's defaults are the best of a 2 × 2 × 2 grid on two
+# training missions (`python -m robodolphin_gym.compare --tune-adaptive`, docs/gym.md).
+LOOKAHEAD_LAW = (
+    P(
+        "LOS_DELTA_MODE",
+        INT,
+        0,
+        "",
+        0,
+        2,
+        "Look-ahead: 0 = fixed LOS_DELTA_L (the paper), 1 = adaptive Δ(y_e), 2 = learned policy",
+    ),
+    P("LOS_DMIN_L", F, 0.375, "L", 0.25, 10.0, "Adaptive look-ahead: Δmin, far from the path"),
+    P("LOS_DMAX_L", F, 1.25, "L", 0.25, 10.0, "Adaptive look-ahead: Δmax, on the path"),
+    P(
+        "LOS_DGAMMA",
+        F,
+        100.0,
+        "1/L^2",
+        0.0,
+        10000.0,
+        "Adaptive look-ahead: γ_Δ of exp(−γ_Δ·(y_e/L)²)",
+    ),
+)
+
 
 class VehicleParameterError(ValueError):
     """A vehicle file's ``[parameters]`` names a parameter that does not exist or a value
@@ -512,6 +539,7 @@ def params_for(frame: Frame) -> tuple[ParamDef, ...]:
         + HOME
         + FAILSAFE
         + FENCE
+        + LOOKAHEAD_LAW
     )
     return _with_defaults(defs, frame.parameters)
 

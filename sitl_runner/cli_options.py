@@ -7,10 +7,12 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import vehicles
 from firmware_py.frame import Frame
+from firmware_py.learned.mlp import PolicyFileError, load_policy
 from firmware_py.param_table import paper_settings
 from groundstation.cli.common import add_mission_file_option
 from sitl_plant.rigid_body import PLANT_MODELS
@@ -137,6 +139,11 @@ def run_args(p: argparse.ArgumentParser) -> None:
         "--param", action="append", default=[], metavar="NAME=VALUE",
         help="further firmware parameter for the run (repeatable)",
     )  # fmt: skip
+    p.add_argument(
+        "--policy", type=Path, metavar="FILE.npz",
+        help="fly this learned look-ahead (an MLP weight file; LOS_DELTA_MODE = 2 unless "
+        "--param sets it): checked before the run, refused with the reason",
+    )  # fmt: skip
 
 
 def int_list(text: str) -> tuple[int, ...]:
@@ -173,6 +180,12 @@ def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     lookahead = args.lookahead
     if lookahead is None:
         lookahead = vehicle.control.lookahead_body_lengths
+    policy = getattr(args, "policy", None)
+    if policy is not None:
+        try:
+            load_policy(policy)  # refused here, with the reason, before anything starts
+        except PolicyFileError as exc:
+            parser.error(f"--policy {exc}")
     try:
         steer_on, amp_mode, params = steering_choice(args, vehicle)
         return RunSpec(
@@ -192,6 +205,7 @@ def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
             amp_mode=amp_mode,
             run_up_s=args.run_up,
             vehicle=args.vehicle,
+            policy_file=policy,
         )
     except ValueError as exc:
         parser.error(str(exc))

@@ -35,6 +35,7 @@ import numpy.typing as npt
 import vehicles
 from firmware_py.comms.geo import Home
 from firmware_py.guidance.path import DEFAULT_POINTS, PAPER_PERIODS, paper_path_for
+from firmware_py.learned.mlp import load_policy
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key
 from groundstation.metrics import distance_to_polyline, tracking_figures
@@ -78,6 +79,7 @@ class RunSpec:
     amp_mode: str = "preview"  # MAP_AMP_MODE: the bend ahead | "paper" (the heading error now)
     run_up_s: float = 0.0  # seconds of straight swimming before the sine path's origin
     vehicle: str = vehicles.DEFAULT  # a shipped vehicle or a vehicle file (docs/vehicles.md)
+    policy_file: Path | None = None  # the firmware's learned look-ahead (dolphin-fw --policy)
 
     def __post_init__(self) -> None:
         if self.guidance not in ("los", "alos"):
@@ -105,6 +107,8 @@ class RunSpec:
             "EST_TYPE": 1.0 if self.feedback == "ekf" else 0.0,
             "LOS_FEEDBACK": float(STEER_ON.index(self.steer_on)),
             "MAP_AMP_MODE": float(AMP_MODES.index(self.amp_mode)),
+            # a policy given is a policy flown (LOS_DELTA_MODE 2), unless params say otherwise
+            **({"LOS_DELTA_MODE": 2.0} if self.policy_file is not None else {}),
             **dict(self.params),
         }
 
@@ -132,6 +136,11 @@ class RunSpec:
     def label(self) -> str:
         amp = f"amp-control ({self.amp_mode})" if self.amp_control else "max-amplitude"
         extra = f" run-up {self.run_up_s:g} s" if self.run_up_s > 0 else ""
+        delta = f"Δ={self.lookahead_L:g}L"
+        if self.policy_file is not None:
+            flown = self.firmware_params()["LOS_DELTA_MODE"] == 2.0
+            delta = f"Δ learned ({self.policy_file.name})" if flown else delta
+            extra += "" if flown else f" ({self.policy_file.name} loaded, not flown)"
         current = (
             f" current {self.current_n_mps[0]:g},{self.current_n_mps[1]:g} m/s"
             if self.current_n_mps != (0.0, 0.0)
@@ -139,7 +148,7 @@ class RunSpec:
         )
         vehicle = "" if self.vehicle == vehicles.DEFAULT else f"{self.vehicle}: "
         return (
-            f"{vehicle}{self.guidance.upper()} {amp} Δ={self.lookahead_L:g}L {self.feedback}"
+            f"{vehicle}{self.guidance.upper()} {amp} {delta} {self.feedback}"
             f" on {self.steer_on}, {self.plant_model} plant{current}{extra}"
         )
 
@@ -170,6 +179,7 @@ class RunResult:
         body = {k: v for k, v in asdict(self).items() if k not in ("path_xy", "track_xy")}
         spec = body.pop("spec")
         spec["mission_file"] = str(spec["mission_file"]) if spec["mission_file"] else None
+        spec["policy_file"] = str(spec["policy_file"]) if spec["policy_file"] else None
         return {**body, "spec": spec}
 
     def to_json(self) -> str:
@@ -287,7 +297,8 @@ def _result(
 
 def run_inprocess(spec: RunSpec) -> RunResult:
     t0 = time.perf_counter()
-    sim = InProcessSim(spec.scenario(), spec.firmware_params())
+    policy = load_policy(spec.policy_file) if spec.policy_file is not None else None
+    sim = InProcessSim(spec.scenario(), spec.firmware_params(), policy=policy)
     sim.exchange()  # frame 0: the firmware sees the vehicle before the mission is made
     client = VehicleClient(InMemoryTransport(sim))
     mission = fly_mission(spec, client)
@@ -343,6 +354,7 @@ def run_processes(
         zenoh_router=zenoh_router,
         zenoh_acl=zenoh_acl,
         signing_key=signing_key,
+        policy_file=spec.policy_file,
     )
     key = read_signing_key(signing_key) if signing_key is not None else None
     with (

@@ -16,7 +16,9 @@ PACKAGES += ("robodolphin_gym", "bench")
 MAX_LINES = 600  # issue 16's limit for groundstation/ and sitl_runner/, issue 28's for the rest
 LIMITED = ("vehicles", "firmware_py", "sitl_plant", "groundstation", "sitl_runner")
 
-# package → the project packages it must never import (the arrows of README's layout)
+# package → the project packages it must never import (the arrows of README's layout); the
+# firmware evaluates a learned policy in numpy: never torch, stable-baselines3 or Gymnasium
+LEARNING_LIBRARIES = {"torch", "stable_baselines3", "gymnasium"}
 FORBIDDEN = {
     # the vehicle file's loader is the ground floor: both sides read it, it reads neither
     "vehicles": {
@@ -28,7 +30,8 @@ FORBIDDEN = {
         "robodolphin_gym",
         "bench",
     },
-    "firmware_py": {"sitl_plant", "groundstation", "sitl_runner", "robodolphin_gym", "bench"},
+    "firmware_py": {"sitl_plant", "groundstation", "sitl_runner", "robodolphin_gym", "bench"}
+    | LEARNING_LIBRARIES,
     "sitl_plant": {"firmware_py", "groundstation", "sitl_runner", "robodolphin_gym"},
     "mavzenoh": {"firmware_py", "sitl_plant", "groundstation", "sitl_runner"},
     "groundstation": {"sitl_plant", "robodolphin_gym", "bench"},
@@ -153,3 +156,29 @@ def test_the_algorithms_know_no_mavlink() -> None:
         used = imports(path, name, module_level_only=False)
         bad = {m for m in used if m.startswith(("pymavlink", *MAVLINK_PLACES))}
         assert not bad, f"{name} imports {sorted(bad)}: MAVLink belongs in firmware_py/comms/"
+
+
+def test_the_firmware_flies_a_policy_without_a_learning_library(tmp_path: Path) -> None:
+    # Statically (above: FORBIDDEN) and at run time: the firmware process, a policy loaded
+    # and evaluated in its tick, has not imported torch, stable-baselines3 or Gymnasium.
+    import subprocess
+    import sys
+
+    from tests.gym.test_learning_envs import random_policy_file
+
+    policy = random_policy_file(tmp_path / "p.npz")
+    code = (
+        "import sys, numpy as np; import firmware_py.app.main;"
+        "from firmware_py.learned.mlp import load_policy;"
+        "from firmware_py.learned.observation import LOOKAHEAD_VIEW;"
+        f"p = load_policy({str(policy)!r}); p.act(np.zeros(len(LOOKAHEAD_VIEW), np.float32));"
+        "print(sorted(m for m in ('torch', 'stable_baselines3', 'gymnasium') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+    # and the static rule would catch an import of one
+    bad = tmp_path / "bad.py"
+    bad.write_text("def f():\n    import torch\n")
+    assert "torch" in imports(bad, "firmware_py.bad", module_level_only=False)
+    assert "torch" in FORBIDDEN["firmware_py"] and "stable_baselines3" in FORBIDDEN["firmware_py"]

@@ -3,7 +3,7 @@
     dolphin-fw [--sysid 1] [--gcs udpout:127.0.0.1:14550 --gcs udpout:127.0.0.1:14551]
                [--zenoh-connect tcp/127.0.0.1:7450]
                [--state-dir DIR] [--lockstep | --realtime [--speedup X]] [--param NAME=VALUE]
-               [--signing-key FILE]
+               [--signing-key FILE] [--policy FILE.npz]
 
 Talks MAVLink 2 to ground stations over UDP (every ``--gcs`` output gets the same stream:
 by default 14550 for a live view or a stock GCS and 14551 for ``dolphin-gcs`` commands, as
@@ -15,6 +15,9 @@ the mission persist in the state directory. SIGINT/SIGTERM stop it cleanly; --st
 writes the loop and frame counters on the way out. With --signing-key (a file of 32 bytes,
 ``dolphin-gcs keygen FILE``) the ground-station link is MAVLink 2 signed: only messages
 signed with that key are obeyed, and everything sent is signed (comms/signing.py).
+With --policy a learned look-ahead (a plain MLP weight file, firmware_py/learned/mlp.py) is
+loaded and checked at start — a missing or malformed file is refused with the reason, exit
+code 2 — and ``LOS_DELTA_MODE`` = 2 flies it.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from firmware_py.app.vehicle import LINK_HZ, Vehicle, VehicleOptions
 from firmware_py.comms.signing import load_key, timestamp_from_unix
 from firmware_py.config import new_param_store
 from firmware_py.frame import Frame
+from firmware_py.learned.mlp import MlpPolicy, PolicyFileError, load_policy
 from firmware_py.params import ParamStore
 from firmware_py.persist import WriterThread
 from mavzenoh import FrameLink, VehicleKeys
@@ -112,6 +116,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="MAVLink 2 signing key (32 bytes; `dolphin-gcs keygen FILE`): refuse every "
         "ground-station message not signed with it, sign everything sent",
     )
+    parser.add_argument(
+        "--policy",
+        type=Path,
+        metavar="FILE.npz",
+        help="a learned look-ahead (MLP weight file, robodolphin_gym.export), checked at start "
+        "and flown when LOS_DELTA_MODE = 2",
+    )
     parser.add_argument("--stats-json", type=Path, help="write loop and frame counters on exit")
     parser.add_argument("--flight-log", type=Path, help="write one CSV row per control tick")
     parser.add_argument(
@@ -123,14 +134,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def frame_from_args(
-    args: argparse.Namespace, parser: argparse.ArgumentParser
+    args: argparse.Namespace, parser: argparse.ArgumentParser, policy_kind: str = ""
 ) -> tuple[Frame, ParamStore]:
     """The vehicle's frame and its parameter table, or exit 2 naming what is wrong with the
     vehicle file (nothing has started yet)."""
     vehicle = vehicle_from_args(args, parser)
     try:
         frame = Frame.from_vehicle(vehicle)
-        return frame, new_param_store(frame)
+        return frame, new_param_store(frame, policy_kind)
     except ValueError as exc:  # a [parameters] entry the table refuses, an incoherent body
         parser.error(f"--vehicle {args.vehicle}: {exc}")
 
@@ -172,11 +183,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             signing_key = load_key(args.signing_key)
         except (OSError, ValueError) as exc:
             parser.error(f"--signing-key: {exc}")
+    policy: MlpPolicy | None = None
+    if args.policy is not None:
+        try:
+            policy = load_policy(args.policy)
+        except PolicyFileError as exc:
+            print(f"dolphin-fw: error: --policy {exc}", file=sys.stderr)
+            return 2
     for endpoint in endpoints.listen + endpoints.connect:
         if not is_loopback(endpoint):
             print(f"dolphin-fw: warning: Zenoh endpoint {endpoint} is off loopback", flush=True)
 
-    frame, params = frame_from_args(args, parser)
+    frame, params = frame_from_args(args, parser, policy.kind if policy is not None else "")
     args.state_dir.mkdir(parents=True, exist_ok=True)
     keys = VehicleKeys(args.sysid)
     stop = threading.Event()
@@ -209,6 +227,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         trust_gcs_sender=gcs.trust_last_sender,
         storage=storage,
         frame=frame,
+        policy=policy,
     )
     errors += [f"--param {error}" for error in vehicle.override_errors]
     if errors:

@@ -42,6 +42,7 @@ from firmware_py.controller import Controller, Severity
 from firmware_py.estimation import Estimator
 from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.hil import HilDecoder, ServoEncoder
+from firmware_py.learned.mlp import MlpPolicy
 from firmware_py.messages import SensorFrame
 from firmware_py.params import ParamStore
 from firmware_py.persist import ImmediateStorage, Storage
@@ -92,6 +93,7 @@ class Vehicle:
         trust_gcs_sender: Callable[[], None] = lambda: None,
         storage: Storage | None = None,
         frame: Frame | None = None,
+        policy: MlpPolicy | None = None,
     ) -> None:
         self.options = options
         self._unix_clock = unix_clock  # the calendar, for the signing timestamp only
@@ -100,9 +102,9 @@ class Vehicle:
         self._recv_gcs = recv_gcs
         self._trust_gcs_sender = trust_gcs_sender  # after a datagram that held a valid packet
         frame = frame if frame is not None else DOLPHIN
-        self.controller = Controller(
-            params if params is not None else new_param_store(frame), estimator, frame
-        )
+        if params is None:
+            params = new_param_store(frame, policy.kind if policy is not None else "")
+        self.controller = Controller(params, estimator, policy, frame)
         # where parameters and the mission are written; the process passes a WriterThread
         # so that no save runs beside the control tick (acknowledged once on disk)
         self.storage: Storage = storage if storage is not None else ImmediateStorage()
