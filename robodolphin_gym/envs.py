@@ -44,9 +44,10 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
+import vehicles
 from firmware_py import cpg
 from firmware_py.config import new_param_store
-from firmware_py.frame import DOLPHIN
+from firmware_py.frame import DOLPHIN, Frame
 from groundstation.body import BodyGeometry, body_points, hull_outline, to_ned
 from robodolphin_gym.episode import Episode
 from robodolphin_gym.missions import PATHS
@@ -59,15 +60,21 @@ ObsArray = npt.NDArray[np.float32]
 SEED_SPAN = 2**31  # sensor and path seeds are drawn below this
 
 _DEFAULTS = new_param_store().values()
-N_BODY_JOINTS = DOLPHIN.n_gait  # the CPG's joints (J1–J7), the gait agent's actions
-_FLUKE_JOINTS = (5, 6, 7)  # the amplitudes the PathFollow amp_scale multiplies
-# Σ_j θ̇_j² of the paper's gait at full amplitude, averaged over a beat: Σ_j (2πf R_j)²/2
-EFFORT_REF = sum(
-    0.5
-    * (2.0 * math.pi * float(_DEFAULTS["CPG_FREQ"]) * math.radians(float(_DEFAULTS[f"CPG_AMP{j}"])))
-    ** 2
-    for j in range(1, N_BODY_JOINTS + 1)
-)  # [rad²/s²]
+N_BODY_JOINTS = DOLPHIN.n_gait  # the dolphin's CPG joints (J1–J7), its gait agent's actions
+
+
+def effort_reference(frame: Frame) -> float:
+    """Σ_j θ̇_j² of the vehicle's gait at full amplitude, averaged over a beat:
+    Σ_j (2πf R_j)²/2 [rad²/s²] (the paper's dolphin's, EFFORT_REF)."""
+    defaults = new_param_store(frame).values()
+    f = float(defaults["CPG_FREQ"])
+    return sum(
+        0.5 * (2.0 * math.pi * f * math.radians(float(defaults[f"CPG_AMP{j}"]))) ** 2
+        for j in frame.gait_numbers
+    )
+
+
+EFFORT_REF = effort_reference(DOLPHIN)  # [rad²/s²]
 
 
 @dataclass(frozen=True)
@@ -101,7 +108,10 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         reward: RewardWeights | None = None,
         params: Sequence[tuple[str, float]] = (),
         render_mode: str | None = None,
+        vehicle: str = vehicles.DEFAULT,
     ) -> None:
+        self.frame = Frame.from_vehicle(vehicles.load(vehicle))  # a bad file: VehicleFileError
+        self.effort_ref = effort_reference(self.frame)
         if path not in PATHS:
             raise ValueError(f"path must be one of {PATHS}, got {path!r}")
         if render_mode not in (None, "rgb_array"):
@@ -118,6 +128,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             current_n_mps=(float(current_n_mps[0]), float(current_n_mps[1])),
             params=tuple((str(n), float(v)) for n, v in params),
             timeout_s=time_limit_s,
+            vehicle=vehicle,
         )
         self.decision_period_s = period
         self.time_limit_s = time_limit_s
@@ -127,7 +138,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self.action_space: gym.spaces.Box = box(self.action_fields())
         self._episode: Episode | None = None
         self._ticks_per_step = 1
-        self._previous_angles = np.zeros(N_BODY_JOINTS)
+        self._previous_angles = np.zeros(self.frame.n_gait)
         self._over = False
         self._view: TopView | None = None
 
@@ -159,6 +170,11 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         """Hand ``action`` (inside ``action_space``) to the firmware."""
         raise NotImplementedError
 
+    def _gait_angles(self, episode: Episode) -> FloatArray:
+        """The commanded angles of the gait joints [rad] (the dolphin's J1–J7)."""
+        angles = episode.report.joint_angles_rad
+        return np.array([angles[j] for j in self.frame.gait_joints])
+
     # -- the Gymnasium API ----------------------------------------------------------------
     @property
     def episode(self) -> Episode:
@@ -177,7 +193,7 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         path_rng = np.random.default_rng(int(rng.integers(SEED_SPAN)))
         self._episode = Episode(replace(self.spec_template, seed=sensor_seed), self.path, path_rng)
         self._ticks_per_step = max(1, round(self.decision_period_s / self._episode.period_s))
-        self._previous_angles = np.array(self._episode.report.joint_angles_rad[:N_BODY_JOINTS])
+        self._previous_angles = self._gait_angles(self._episode)
         self._over = False
         return self._observe(), self._info(math.nan)
 
@@ -193,10 +209,10 @@ class DolphinEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         errors = []
         for _ in range(self._ticks_per_step):
             error = episode.tick()
-            angles = np.array(episode.report.joint_angles_rad[:N_BODY_JOINTS])
+            angles = self._gait_angles(episode)
             rates = (angles - self._previous_angles) / episode.period_s
             self._previous_angles = angles
-            effort = float(np.sum(rates**2)) / EFFORT_REF
+            effort = float(np.sum(rates**2)) / self.effort_ref
             reward -= self.tick_cost(error, effort, episode.period_s)
             errors.append(error)
             if episode.outcome().over or episode.mission_s >= self.time_limit_s:
@@ -284,17 +300,19 @@ class PathFollowEnv(DolphinEnv):
         lookahead = Field(LOOKAHEAD.name, low, high, LOOKAHEAD.unit, LOOKAHEAD.meaning)
         self._fields = (lookahead, *(PATH_FOLLOW_ACTIONS[a] for a in actions[1:]))
         super().__init__(**kwargs)
+        self._defaults = new_param_store(self.frame).values()  # amp_scale scales these
 
     def action_fields(self) -> tuple[Field, ...]:
         return self._fields
 
     def apply(self, action: FloatArray, episode: Episode) -> None:
         params = episode.controller.params
+        defaults = self._defaults
         for field, value in zip(self._fields, action, strict=True):
             if field.name == "amp_scale":
                 settings = [
-                    (f"CPG_AMP{j}", float(value) * float(_DEFAULTS[f"CPG_AMP{j}"]))
-                    for j in _FLUKE_JOINTS
+                    (f"CPG_AMP{j}", float(value) * float(defaults[f"CPG_AMP{j}"]))
+                    for j in (self.frame.joint_number(k) for k in self.frame.propulsion)
                 ]
             else:
                 settings = [(_PARAM_OF[field.name], float(value))]
@@ -307,34 +325,42 @@ class PathFollowEnv(DolphinEnv):
 _PARAM_OF = {"lookahead_L": "LOS_DELTA_L", "map_k": "MAP_K"}
 AMP_MAX_RAD = math.radians(80.0)  # CPG_AMPn's upper bound
 OFFSET_MAX_RAD = math.radians(60.0)  # MAP_Xn's upper bound
-GAIT_ACTIONS = (
-    *(
-        Field(f"amp_J{j}", 0.0, AMP_MAX_RAD, "rad", f"CPG amplitude target R̄{j} of joint J{j}")
-        for j in range(1, N_BODY_JOINTS + 1)
-    ),
-    *(
-        Field(
-            f"offset_J{j}",
-            -OFFSET_MAX_RAD,
-            OFFSET_MAX_RAD,
-            "rad",
-            f"CPG offset target X̄{j} of joint J{j}, + bends the aft body to starboard (yaw)"
-            " or down (pitch)",
-        )
-        for j in range(1, N_BODY_JOINTS + 1)
-    ),
-)
+
+
+def gait_actions(frame: Frame) -> tuple[Field, ...]:
+    """One amplitude and one offset target per gait joint (the dolphin's J1–J7)."""
+    joints = frame.gait_numbers
+    return (
+        *(
+            Field(f"amp_J{j}", 0.0, AMP_MAX_RAD, "rad", f"CPG amplitude target R̄{j} of joint J{j}")
+            for j in joints
+        ),
+        *(
+            Field(
+                f"offset_J{j}",
+                -OFFSET_MAX_RAD,
+                OFFSET_MAX_RAD,
+                "rad",
+                f"CPG offset target X̄{j} of joint J{j}, + bends the aft body to starboard (yaw)"
+                " or down (pitch)",
+            )
+            for j in joints
+        ),
+    )
+
+
+GAIT_ACTIONS = gait_actions(DOLPHIN)
 
 
 class GaitEnv(DolphinEnv):
-    """The agent sets the CPG's amplitude and offset targets of joints 1–7 every step."""
+    """The agent sets the CPG's amplitude and offset targets of the gait joints (the
+    dolphin's 1–7) every step."""
 
     DECISION_PERIOD_S = 0.2
 
     def action_fields(self) -> tuple[Field, ...]:
-        return GAIT_ACTIONS
+        return gait_actions(self.frame)
 
     def apply(self, action: FloatArray, episode: Episode) -> None:
-        episode.controller.command_gait(
-            cpg.CpgCommand(action[:N_BODY_JOINTS].tolist(), action[N_BODY_JOINTS:].tolist())
-        )
+        n = self.frame.n_gait
+        episode.controller.command_gait(cpg.CpgCommand(action[:n].tolist(), action[n:].tolist()))

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+import vehicles
 from firmware_py.controller import Controller, TickReport
 from firmware_py.guidance.los import GuidanceOutput
 from firmware_py.modes import ModeId
@@ -55,7 +56,9 @@ class Episode:
         client.wait_heartbeat(CONNECT_TIMEOUT_S)
         home = client.home_position(timeout_s=5.0)
         x0, y0, heading = client.wait_pose(home, timeout_s=CONNECT_TIMEOUT_S)
-        items = waypoints_from_ned(home, path_points(path, x0, y0, heading, path_rng))
+        body = vehicles.load(spec.vehicle).length_m  # the paths in this vehicle's lengths
+        points = path_points(path, x0, y0, heading, path_rng, body_length_m=body)
+        items = waypoints_from_ned(home, points)
         client.upload_mission(items)
         client.arm()
         client.start_mission()

@@ -25,8 +25,10 @@ import numpy.typing as npt
 from firmware_py.guidance.path import (
     DEFAULT_POINTS,
     PAPER_AMPLITUDE_M,
+    PAPER_BODY_LENGTH_M,
     PAPER_LENGTH_M,
     PAPER_PERIODS,
+    paper_path_for,
     sine_path,
 )
 
@@ -71,18 +73,23 @@ def path_points(
     y0_m: float,
     heading_rad: float,
     rng: np.random.Generator,
-    length_m: float = PAPER_LENGTH_M,
+    length_m: float | None = None,
     n_points: int = DEFAULT_POINTS,
+    body_length_m: float = PAPER_BODY_LENGTH_M,
 ) -> FloatArray:
     """Waypoints (n, 2), NED [m], of a ``kind`` path ("sine": eq. 16 with the paper's
-    A, N, L; "random": ``random_offsets``) from (x0, y0) along ``heading_rad``."""
+    A, N, L; "random": ``random_offsets``) from (x0, y0) along ``heading_rad`` — in the
+    body lengths of a vehicle ``body_length_m`` long (the paper's, in metres, for its
+    0.758 m dolphin; firmware_py.guidance.path.paper_path_for). ``length_m`` None: the
+    paper's length in those body lengths."""
+    amplitude, paper_length = paper_path_for(body_length_m)
+    length = paper_length if length_m is None else length_m
     if kind == "sine":
-        return sine_path(
-            PAPER_AMPLITUDE_M, PAPER_PERIODS, length_m, n_points, x0_m, y0_m, heading_rad
-        )
+        return sine_path(amplitude, PAPER_PERIODS, length, n_points, x0_m, y0_m, heading_rad)
     if kind != "random":
         raise ValueError(f"path must be one of {PATHS}, got {kind!r}")
-    s = np.linspace(0.0, length_m, n_points)
-    across = random_offsets(rng, s, length_m)
+    scale = amplitude / PAPER_AMPLITUDE_M  # 1 for the paper's dolphin
+    s = np.linspace(0.0, length, n_points)
+    across = random_offsets(rng, s / scale, length / scale) * scale
     c, si = math.cos(heading_rad), math.sin(heading_rad)
     return np.column_stack((x0_m + s * c - across * si, y0_m + s * si + across * c))

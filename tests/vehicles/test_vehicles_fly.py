@@ -102,3 +102,23 @@ def test_a_bad_vehicle_file_stops_every_command_before_it_starts(
     assert "vehicle.length_mm: wrong unit" in done.stderr
     assert "Traceback" not in done.stderr
     assert not (tmp_path / "x").exists()  # nothing started, nothing written
+
+
+def test_the_gymnasium_environments_take_a_vehicle() -> None:
+    import gymnasium as gym
+
+    import robodolphin_gym  # noqa: F401  (registers the environments)
+    from robodolphin_gym.envs import GaitEnv
+
+    eel = vehicles.load("eel")
+    assert GaitEnv(vehicle="eel").action_space.shape == (2 * len(eel.gait.joints),)
+    env = gym.make("robodolphin/PathFollow-v1", vehicle="fish", path="sine", time_limit_s=2.0)
+    obs, _ = env.reset(seed=1)
+    assert env.observation_space.contains(obs)
+    episode = env.unwrapped.episode  # type: ignore[attr-defined]
+    base = np.linalg.norm(episode.path_xy[-1] - episode.path_xy[0])
+    assert base == pytest.approx(paper_path_for(0.255)[1], abs=0.02)  # the fish's lengths
+    for _ in range(3):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample() * 0.0)
+        assert math.isfinite(reward)
+    env.close()
