@@ -6,11 +6,14 @@ lockstep — one simulated hour by default — while the ground station stays co
 telemetry flows. Every ``SAMPLE_S`` of wall clock the resident set of each process is read
 from /proc while it runs (``read_while_running``: never after it has exited, when a zombie's
 status has no memory lines). Every figure comes from those readings, the series the JSON
-keeps (``rss_series_mb``): the growth is the last reading minus the first after the warm-up
-(the first ``WARMUP_FRACTION`` of the readings: imports, first allocations, the sample
-buffers filling up); the slope is a least-squares line through the readings after the
-warm-up, in MB per simulated hour; the end is the last reading; the peak is the kernel's
-high-water mark at the last reading. A figure the readings cannot give — no reading, fewer
+keeps (``rss_series_mb``): the growth is the median of the last ``WINDOW_FRACTION`` of the
+readings minus the median of the first ``WINDOW_FRACTION`` after the warm-up (the first
+``WARMUP_FRACTION`` of the readings: imports, first allocations, the sample buffers filling
+up) — medians of windows, so that a spike in the last reading (+2 MB in the plant's on a
+loaded run, as it finished) is not taken for growth over the hour; the slope is a
+least-squares line through the readings after the warm-up, in MB per simulated hour; the
+end is the last reading; the peak is the kernel's high-water mark at the last reading. A
+figure the readings cannot give — no reading, fewer
 than ``MIN_READINGS`` after the warm-up, or a last reading more than ``MAX_GAP_S`` before the
 sampling stopped — is written as null with ``<name>_reason`` (``Figures.unmeasured``).
 """
@@ -37,6 +40,7 @@ from sitl_runner.run import fly_mission
 PROGRESS_S = 30.0  # wall time between progress lines
 SAMPLE_S = 1.0  # wall clock between two readings of the resident sets
 WARMUP_FRACTION = 0.1
+WINDOW_FRACTION = 0.1  # of the readings: the growth's two windows, first and last
 MIN_READINGS = 3  # after the warm-up, for a growth and a slope
 MAX_GAP_S = 3.0 * SAMPLE_S  # the last reading at most this long before the sampling stopped
 MIB = 1024.0
@@ -109,7 +113,8 @@ def add_process_figures(
         figures.unmeasured(growth, reason)
         figures.unmeasured(slope, reason)
         return
-    figures.add(growth, [float(mb[-1] - mb[0])])
+    window = max(1, round(len(r.rss_kib) * WINDOW_FRACTION))
+    figures.add(growth, [float(np.median(mb[-window:]) - np.median(mb[:window]))])
     slope_per_wall_s = float(np.polyfit(t, mb, 1)[0])
     figures.add(slope, [slope_per_wall_s * wall_s / sim_s * 3600])
 

@@ -14,6 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bench.common import Figures, rss_kib
@@ -78,18 +79,32 @@ def test_a_flat_series_gives_no_growth_and_its_last_reading_as_the_end() -> None
     assert not figures.reasons
 
 
-def test_growth_is_the_series_last_reading_less_its_first_after_the_warm_up() -> None:
+def test_growth_is_the_last_readings_less_the_first_after_the_warm_up() -> None:
     r = Readings()
-    for i in range(50):  # 10 MB over the run, linear
-        r.add(float(i), FLAT_KIB + round(i * 10 * MIB / 49), FLAT_KIB + round(i * 10 * MIB / 49))
-    r.sampled_until_s = 49.5
+    for i in range(100):  # 10 MB over the run, one reading a second, linear
+        kib = FLAT_KIB + round(i * 10 * MIB / 99)
+        r.add(float(i), kib, kib)
+    r.sampled_until_s = 99.5
     figures = Figures()
-    add_process_figures(figures, "fw", r, wall_s=50.0, sim_s=3600.0)
-    first = int(50 * 0.1)
-    expected = (r.rss_kib[-1] - r.rss_kib[first]) / MIB
+    add_process_figures(figures, "fw", r, wall_s=100.0, sim_s=3600.0)
+    # medians of readings 10–19 (after the 10 % warm-up) and 90–99
+    expected = (np.median(r.rss_kib[90:]) - np.median(r.rss_kib[10:20])) / MIB
     assert figures.values["rss_fw_growth_mb"] == pytest.approx(expected)
+    assert 7.5 < expected < 8.5
+    assert figures.values["rss_fw_end_mb"] == pytest.approx(r.rss_kib[-1] / MIB)
     series = r.series_mb()
-    assert series[0][0] == 0.0 and series[-1] == [49.0, round(r.rss_kib[-1] / MIB, 2)]
+    assert series[0][0] == 0.0 and series[-1] == [99.0, round(r.rss_kib[-1] / MIB, 2)]
+
+
+def test_a_last_second_spike_is_the_end_not_growth() -> None:
+    # The loaded run: flat at 194.5 MB for 2200 readings, 196.5 MB in the last one (as
+    # it finished) — the end says so, the growth does not count it.
+    r = flat(2200, kib=round(194.5 * MIB))
+    r.rss_kib[-1] = round(196.5 * MIB)
+    figures = Figures()
+    add_process_figures(figures, "plant", r, wall_s=2200.0, sim_s=3600.0)
+    assert figures.values["rss_plant_end_mb"] == 196.5
+    assert figures.values["rss_plant_growth_mb"] == 0.0
 
 
 def test_no_reading_gives_null_figures_with_the_reason() -> None:
