@@ -119,6 +119,6 @@ def test_the_gymnasium_environments_take_a_vehicle() -> None:
     base = np.linalg.norm(episode.path_xy[-1] - episode.path_xy[0])
     assert base == pytest.approx(paper_path_for(0.255)[1], abs=0.02)  # the fish's lengths
     for _ in range(3):
-        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample() * 0.0)
+        obs, reward, _, _, _ = env.step(env.action_space.sample() * 0.0)
         assert math.isfinite(reward)
     env.close()
