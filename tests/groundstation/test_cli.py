@@ -42,7 +42,12 @@ def test_upload_help_shows_the_papers_defaults(capsys: pytest.CaptureFixture[str
     with pytest.raises(SystemExit):
         main(["upload", "--help"])
     out = " ".join(capsys.readouterr().out.split())
-    for text in ("--mission FILE, --wpl FILE", "(default 0.5)", "(default 3)", "(default 10.0)"):
+    for text in (
+        "--mission FILE, --wpl FILE",
+        "(default 0.5 m × L / 0.758 m)",  # the paper's, in the vehicle's body lengths
+        "(default 3)",
+        "(default 10 m × L / 0.758 m)",
+    ):
         assert text in out
 
 
