@@ -1,9 +1,11 @@
 """Estimators turn sensor frames into a ``NavState``.
 
-``DirectFeedback`` takes the measurements as they come — the latest position fix, the
-compass heading and the gyro — with no filtering; it is what "truth feedback" runs use
-when the frames carry exact positions, and the stand-in until the EKF (its own module)
-is selected.
+``DirectFeedback`` takes the measurements as they come — the latest position fix and the
+velocity over ground it carries, the compass heading and the gyro — with no filtering. It
+is what "truth feedback" runs use (``EST_TYPE`` = 0): their ideal receiver gives an exact
+fix and velocity every period, so the controller gets everything the EKF gives it —
+position, heading, yaw rate and velocity — without the EKF's error. A receiver that gives
+no velocity leaves it NaN, as the EKF does before its velocity is known.
 """
 
 from __future__ import annotations
@@ -22,16 +24,20 @@ class Estimator(Protocol):
 
 
 class DirectFeedback:
+    """The latest fix (position and velocity, held until the next one), heading and gyro."""
+
     def __init__(self) -> None:
-        self._x_m = math.nan
-        self._y_m = math.nan
+        self.reset()
 
     def reset(self) -> None:
         self._x_m = self._y_m = math.nan
+        self._vn_mps = self._ve_mps = math.nan
 
     def update(self, frame: SensorFrame, dt_s: float) -> NavState:
-        if frame.fix is not None and math.isfinite(frame.fix.x_m) and math.isfinite(frame.fix.y_m):
-            self._x_m, self._y_m = frame.fix.x_m, frame.fix.y_m
+        fix = frame.fix
+        if fix is not None and math.isfinite(fix.x_m) and math.isfinite(fix.y_m):
+            self._x_m, self._y_m = fix.x_m, fix.y_m
+            self._vn_mps, self._ve_mps = fix.vn_mps, fix.ve_mps
         psi = frame.heading_rad
         valid = math.isfinite(self._x_m) and math.isfinite(psi)
         return NavState(
@@ -41,4 +47,6 @@ class DirectFeedback:
             psi_rad=wrap_pi(psi) if math.isfinite(psi) else math.nan,
             r_radps=frame.gyro_z_radps,
             valid=valid,
+            vn_mps=self._vn_mps,
+            ve_mps=self._ve_mps,
         )

@@ -1,10 +1,11 @@
 """The firmware's half of the MAVLink HIL contract (docs/interface.md).
 
-In: ``HIL_GPS`` (held until the next sensor frame) and ``HIL_SENSOR``, which becomes one
-``SensorFrame``. Out: ``SERVO_OUTPUT_RAW`` stamped with the ``time_usec`` of the frame it
-answers. The compass heading is computed here from the magnetometer vector,
-ψ = atan2(−m_y, m_x): the robot swims level, so no tilt compensation is needed, and the
-plant's field has no declination.
+In: ``HIL_GPS`` (held until the next sensor frame; its speed and course over ground, when
+given, become the fix's velocity) and ``HIL_SENSOR``, which becomes one ``SensorFrame``.
+Out: ``SERVO_OUTPUT_RAW`` stamped with the ``time_usec`` of the frame it answers. The
+compass heading is computed here from the magnetometer vector, ψ = atan2(−m_y, m_x): the
+robot swims level, so no tilt compensation is needed, and the plant's field has no
+declination.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from firmware_py.messages import PositionFix, SensorFrame, ServoFrame
 from mavzenoh import hilwire
 
 GPS_FIX_3D = 3
+UINT16_UNKNOWN = 65535  # HIL_GPS's "unknown" for vel, cog, eph, epv
 UINT32_WRAP = 1 << 32
 LatLonToNed = Callable[[int, int], tuple[float, float]]  # (lat, lon) degE7 → (x, y) [m]
 
@@ -29,6 +31,17 @@ def compass_heading(mag_x: float, mag_y: float) -> float:
     if not (math.isfinite(mag_x) and math.isfinite(mag_y)) or (mag_x == 0.0 and mag_y == 0.0):
         return math.nan
     return math.atan2(-mag_y, mag_x)
+
+
+def gps_velocity(vel_cmps: int, cog_cdeg: int) -> tuple[float, float]:
+    """North and east velocity [m/s] from HIL_GPS's speed (vel, cm/s) and course over ground
+    (cog, cdeg, clockwise from north); NaN, NaN when either is UINT16_MAX ("unknown"), as a
+    receiver without a velocity solution sends. Speed and course rather than vn, ve: the
+    course is given to 0.01°, the components only to 1 cm/s."""
+    if vel_cmps == UINT16_UNKNOWN or cog_cdeg == UINT16_UNKNOWN:
+        return math.nan, math.nan
+    speed, course = vel_cmps * 0.01, math.radians(cog_cdeg * 0.01)
+    return speed * math.cos(course), speed * math.sin(course)
 
 
 class HilDecoder:
@@ -86,7 +99,8 @@ class HilDecoder:
             self._pending_fix = None
             return
         x_m, y_m = self._to_ned(int(msg.lat), int(msg.lon))
-        self._pending_fix = PositionFix(int(msg.time_usec), x_m, y_m)
+        vn_mps, ve_mps = gps_velocity(int(msg.vel), int(msg.cog))
+        self._pending_fix = PositionFix(int(msg.time_usec), x_m, y_m, vn_mps, ve_mps)
 
 
 class ServoEncoder:

@@ -17,6 +17,8 @@ class PositionFix:
     time_usec: int  # when the fix was taken [µs]
     x_m: float  # north [m], NED about the home position
     y_m: float  # east [m]
+    vn_mps: float = math.nan  # north velocity over ground [m/s]; NaN: the receiver gave none
+    ve_mps: float = math.nan  # east velocity over ground [m/s]
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,8 @@
 """The plant's half of the MAVLink HIL contract (docs/interface.md).
 
 Out: ``HIL_SENSOR`` every control period (its ``time_usec`` is the simulation clock),
-``HIL_GPS`` when a fix is due, ``HIL_STATE_QUATERNION`` ground truth. In: the firmware's
+``HIL_GPS`` when a fix is due (with speed and course over ground when the receiver reports
+them: ideal sensors), ``HIL_STATE_QUATERNION`` ground truth. In: the firmware's
 ``SERVO_OUTPUT_RAW`` (channels 1–9 in µs, ``time_usec`` naming the frame it answers).
 
 Positions cross the wire as WGS84 lat/lon (degE7, 1e-7° of latitude ≈ 1.1 cm) about a home
@@ -56,6 +57,18 @@ def ned_to_latlon_e7(x_m: float, y_m: float, home: Home) -> tuple[int, int]:
     return round(lat * 1e7), round(lon * 1e7)
 
 
+def gps_velocity_fields(vn_mps: float, ve_mps: float) -> tuple[int, int, int, int]:
+    """HIL_GPS's velocity fields (vel [cm/s], vn, ve [cm/s], cog [cdeg]) for a velocity over
+    ground [m/s]; vel and cog UINT16_MAX ("unknown") and vn = ve = 0 when there is none.
+    The firmware reads speed and course from vel and cog: the course to 0.01°, where the
+    components' 1 cm/s would leave it up to 1.4° off at this body's 0.2 m/s."""
+    if not (math.isfinite(vn_mps) and math.isfinite(ve_mps)):
+        return _UNKNOWN_U16, 0, 0, _UNKNOWN_U16
+    vel = min(round(math.hypot(vn_mps, ve_mps) * 100), _UNKNOWN_U16 - 1)
+    cog = round(math.degrees(math.atan2(ve_mps, vn_mps)) * 100) % 36000
+    return vel, round(vn_mps * 100), round(ve_mps * 100), cog
+
+
 class HilEncoder:
     """Builds the plant's outgoing packets with its own MAVLink instance (its system id and
     packet sequence); the bytes are pymavlink's, packed by ``mavzenoh.hilwire``."""
@@ -86,10 +99,11 @@ class HilEncoder:
                 lat = lon = 0
                 eph = _UNKNOWN_U16
                 fix_type = _GPS_NO_FIX
+            vel, vn, ve, cog = gps_velocity_fields(fix.vn_mps, fix.ve_mps)
             # wire order: time, lat, lon, alt, eph, epv, vel, vn, ve, vd, cog, fix, sats, id, yaw
             out += self._pack(
                 hilwire.HIL_GPS, fix.time_usec, lat, lon, round(self.home.alt_m * 1000),
-                eph, _UNKNOWN_U16, _UNKNOWN_U16, 0, 0, 0, _UNKNOWN_U16, fix_type, 10, 0, 0,
+                eph, _UNKNOWN_U16, vel, vn, ve, 0, cog, fix_type, 10, 0, 0,
             )  # fmt: skip
         gx, gy, gz = sample.gyro_radps
         mx, my, mz = sample.mag_gauss

@@ -26,7 +26,7 @@ class Scenario:
     y_m: float = 1.0
     psi_deg: float = 0.0  # start heading [deg]; 0 = north, along the pool
     current_n_mps: tuple[float, float] = (0.0, 0.0)  # uniform current, north and east [m/s]
-    ideal_sensors: bool = False  # exact fixes every period, no noise or bias (truth feedback)
+    ideal_sensors: bool = False  # exact fix and velocity every period, no noise (truth feedback)
     gps_sigma_m: float = 0.1
     gps_rate_hz: float = 5.0
     gps_dropouts_s: tuple[Window, ...] = ()  # (start, end) windows of sim time [s]
@@ -102,11 +102,13 @@ class Scenario:
 
 
 def ideal(sensors: SensorConfig, control_period_s: float) -> SensorConfig:
-    """Perfect sensors: an exact fix every control period, no noise, no bias."""
+    """Perfect sensors: an exact fix, with the exact velocity over ground, every control
+    period; no noise, no bias."""
     return replace(
         sensors,
         gps_rate_hz=1.0 / control_period_s,
         gps_sigma_m=0.0,
+        gps_velocity=True,
         gyro_sigma_radps=0.0,
         gyro_bias_sigma_radps=0.0,
         gyro_bias_walk_radps_sqrt_s=0.0,

@@ -10,7 +10,8 @@ Models (per control tick, i.e. each `sample` call):
 
     gyro   ω_z = r + b_g + n_g,          b_g ~ N(0, σ_bg²) at power-up, + optional random walk
     mag    m_b = R_z(ψ)ᵀ m_n + b_m + n_m,  m_n = [H, 0, Z] (no declination, see below)
-    GPS    at t = k / f_gps: [x, y] + n_p (σ_p), or an outlier burst (σ_out), or a dropout
+    GPS    at t = k / f_gps: [x, y] + n_p (σ_p), or an outlier burst (σ_out), or a dropout;
+           with ``gps_velocity`` also the antenna's velocity over ground, exact
 
 Earth field: m_n = [0.30, 0.00, 0.36] gauss (north, east, down), total 0.47 G at 50°
 inclination — the order of the field over central Japan, where the paper's robot was built.
@@ -22,6 +23,12 @@ GPS fixes are NED positions (the pool frame) of the vehicle's antenna on the hea
 is reported with valid = False and x_m = y_m = NaN (use `valid`). During an outlier burst
 the receiver still says valid = True but the error is σ_out: the case an innovation gate
 must catch.
+
+Velocity: a receiver measures its antenna's velocity (Doppler), and HIL_GPS has the fields.
+Only the ideal receiver of truth-feedback runs reports one (``gps_velocity``, exact: the
+truth's velocity over ground at the antenna), so that ideal sensors give the controller
+everything its EKF gives it; a noisy receiver's velocity is not modelled — the EKF does not
+fuse one — and the default receiver reports none, which keeps every noisy run as it was.
 """
 
 from __future__ import annotations
@@ -60,6 +67,9 @@ class SensorConfig:
     # chosen: 3 mG noise ≈ 0.6° heading noise; 5 mG hard-iron residual ≈ 1° heading error.
     mag_sigma_gauss: float = 0.003
     mag_bias_sigma_gauss: float = 0.005
+    # The fix carries the antenna's velocity over ground, exact (ideal sensors only; see the
+    # module docstring). Draws no random number, so it changes no other sample.
+    gps_velocity: bool = False
 
     def __post_init__(self) -> None:
         if self.gps_rate_hz <= 0.0:
@@ -78,6 +88,8 @@ class GpsFix:
     y_m: float  # east [m] NED; NaN when not valid
     valid: bool  # receiver has a fix (False during a dropout)
     eph_m: float  # the receiver's claimed horizontal accuracy, 1σ [m]
+    vn_mps: float = math.nan  # north velocity of the antenna over ground [m/s]; NaN: none
+    ve_mps: float = math.nan  # east velocity [m/s]; NaN when the receiver reports none
 
 
 @dataclass(frozen=True)
@@ -162,12 +174,19 @@ class SensorModel:
         bursting = t <= self.outlier_until_usec or _in_windows(t_s, cfg.gps_outlier_windows_s)
         sigma = cfg.gps_outlier_sigma_m if bursting else cfg.gps_sigma_m
         draw = outlier if bursting else noise
+        vn = ve = math.nan
+        if cfg.gps_velocity:  # the head frame's (u, v) at the antenna, rotated to NED
+            c, s = math.cos(truth.psi_rad), math.sin(truth.psi_rad)
+            vn = truth.u_mps * c - truth.v_mps * s
+            ve = truth.u_mps * s + truth.v_mps * c
         return GpsFix(
             t,
             truth.x_m + sigma * float(draw[0]),
             truth.y_m + sigma * float(draw[1]),
             True,
             cfg.gps_sigma_m,
+            vn,
+            ve,
         )
 
 

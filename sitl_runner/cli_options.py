@@ -13,7 +13,7 @@ from firmware_py.param_table import PAPER_SETTINGS
 from groundstation.cli.common import add_mission_file_option
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import parse_pair, parse_window
-from sitl_runner.run import AMP_MODES, STEER_ON, RunSpec
+from sitl_runner.run import AMP_MODES, FEEDBACKS, STEER_ON, RunSpec
 
 
 def scenario_args(p: argparse.ArgumentParser) -> None:
@@ -113,9 +113,10 @@ def run_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--feedback",
-        choices=("ekf", "truth"),
+        choices=FEEDBACKS,
         default="ekf",
-        help="ekf: steer on the EKF over noisy sensors; truth: ideal sensors, no filter",
+        help="ekf: steer on the EKF over noisy sensors; truth: on ideal sensors (exact fix, "
+        "velocity, compass, gyro) with no filter; ideal: the EKF over those ideal sensors",
     )
     scenario_args(p)
     steering_args(p)

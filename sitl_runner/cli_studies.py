@@ -20,7 +20,7 @@ from sitl_runner.cli_options import (
     steering_choice,
 )
 from sitl_runner.experiment import ExperimentSettings
-from sitl_runner.run import RunSpec
+from sitl_runner.run import FEEDBACKS, RunSpec
 
 EXPERIMENT_HELP = (
     "Reproduce the paper's study: look-ahead 1.5/1.75/2.0 L x LOS/ALOS x maximum "
@@ -43,9 +43,10 @@ def add_study_parsers(sub: Any) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
     p.add_argument(
         "--feedback",
-        choices=("ekf", "truth"),
+        choices=FEEDBACKS,
         default="ekf",
-        help="steer on the EKF over noisy sensors or on ideal sensors",
+        help="steer on the EKF over noisy sensors (ekf), on ideal sensors with no filter "
+        "(truth) or on the EKF over ideal sensors (ideal)",
     )
     p.add_argument(
         "--seeds", type=int, default=5, help="runs per configuration, seeds 0…K−1 (paired)"

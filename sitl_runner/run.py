@@ -54,6 +54,12 @@ CONNECT_TIMEOUT_S = 30.0
 RUN_UP_SPEED_MPS = 0.23
 STEER_ON = ("heading", "course")  # LOS_FEEDBACK 0 (the paper), 1
 AMP_MODES = ("paper", "preview")  # MAP_AMP_MODE 0 (the paper), 1
+# What the controller steers on (docs/tuning.md, "Truth feedback and ideal sensors"):
+#   ekf   the EKF on the plant's noisy sensors (EST_TYPE 1)
+#   truth ideal sensors — an exact fix and velocity over ground every period, exact compass
+#         and gyro — taken as they come (EST_TYPE 0): the true state, no filter
+#   ideal the same ideal sensors through the EKF: what the sensors' noise costs, alone
+FEEDBACKS = ("ekf", "truth", "ideal")
 
 
 @dataclass(frozen=True)
@@ -63,7 +69,7 @@ class RunSpec:
     guidance: str = "alos"  # "los" (eq. 8) or "alos" (eq. 11–12)
     lookahead_L: float = 1.75  # Δ in body lengths
     amp_control: bool = True  # eq. 15 on; False = maximum amplitude
-    feedback: str = "ekf"  # "ekf" on noisy sensors, or "truth" (ideal sensors, no filter)
+    feedback: str = "ekf"  # one of FEEDBACKS: "ekf" (noisy sensors), "truth", "ideal"
     seed: int = 0
     current_n_mps: tuple[float, float] = (0.0, 0.0)
     gps_dropouts_s: tuple[Window, ...] = ()
@@ -84,8 +90,8 @@ class RunSpec:
     def __post_init__(self) -> None:
         if self.guidance not in ("los", "alos"):
             raise ValueError(f"guidance must be los or alos, got {self.guidance!r}")
-        if self.feedback not in ("ekf", "truth"):
-            raise ValueError(f"feedback must be ekf or truth, got {self.feedback!r}")
+        if self.feedback not in FEEDBACKS:
+            raise ValueError(f"feedback must be one of {FEEDBACKS}, got {self.feedback!r}")
         if not (math.isfinite(self.lookahead_L) and self.lookahead_L > 0):
             raise ValueError(f"look-ahead must be positive, got {self.lookahead_L}")
         if not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
@@ -104,7 +110,7 @@ class RunSpec:
             "LOS_ADAPTIVE": 1.0 if self.guidance == "alos" else 0.0,
             "LOS_DELTA_L": self.lookahead_L,
             "MAP_AMP_CTRL": 1.0 if self.amp_control else 0.0,
-            "EST_TYPE": 1.0 if self.feedback == "ekf" else 0.0,
+            "EST_TYPE": 0.0 if self.feedback == "truth" else 1.0,
             "LOS_FEEDBACK": float(STEER_ON.index(self.steer_on)),
             "MAP_AMP_MODE": float(AMP_MODES.index(self.amp_mode)),
             **dict(self.params),
@@ -115,7 +121,7 @@ class RunSpec:
             loop_hz=int(dict(self.params).get("SCHED_LOOP_HZ", Scenario.loop_hz)),
             seed=self.seed,
             current_n_mps=self.current_n_mps,
-            ideal_sensors=self.feedback == "truth",
+            ideal_sensors=self.feedback != "ekf",
             gps_dropouts_s=self.gps_dropouts_s,
             gps_outliers_s=self.gps_outliers_s,
             plant_model=self.plant_model,

@@ -145,3 +145,31 @@ def test_parameter_change_takes_effect_on_the_next_tick() -> None:
     assert ctrl.config.guidance.lookahead_m == pytest.approx(1.75 * 0.758)
     assert ctrl.params.set("LOS_DELTA_L", 2.0).ok
     assert ctrl.config.guidance.lookahead_m == pytest.approx(2.0 * 0.758)
+
+
+def test_truth_feedback_reports_the_fixs_velocity_and_steers_on_the_course() -> None:
+    # EST_TYPE 0 (truth feedback) takes the fix as it comes, velocity over ground included,
+    # so that course feedback (the default) and the preview see what the EKF would give
+    from firmware_py.estimation import DirectFeedback
+
+    est = DirectFeedback()
+    nav = est.update(SensorFrame(0, 0.01, 0.2, PositionFix(0, 1.0, 2.0, 0.12, 0.05)), 0.0)
+    assert (nav.x_m, nav.y_m, nav.psi_rad, nav.r_radps) == (1.0, 2.0, 0.2, 0.01)
+    assert (nav.vn_mps, nav.ve_mps) == (0.12, 0.05) and nav.valid
+    held = est.update(SensorFrame(20_000, 0.0, 0.2), 0.02)  # no fix: the last one is held
+    assert (held.x_m, held.vn_mps, held.ve_mps) == (1.0, 0.12, 0.05)
+    blind = est.update(SensorFrame(40_000, 0.0, 0.2, PositionFix(40_000, 1.1, 2.0)), 0.02)
+    assert math.isnan(blind.vn_mps) and math.isnan(blind.ve_mps)  # a fix without velocity
+    est.reset()
+    assert not est.update(SensorFrame(60_000, 0.0, 0.2), 0.02).valid
+
+    ctrl = Controller()
+    assert ctrl.params.set("EST_TYPE", 0).ok and ctrl.config.steering.feedback == 1
+    ctrl.set_mission(WaypointPath(np.array([[0.0, 0.0], [10.0, 0.0]])))
+    ctrl.tick(SensorFrame(0, 0.0, 0.0, PositionFix(0, 0.5, 0.0, 0.2, 0.0)))
+    assert ctrl.arm() == "" and ctrl.start_mission() == ""
+    for k in range(1, 100):  # drifting east at 0.1 m/s while heading north
+        ctrl.tick(SensorFrame(k * 20_000, 0.0, 0.0, PositionFix(k * 20_000, 0.5, 0.0, 0.2, 0.1)))
+    assert ctrl.last is not None and ctrl.last.on_course
+    # the course is east of the heading: the error turns the body west of the path's north
+    assert ctrl.last.heading_error_rad < -0.2

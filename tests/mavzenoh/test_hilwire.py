@@ -241,3 +241,31 @@ def test_the_plants_servo_decoder_drops_a_packet_cut_short_with_its_payload() ->
     other = mavlink.MAVLink(None, srcSystem=2, srcComponent=1)
     foreign = bytes(other.servo_output_raw_encode(40_000, 0, *[1500] * 8, 1500).pack(other))
     assert ServoDecoder(sysid=1).decode(foreign) == []
+
+
+def test_the_ideal_receivers_velocity_crosses_as_speed_and_course() -> None:
+    from firmware_py.hil import HilDecoder
+    from sitl_plant.hil import HilEncoder, Home, gps_velocity_fields
+    from sitl_plant.sensors import GpsFix, SensorSample
+
+    enc = HilEncoder(1, Home())
+    dec = HilDecoder(lambda lat, lon: (0.0, 0.0), sysid=1)
+    for vn, ve in ((0.13, -0.04), (-0.2, 0.0), (0.0, 0.25), (0.0, 0.0)):
+        fix = GpsFix(20_000, 1.0, 1.0, True, 0.0, vn, ve)
+        payload = enc.sensors(SensorSample(20_000, (0.0, 0.0, 0.0), (0.3, 0.0, 0.36), fix))
+        (frame,) = dec.decode(payload)
+        assert frame.fix is not None
+        speed = math.hypot(vn, ve)
+        # speed to 1 cm/s, course to 0.01°: within 0.5 cm/s and 0.005° of speed of the truth
+        got = frame.fix.vn_mps, frame.fix.ve_mps
+        assert math.hypot(got[0] - vn, got[1] - ve) <= 0.005 + speed * math.radians(0.005)
+        vel, vn_cm, ve_cm, cog = gps_velocity_fields(vn, ve)
+        assert vel == round(speed * 100) and (vn_cm, ve_cm) == (round(vn * 100), round(ve * 100))
+        assert 0 <= cog < 36000
+    # a receiver without velocity: vel and cog "unknown" (as before), NaN in the firmware
+    assert gps_velocity_fields(math.nan, math.nan) == (65535, 0, 0, 65535)
+    payload = enc.sensors(
+        SensorSample(40_000, (0.0, 0.0, 0.0), (0.3, 0.0, 0.36), GpsFix(40_000, 1.0, 1.0, True, 0.1))
+    )
+    (frame,) = dec.decode(payload)
+    assert frame.fix is not None and math.isnan(frame.fix.vn_mps) and math.isnan(frame.fix.ve_mps)

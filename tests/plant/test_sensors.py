@@ -88,3 +88,23 @@ def test_time_must_increase() -> None:
     model.sample(_truth(20_000))
     with pytest.raises(ValueError, match="increase"):
         model.sample(_truth(20_000))
+
+
+def test_the_ideal_receiver_reports_the_antennas_velocity_and_draws_nothing_more() -> None:
+    # truth: u = 0.2 m/s, v = 0 in the head frame at ψ = 0.7 (_truth)
+    _, plain = _stream(SensorConfig(), 2.0, seed=3)
+    _, with_velocity = _stream(SensorConfig(gps_velocity=True), 2.0, seed=3)
+    for a, b in zip(plain, with_velocity, strict=True):
+        assert a.gyro_radps == b.gyro_radps and a.mag_gauss == b.mag_gauss
+        if a.gps is None:
+            assert b.gps is None
+            continue
+        assert b.gps is not None
+        assert (a.gps.x_m, a.gps.y_m) == (b.gps.x_m, b.gps.y_m)  # the same noise draws
+        assert math.isnan(a.gps.vn_mps) and math.isnan(a.gps.ve_mps)  # none by default
+        assert b.gps.vn_mps == pytest.approx(0.2 * math.cos(0.7), abs=1e-12)
+        assert b.gps.ve_mps == pytest.approx(0.2 * math.sin(0.7), abs=1e-12)
+    # the sway velocity counts too, rotated with the heading (v + starboard: east at ψ = 0)
+    model = SensorModel(0, SensorConfig(gps_velocity=True))
+    fix = model.sample(TruthState(0, 0.0, 3.0, 1.0, 0.0, 0.1, 0.05, 0.0, (0.0,) * 9, 0)).gps
+    assert fix is not None and (fix.vn_mps, fix.ve_mps) == (0.1, 0.05)
