@@ -26,7 +26,16 @@ from firmware_py import cpg
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
-from firmware_py.failsafe import GcsAction, circle_heading_error, fence_breach, turn_away_sign
+from firmware_py.failsafe import (
+    Edge,
+    GcsAction,
+    circle_heading_error,
+    clear_course,
+    fence_breach,
+    fence_room,
+    path_inside,
+    turn_away_sign,
+)
 from firmware_py.guidance.los import GuidanceOutput, GuidanceState, los_step
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.joints import N_BODY_JOINTS, N_JOINTS
@@ -38,6 +47,7 @@ from firmware_py.servo import ServoState, neutral_pulses, servo_step
 from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step, steer_step
 
 EVENT_QUEUE_LEN = 32
+FAILSAFE_LOG_LEN = 32  # the failsafes raised, kept for the run's report (the first ones)
 MAX_TICK_DT_S = 0.5  # a gap longer than this is treated as a pause, not integrated
 STILL = (0.0,) * N_BODY_JOINTS  # the CPG's targets for a still body [rad]
 FLIPPERS_AT_TRIM = (0.0,) * (N_JOINTS - N_BODY_JOINTS)  # J8, J9 are not driven [rad]
@@ -65,6 +75,15 @@ class FailsafeKind(IntEnum):
     FENCE = 4  # about to leave the pool fence: HOLD; cleared once no longer heading out
 
 
+@dataclass(frozen=True)
+class FailsafeEvent:
+    """A failsafe raised: when, which, why (for the run's report)."""
+
+    time_usec: int  # sensor-clock time of the last tick before it was raised [µs]
+    kind: FailsafeKind
+    reason: str
+
+
 @dataclass(frozen=True, eq=False)
 class Steering:
     """What steering decided this tick: the gait's targets and why."""
@@ -73,6 +92,7 @@ class Steering:
     heading_error_rad: float  # wrap(χ_d − ψ or χ) [rad]; NaN when the body is stilled
     command: cpg.CpgCommand  # the CPG's amplitude and offset targets, joints 1–7 [rad]
     on_course: bool = False  # the course over ground, not the heading, was fed back
+    mission_guidance: GuidanceOutput | None = None  # guidance's own output, before the fence
 
     @property
     def course_rad(self) -> float:
@@ -108,6 +128,9 @@ class Controller:
         self.reached: deque[int] = deque(maxlen=EVENT_QUEUE_LEN)  # MISSION_ITEM_REACHED seqs
         self.failsafes: dict[FailsafeKind, str] = {}  # active failsafes and their reasons
         self.failsafe_count = 0  # failsafes raised since start
+        self.failsafe_log: list[FailsafeEvent] = []  # the first FAILSAFE_LOG_LEN raised
+        self.fence_clearances = 0  # times the fence steered clear of an edge (AUTO went on)
+        self._clearing: Edge | None = None  # the edge the fence is steering clear of
         self.clock_resets = 0  # sensor clock went backwards (plant restarted)
         self._resume_pending = False  # FS_SENSOR_RESUME: resume AUTO once nav is valid
         self._resume_allowed = False  # the sensor failsafe stopped a running mission
@@ -246,6 +269,8 @@ class Controller:
             return
         self.failsafes[kind] = reason
         self.failsafe_count += 1
+        if len(self.failsafe_log) < FAILSAFE_LOG_LEN:
+            self.failsafe_log.append(FailsafeEvent(self._last_time_usec or 0, kind, reason))
         self.say(Severity.CRITICAL, f"failsafe: {reason}")
         if hold:
             self.modes.hold()
@@ -312,6 +337,7 @@ class Controller:
 
     def on_mode_enter(self, mode: ModeId) -> None:
         self._circling = 0.0
+        self._clearing = None
         if mode == ModeId.AUTO and self._guidance.finished:
             self._guidance = GuidanceState()
         if mode == ModeId.STANDBY:
@@ -350,7 +376,7 @@ class Controller:
         behaviour = self._behaviour(nav)
         steering = self._steer(behaviour, nav, frame.time_usec, dt, cfg)
         angles, pwm = self._gait(behaviour, steering.command, dt, cfg)
-        self._fence_check(nav, cfg, steering.course_rad)
+        self._fence_check(nav, cfg, steering)
         self.last = TickReport(
             time_usec=frame.time_usec,
             mode=self.modes.id,
@@ -419,8 +445,12 @@ class Controller:
             self._guidance = replace(self._guidance, finished=True)
             self._last_waypoint = None
         self.reached.extend(guidance.reached)
+        steered = guidance
+        if self._clearing is not None:  # the fence steers clear of a wall (_fence_check)
+            course = clear_course(guidance.course_rad, self._clearing)
+            steered = replace(guidance, course_rad=course)
         self._steering, errors = steer_step(
-            self._steering, guidance, self.mission, nav, dt, cfg.steering
+            self._steering, steered, self.mission, nav, dt, cfg.steering
         )
         command = self._gait_command
         if command is None:
@@ -431,7 +461,7 @@ class Controller:
             self.mission_completed_usec = time_usec
             self.say(Severity.INFO, "mission complete")
             self._request(ModeId.HOLD)
-        return Steering(guidance, errors.heading_error_rad, command, errors.on_course)
+        return Steering(steered, errors.heading_error_rad, command, errors.on_course, guidance)
 
     def _gait(
         self, behaviour: Behaviour, command: cpg.CpgCommand, dt: float, cfg: ControllerConfig
@@ -462,23 +492,52 @@ class Controller:
             if self._request(ModeId.HOLD) == "" and self._request(ModeId.AUTO) == "":
                 self.say(Severity.NOTICE, "sensor stream back: mission resumed")
 
-    def _fence_check(self, nav: NavState, cfg: ControllerConfig, course_rad: float) -> None:
-        """The fence, after guidance has said where it steers (``course_rad``, NaN when not
-        following): a breach stops the mission (HOLD) and makes HOLD circle away from the
-        edge from the next tick on; the failsafe clears once no edge is ahead."""
+    def _fence_check(self, nav: NavState, cfg: ControllerConfig, steering: Steering) -> None:
+        """The fence, after guidance has said where it steers (``steering.course_rad``, NaN
+        when not following). A breach in AUTO on a mission whose path ahead stays inside
+        the fence steers clear of the edge from the next tick on and the mission goes on
+        (``failsafe.path_inside``, ``clear_course``), until guidance's own course has a
+        margin of room again; any other breach stops the mission (HOLD) and makes HOLD
+        circle away from the edge from the next tick on, and its failsafe clears once no
+        edge is ahead."""
         if not (self.modes.armed and nav.valid):
             return
         # where the vehicle is going over a tail beat, not the head's sway within one
         mean = self._beat_mean
         breach = fence_breach(
-            nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence, course_rad
+            nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence, steering.course_rad
         )
         if breach is not None and not self._circling:
+            if self._can_clear(steering, cfg):
+                if self._clearing is None:
+                    self.fence_clearances += 1
+                    self.say(Severity.WARNING, f"fence: steering clear, {breach.describe()}")
+                self._clearing = breach.edge
+                return
             self.raise_failsafe(f"fence: {breach.describe()}", FailsafeKind.FENCE, hold=True)
             if self.modes.id == ModeId.HOLD:  # (FAILSAFE stays neutral)
                 self._circling = turn_away_sign(nav.psi_rad, breach.edge)
         elif breach is None and FailsafeKind.FENCE in self.failsafes:
             self.clear_failsafe(FailsafeKind.FENCE)  # AUTO may be requested again
+        elif breach is None and self._clearing is not None:
+            own = steering.mission_guidance
+            room = fence_room(
+                nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence,
+                own.course_rad if own is not None else math.nan,
+            )  # fmt: skip
+            if room is None or room.room_m >= cfg.fence.margin_m:
+                self._clearing = None
+                self.say(Severity.INFO, "fence: clear, back on the mission's course")
+
+    def _can_clear(self, steering: Steering, cfg: ControllerConfig) -> bool:
+        """May the fence steer clear rather than stop: following a mission whose path ahead
+        (to the active segment's end, and at least the look-ahead on) is inside the fence."""
+        own = steering.mission_guidance
+        if self.modes.id != ModeId.AUTO or own is None or self.mission is None:
+            return False
+        return path_inside(
+            self.mission, own.segment, own.along_track_m, cfg.guidance.lookahead_m, cfg.fence
+        )
 
     @property
     def guidance_state(self) -> GuidanceState:

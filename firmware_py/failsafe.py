@@ -22,12 +22,28 @@ The position estimate is the GPS antenna's, on the head (docs/interface.md), so 
 is ``nose_m`` (VEH_ANT_NOSE) ahead of it; a turn of radius R from θ to parallel moves the
 body R (1 − cos θ) further toward the edge. Edges the vehicle neither heads nor moves toward are
 ignored, so that a vehicle stopped near a wall, or swimming away from it, is not held there.
-After a breach HOLD circles at full yaw offset, turning away from the edge: gliding would
-not stop it, circling keeps it where it is. Circling, the body is bent to its tightest turn
-and its tail sweeps about half a body length beside the head, so a circle begun near a wall
-touches it within a lap: HOLD first swims away from every edge nearer than ``circle_clear_m``
-(one body length, VEH_LENGTH), on a course 30° off parallel so that the tail does not swing
-into the wall, and circles only once it is that far inside (``circle_heading_error``).
+
+What a breach does depends on where the mission goes. A mission laid out from the vehicle's
+estimated pose can pass within 0.2 m of a side wall (a compass 2° off turns the paper's 10 m
+path 0.35 m at its far end), and a body following it overshoots its crests by about a tenth
+of a metre and its tail swings wider still: the breach is then the vehicle about to touch a
+wall that the mission itself stays clear of. If the path ahead — to the end of the active
+segment, and at least the look-ahead Δ on — lies inside the fence (``path_inside``; the
+fence is convex, so a segment is inside when both its ends are), the fence *steers clear*
+instead of stopping: guidance's course is replaced by one that leaves the edge at
+ESCAPE_RAD or more (``clear_course``), the mission goes on (waypoints are still reached by
+their along-track switching), and guidance has the course back once its own course has a
+margin of room again. ArduPilot's avoidance for rovers and boats, which slides along a
+fence rather than stop at it, is the model. A mission that leads out of the fence — a
+waypoint beyond a wall, the vehicle driven at it — is stopped as before.
+
+After a breach that stops the mission, HOLD circles at full yaw offset, turning away from
+the edge: gliding would not stop it, circling keeps it where it is. Circling, the body is
+bent to its tightest turn and its tail sweeps about half a body length beside the head, so
+a circle begun near a wall touches it within a lap: HOLD first swims away from every edge
+nearer than ``circle_clear_m`` (one body length, VEH_LENGTH), on a course 30° off parallel
+so that the tail does not swing into the wall, and circles only once it is that far inside
+(``circle_heading_error``).
 """
 
 from __future__ import annotations
@@ -37,6 +53,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from firmware_py.body import BODY_LENGTH_M
+from firmware_py.guidance.path import WaypointPath
 
 MOVING_MPS = 0.01  # below this speed toward an edge the vehicle is not approaching it [m/s]
 # HOLD leaves a wall this far off parallel to it: the tail, 0.64 m aft of the position
@@ -216,3 +233,39 @@ def turn_away_sign(psi_rad: float, edge: Edge) -> float:
     """+1 to turn to starboard (ψ increasing), −1 to port: the way that takes the heading
     away from ``edge``'s normal soonest (either for a head-on approach)."""
     return 1.0 if math.remainder(psi_rad - edge.normal_rad, 2.0 * math.pi) >= 0.0 else -1.0
+
+
+def inside_fence(x_m: float, y_m: float, cfg: FenceConfig) -> bool:
+    """Is (x, y) NED [m] inside the fence box (its edges included)?"""
+    return cfg.x_min_m <= x_m <= cfg.x_max_m and cfg.y_min_m <= y_m <= cfg.y_max_m
+
+
+def path_inside(
+    path: WaypointPath, segment: int, along_m: float, distance_m: float, cfg: FenceConfig
+) -> bool:
+    """Does the mission path ahead lie inside the fence: the active ``segment``'s end and
+    every segment that begins within ``distance_m`` [m] of the point ``along_m`` [m] into
+    it? (Whole segments: the box is convex, so a segment is inside when both ends are.)"""
+    k = min(max(segment, 0), path.n_segments - 1)
+    ahead = float(path.length_m[k]) - max(along_m, 0.0)  # from the point to segment k's end
+    while True:
+        end = path.points[k + 1]
+        if not inside_fence(float(end[0]), float(end[1]), cfg):
+            return False
+        k += 1
+        if k >= path.n_segments or ahead >= distance_m:
+            return True
+        ahead += float(path.length_m[k])
+
+
+def clear_course(course_rad: float, edge: Edge) -> float:
+    """The course [rad] to steer instead of ``course_rad`` while the fence keeps the vehicle
+    off ``edge``: ``course_rad`` itself when it already leaves the edge at ESCAPE_RAD or
+    more, else the course ESCAPE_RAD off parallel to the edge, away from it, on the side of
+    the edge's normal that ``course_rad`` is on (the way the mission goes along the wall)."""
+    off = math.remainder(course_rad - edge.normal_rad, 2.0 * math.pi)  # 0: straight at it
+    leaving = 0.5 * math.pi + ESCAPE_RAD
+    if abs(off) >= leaving:
+        return course_rad
+    side = 1.0 if off >= 0.0 else -1.0
+    return math.remainder(edge.normal_rad + side * leaving, 2.0 * math.pi)

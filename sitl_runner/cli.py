@@ -146,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
 def print_result(r: RunResult) -> None:
     status = "completed" if r.completed else f"NOT completed within {r.spec.timeout_s:g} s"
     print(f"{r.spec.label()} [{r.transport}]: {status}")
+    if not r.completed:
+        print(f"  why: {r.why_not_completed()}")
+    elif r.failsafes:
+        print("  failsafes: " + "; ".join(f.describe() for f in r.failsafes))
+    if r.fence_clearances:
+        print(f"  the fence steered clear of a wall {r.fence_clearances}×; the mission went on")
     print(
         f"  tracking error (true position): RMSE {r.rmse_m:.4f} m, MAE {r.mae_m:.4f} m, "
         f"max {r.max_error_m:.3f} m over {r.samples} ticks"

@@ -141,6 +141,18 @@ class RunSpec:
         )
 
 
+@dataclass(frozen=True)
+class Failsafe:
+    """A failsafe the firmware raised during a run."""
+
+    time_s: float  # simulated time of the run [s]
+    kind: str  # the firmware's FailsafeKind name: SENSOR, GCS, ESTIMATOR, RESET, FENCE
+    reason: str
+
+    def describe(self) -> str:
+        return f"{self.kind} at {self.time_s:.1f} s ({self.reason})"
+
+
 @dataclass
 class RunResult:
     spec: RunSpec
@@ -162,6 +174,20 @@ class RunResult:
     track_xy: FloatArray = field(repr=False)  # true positions over the mission, NED [m]
     rmse_first_period_m: float = math.nan  # over the path's first sine period (start from rest)
     rmse_after_first_period_m: float = math.nan  # over the rest of the path
+    # how the run ended, from the firmware: its mode, each failsafe raised (time from the
+    # start [s], kind, reason) and how often the fence steered clear of a wall in AUTO
+    final_mode: str = ""
+    failsafes: tuple[Failsafe, ...] = ()
+    fence_clearances: int = 0
+
+    def why_not_completed(self) -> str:
+        """ "" for a completed run; else what stopped it, as the summary prints it."""
+        if self.completed:
+            return ""
+        if not self.failsafes:
+            return f"no failsafe; mode {self.final_mode} at the timeout"
+        raised = "; ".join(f.describe() for f in self.failsafes)
+        return f"mode {self.final_mode}; failsafes: {raised}"
 
     def summary(self) -> dict[str, Any]:
         body = {k: v for k, v in asdict(self).items() if k not in ("path_xy", "track_xy")}
@@ -254,6 +280,7 @@ def _result(
     overruns: int,
     frames_dropped: int,
     wall_contacts: int,
+    ending: Ending,
 ) -> RunResult:
     start = started_usec if started_usec is not None else int(truth_t[0])
     figures = tracking_figures(path_xy, truth_t, truth_xy, start, completed_usec, est_t, est_xy)
@@ -280,7 +307,28 @@ def _result(
         rmse_after_first_period_m=rest,
         path_xy=path_xy,
         track_xy=truth_xy[window],
+        final_mode=ending.mode,
+        failsafes=ending.failsafes,
+        fence_clearances=ending.fence_clearances,
     )
+
+
+@dataclass(frozen=True)
+class Ending:
+    """How the firmware saw the run end (its stats, or the in-process controller)."""
+
+    mode: str
+    failsafes: tuple[Failsafe, ...]
+    fence_clearances: int
+
+    @staticmethod
+    def from_stats(fw: dict[str, Any]) -> Ending:
+        """From dolphin-fw's --stats-json."""
+        events = tuple(
+            Failsafe(int(e["time_usec"]) * 1e-6, str(e["kind"]), str(e["reason"]))
+            for e in fw.get("failsafe_log", [])
+        )
+        return Ending(str(fw.get("mode", "")), events, int(fw.get("fence_clearances", 0)))
 
 
 def run_inprocess(spec: RunSpec) -> RunResult:
@@ -307,6 +355,7 @@ def run_inprocess(spec: RunSpec) -> RunResult:
         started, controller.mission_completed_usec,
         sim.sim_s, wall_s, sim.vehicle.control.report().overruns,
         sim.vehicle.frames.dropped, sim.plant.state.wall_contacts,
+        Ending.from_stats(sim.vehicle.stats()),
     )  # fmt: skip
 
 
@@ -379,4 +428,5 @@ def run_processes(
         run_end_s(fw["mission_completed_usec"], float(plant["sim_s"])), wall_s,
         int(fw["control_loop"]["overruns"]),
         int(plant["frames_dropped"]) + int(fw["frames_dropped"]), int(plant["wall_contacts"]),
+        Ending.from_stats(fw),
     )  # fmt: skip

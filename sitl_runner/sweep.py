@@ -65,6 +65,10 @@ def csv_row(r: RunResult) -> dict[str, object]:
         "completed": r.completed,
         "mission_s": r.mission_s,
         "est_rmse_m": r.est_rmse_m,
+        "wall_contacts": r.wall_contacts,
+        "fence_clearances": r.fence_clearances,
+        "final_mode": r.final_mode,
+        "failsafes": "; ".join(f.describe() for f in r.failsafes),
     }
 
 

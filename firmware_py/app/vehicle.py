@@ -429,6 +429,11 @@ class Vehicle:
             "signing": self.options.signing_key is not None,
             "failsafes": {k.name: reason for k, reason in self.controller.failsafes.items()},
             "failsafe_count": self.controller.failsafe_count,
+            "failsafe_log": [
+                {"time_usec": e.time_usec, "kind": e.kind.name, "reason": e.reason}
+                for e in self.controller.failsafe_log
+            ],
+            "fence_clearances": self.controller.fence_clearances,
             "gcs_handler_errors": self.endpoint.errors,
             "servo_clamps": list(self.controller.servo_clamps),
             "clock_resets": self.controller.clock_resets,

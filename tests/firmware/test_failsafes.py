@@ -15,8 +15,10 @@ from firmware_py.failsafe import (
     Edge,
     FenceConfig,
     circle_heading_error,
+    clear_course,
     fence_breach,
     fence_room,
+    path_inside,
     turn_away_sign,
 )
 from firmware_py.guidance.path import WaypointPath
@@ -317,3 +319,75 @@ def test_hold_leaves_a_wall_before_it_circles() -> None:
     assert e == pytest.approx(0.0, abs=1e-9)
     # no fence: circle anywhere
     assert circle_heading_error(7.5, 1.9, 0.0, 1.0, FenceConfig(enabled=False)) == right
+
+
+def test_the_path_ahead_is_inside_when_every_segment_end_within_reach_is() -> None:
+    # the paper's kind of path, along the pool: inside; a waypoint beyond the north wall
+    # (15 m) is outside once it is the active segment's end or within reach of it
+    along_pool = WaypointPath(np.array([[1.0, 1.0], [5.0, 1.8], [9.0, 0.2], [13.0, 1.0]]))
+    assert path_inside(along_pool, 0, 1.0, 1.3, POOL)
+    out = WaypointPath(np.array([[9.0, 1.0], [12.0, 1.0], [14.0, 1.0], [30.0, 1.0]]))
+    assert path_inside(out, 0, 1.8, 1.3, POOL)  # ends at 12 and 14 m; 14 → 30 is 3.2 m on
+    assert path_inside(out, 1, 0.0, 1.3, POOL)  # 14 → 30 begins 2 m on: beyond reach
+    assert not path_inside(out, 1, 1.0, 1.3, POOL)  # … and 1 m on: within it
+    assert not path_inside(out, 2, 0.0, 0.1, POOL)  # the active segment ends beyond the wall
+    # the whole segment counts, however short the reach (the box is convex)
+    assert not path_inside(WaypointPath(np.array([[3.0, 1.0], [3.0, 12.0]])), 0, 0.0, 0.0, POOL)
+
+
+def test_steering_clear_leaves_the_edge_at_least_at_the_escape_angle() -> None:
+    east = Edge.EAST
+    # toward the east wall, or along it: 15° off parallel, away from it, the mission's way
+    assert clear_course(math.radians(30), east) == pytest.approx(math.radians(-15))
+    assert clear_course(0.0, east) == pytest.approx(math.radians(-15))
+    assert clear_course(math.radians(160), east) == pytest.approx(math.radians(-165))
+    # already leaving it by 15° or more: guidance's own course
+    assert clear_course(math.radians(-20), east) == math.radians(-20)
+    assert clear_course(math.radians(45), Edge.WEST) == math.radians(45)
+    assert clear_course(0.0, Edge.WEST) == pytest.approx(math.radians(15))
+
+
+def test_a_breach_on_a_mission_inside_the_fence_steers_clear_and_the_mission_goes_on() -> None:
+    # the mission runs along the pool 0.05 m off the east wall; the vehicle, 0.12 m off it,
+    # heads 40° into the wall: a breach, but the path ahead is inside — AUTO steers clear
+    ctrl = Controller()
+    assert ctrl.params.set("EST_TYPE", 0).ok
+    ctrl.set_mission(WaypointPath(np.array([[2.0, 1.95], [12.0, 1.95]])))
+    psi = math.radians(40)
+    fix = PositionFix(0, 5.0, 1.88, 0.15 * math.cos(psi), 0.15 * math.sin(psi))
+    ctrl.tick(SensorFrame(0, 0.0, psi, fix))
+    assert ctrl.arm() == "" and ctrl.start_mission() == ""
+    for k in range(1, 3):
+        fix = PositionFix(k * 20_000, 5.0, 1.88, 0.15 * math.cos(psi), 0.15 * math.sin(psi))
+        ctrl.tick(SensorFrame(k * 20_000, 0.0, psi, fix))
+    assert ctrl.modes.id == ModeId.AUTO and ctrl.failsafe_count == 0
+    assert ctrl.fence_clearances == 1
+    assert any(t.startswith("fence: steering clear, east edge") for _, t in ctrl.statustext)
+    report = ctrl.last
+    assert report is not None and report.guidance is not None
+    # steered 15° off parallel, away from the wall (guidance's own course was toward it)
+    assert report.guidance.course_rad == pytest.approx(math.radians(-15))
+    assert report.heading_error_rad < math.radians(-40)  # turning to port, away
+    # swimming along the wall, away from it at 20°: guidance has its course back
+    psi = math.radians(-20)
+    for k in range(3, 150):  # (the beat-mean velocity turns away within 3 s)
+        fix = PositionFix(k * 20_000, 5.0, 1.88, 0.15 * math.cos(psi), 0.15 * math.sin(psi))
+        ctrl.tick(SensorFrame(k * 20_000, 0.0, psi, fix))
+    assert any(t.startswith("fence: clear") for _, t in ctrl.statustext)
+    assert ctrl.modes.id == ModeId.AUTO and ctrl.failsafe_count == 0
+    report = ctrl.last
+    assert report is not None and report.guidance is not None
+    assert report.guidance.course_rad > 0.0  # guidance's own: back toward the path at 1.95 m
+
+
+def test_a_failsafe_is_logged_with_its_time_and_reason() -> None:
+    ctrl = Controller()
+    assert ctrl.params.set("EST_TYPE", 0).ok
+    ctrl.set_mission(WaypointPath(np.array([[10.0, 1.0], [20.0, 1.0]])))  # out of the pool
+    ctrl.tick(SensorFrame(0, 0.0, 0.0, PositionFix(0, 13.5, 1.0)))
+    assert ctrl.arm() == "" and ctrl.start_mission() == ""
+    ctrl.tick(SensorFrame(20_000, 0.0, 0.0, PositionFix(20_000, 14.6, 1.0)))
+    assert ctrl.modes.id == ModeId.HOLD and ctrl.fence_clearances == 0
+    (event,) = ctrl.failsafe_log
+    assert event.time_usec == 20_000 and event.kind is FailsafeKind.FENCE
+    assert event.reason.startswith("fence: north edge")

@@ -1,21 +1,26 @@
 """The pool fence with the plant (issue 7): a mission that aims the robot at a wall is stopped
 short of it — the robot turns away and circles, and never touches the wall — while the
-paper's mission, which passes 0.2 m from a side wall, never trips it. In-process: the
+paper's mission never trips it, and one that passes 0.16 m from a side wall (issue 28) is
+steered clear of it and goes on. A run the fence stops says so. In-process: the
 firmware's Vehicle and the plant stepped by one loop, the mission uploaded over MAVLink."""
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import pytest
 
-from firmware_py.comms.geo import ned_to_e7
+from firmware_py.comms.geo import Home, ned_to_e7
+from firmware_py.config import new_param_store
 from firmware_py.modes import ModeId
 from groundstation.client import VehicleClient
-from groundstation.mission import Waypoint
+from groundstation.mission import Waypoint, waypoints_from_ned, write_wpl
 from sitl_plant.scenario import Scenario
+from sitl_runner.cli import print_result
 from sitl_runner.inprocess import InMemoryTransport, InProcessSim
-from sitl_runner.run import RunSpec, fly_mission
+from sitl_runner.run import RunSpec, fly_mission, run_inprocess
 
 AFTER_BREACH_S = 30.0  # circling, watched for contacts
 
@@ -80,3 +85,35 @@ def test_the_papers_mission_never_trips_the_fence() -> None:
         sim.advance()
     assert ctrl.mission_completed_usec is not None
     assert ctrl.failsafe_count == 0
+
+
+def test_a_mission_passing_close_to_a_wall_is_steered_clear_not_stopped() -> None:
+    # Seed 13's mission, laid out from the vehicle's first estimate (heading 2° off), passes
+    # 0.16 m from the west wall near x = 9.9 m; the head overshoots that trough toward the
+    # wall. The path stays inside the fence, so the fence steers clear and the mission goes
+    # on (before issue 28 it stopped it in HOLD: "west edge 0.11 m ahead", 0.85 m RMSE).
+    result = run_inprocess(RunSpec(seed=13))
+    assert result.completed, result.why_not_completed()
+    assert result.fence_clearances >= 1 and result.failsafes == ()
+    assert result.wall_contacts == 0 and result.final_mode == "HOLD"  # HOLD: mission done
+    assert result.rmse_m < 0.1
+
+
+def test_a_run_the_fence_stops_says_why(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    home = Home.from_params(new_param_store().values())  # the firmware's default home
+    mission = tmp_path / "out.waypoints"
+    write_wpl(mission, waypoints_from_ned(home, [(3.0, 1.0), (3.0, 12.0)]))  # through the wall
+    result = run_inprocess(RunSpec(mission_file=mission, timeout_s=60.0))
+    assert not result.completed and result.final_mode == "HOLD"
+    (fence,) = result.failsafes
+    assert fence.kind == "FENCE" and fence.reason.startswith("fence: east edge")
+    assert 5.0 < fence.time_s < 60.0
+    print_result(result)
+    printed = capsys.readouterr().out
+    assert "NOT completed within 60 s" in printed
+    assert f"why: mode HOLD; failsafes: FENCE at {fence.time_s:.1f} s (fence: east" in printed
+    summary = json.loads(result.to_json())
+    assert summary["final_mode"] == "HOLD"
+    assert summary["failsafes"] == [
+        {"time_s": fence.time_s, "kind": "FENCE", "reason": fence.reason}
+    ]
