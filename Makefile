@@ -52,9 +52,10 @@ unit: plant $(TEST_STAMP)
 # The test command of the README and of .ci/run.
 test: lint typecheck unit
 
-# The main job: see README "Quick start".
+# The main job: see README "Quick start". Both verdict sets: the tuned defaults on the full
+# plant (results/) and the paper's controller on the paper's plant (results/paper/).
 run: plant
-	$(VENV)/bin/dolphin-sitl experiment --out results
+	$(VENV)/bin/dolphin-sitl experiment --out results --paper-set
 
 bench: plant
 	$(PY) -m bench.run --out bench/results.json

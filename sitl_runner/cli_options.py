@@ -9,11 +9,10 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from firmware_py.param_table import PAPER_SETTINGS
 from groundstation.cli.common import add_mission_file_option
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import parse_pair, parse_window
-from sitl_runner.run import AMP_MODES, FEEDBACKS, STEER_ON, RunSpec
+from sitl_runner.run import AMP_MODES, FEEDBACKS, RunSpec, paper_steering
 
 
 def scenario_args(p: argparse.ArgumentParser) -> None:
@@ -150,10 +149,8 @@ def steering_choice(args: argparse.Namespace) -> tuple[str, str, tuple[tuple[str
     params = tuple(parse_param(item) for item in args.param)
     if not args.paper_settings:
         return args.steer_on or "course", args.amp_mode or "preview", params
-    paper = dict(PAPER_SETTINGS)
-    steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
-    amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
-    return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper.items(), *params)
+    steer_on, amp_mode, paper = paper_steering()
+    return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper, *params)
 
 
 def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunSpec:

@@ -76,6 +76,13 @@ def add_study_parsers(sub: Any) -> None:
         help="further firmware parameter for every run (repeatable)",
     )  # fmt: skip
     p.add_argument(
+        "--paper-set",
+        action="store_true",
+        help="also run the grid in the paper's own setting — its controller (as "
+        "--paper-settings) on its plant (eq. 1-5), same seeds, currents and feedback — into "
+        "OUT/paper/, and open summary.md with the paper's claims in both settings (make run)",
+    )
+    p.add_argument(
         "--animate",
         action="store_true",
         help="also a video per look-ahead (ALOS with amplitude control, seed 0): "
@@ -151,7 +158,9 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
         RunSpec(run_up_s=settings.run_up_s, params=settings.params)  # the same checks as a run
     except ValueError as exc:
         parser.error(str(exc))
-    results = run_experiment(args.out, settings, jobs=args.jobs, scheduler=args.scheduler)
+    results = run_experiment(
+        args.out, settings, jobs=args.jobs, scheduler=args.scheduler, paper_set=args.paper_set
+    )
     if args.animate:
         from sitl_runner.animation import animate_experiment, animated_runs
 
@@ -160,6 +169,8 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
     for name in ("table2.md", "table2.csv", "summary.md", "forest.png", "fig8_1.75L.png"):
         print(f"  {args.out / name}")
+    if args.paper_set:
+        print(f"  {args.out / 'paper'}/ (the paper's setting: the same files)")
     print((args.out / "table2.md").read_text().split("## The whole grid")[0].strip())
     if done < len(results):
         # a mission that does not finish is a result (its row says so), not a failure of

@@ -14,11 +14,19 @@ Each of the paper's claims becomes paired comparisons over the seeds (``comparis
 "ALOS vs LOS at 1.75 L: −18 % [−24, −11]" and a verdict only when the 95 % interval
 excludes 0.
 
+With the paper's set (``--paper-set``, what ``make run`` does) the same grid also runs in
+the paper's own setting — its controller (``--paper-settings``: heading feedback, eq. 15
+on the heading error, k = 1, X = 30°, b = 1, R = 0.25 m) on its plant (eq. 1–5, ``--models
+paper``) — with the same seeds, currents and feedback, and summary.md opens with a table
+of which claim holds in which setting.
+
 Writes, in the output directory:
     table2.csv            one row per run
     table2.md             Table II (Δ = 1.75 L) per plant model and current, the paper's
                           numbers beside ours, and the whole grid
-    summary.md            every claim of the paper, tested
+    summary.md            every claim of the paper, tested (with the paper's set: first,
+                          the claims in both settings side by side)
+    paper/                with the paper's set: the same files for the paper's setting
     fig8_<model>_<Δ>L.png the four configurations per look-ahead and model (still water);
                           fig8_<Δ>L.png is the full model's (the paper's figure names)
     error_<model>_<Δ>L.png their tracking error over time
@@ -31,13 +39,13 @@ import csv
 import math
 import statistics
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from sitl_runner.batch import run_many
 from sitl_runner.comparisons import PairedDifference, paired_difference
 from sitl_runner.figures import plot_errors, plot_fig8, plot_forest
-from sitl_runner.run import RunResult, RunSpec
+from sitl_runner.run import RunResult, RunSpec, paper_steering
 
 LOOKAHEADS_L = (1.5, 1.75, 2.0)
 GUIDANCE = ("los", "alos")
@@ -87,6 +95,14 @@ class ExperimentSettings:
             raise ValueError("the experiment needs at least one seed")
         if not self.plant_models or not self.cross_currents_mps:
             raise ValueError("the experiment needs at least one plant model and one current")
+
+
+def papers_setting(s: ExperimentSettings) -> ExperimentSettings:
+    """``s`` in the paper's own setting: its controller on its plant (eq. 1–5), with the
+    same seeds, currents, feedback, run-up and timeout (``--paper-set``)."""
+    steer_on, amp_mode, paper = paper_steering()
+    params = (*paper, *s.params)  # a parameter given for the experiment still overrides
+    return replace(s, plant_models=("paper",), steer_on=steer_on, amp_mode=amp_mode, params=params)
 
 
 def grid_specs(s: ExperimentSettings) -> list[RunSpec]:
@@ -364,27 +380,150 @@ def summary_markdown(
     return "\n".join(lines) + "\n"
 
 
+# The paper's claims that paired comparisons test: (claim, the comparisons' label prefix)
+CLAIMS = (
+    ("ALOS beats LOS at every look-ahead", "ALOS vs LOS"),
+    ("amplitude control beats maximum amplitude", "amp control vs"),
+    ("1.75 L beats 1.5 and 2 L", "1.75 L vs"),
+)
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One verdict set: a name, what ran, and its comparisons."""
+
+    name: str  # e.g. "tuned defaults, full plant"
+    settings: ExperimentSettings
+    grid: dict[CellKey, Cell]
+    comparisons: tuple[PairedDifference, ...]
+
+    @staticmethod
+    def of(name: str, results: Sequence[RunResult], s: ExperimentSettings) -> Setting:
+        grid = cells(results)
+        return Setting(name, s, grid, tuple(claim_comparisons(grid, s)))
+
+
+def claim_verdict(found: Sequence[PairedDifference]) -> str:
+    """One cell of the claims table: how many comparisons bear the claim out (interval
+    below 0), how many go against it (above 0), and the intervals of those that do either."""
+    holds = [d for d in found if d.verdict == "a smaller"]
+    against = [d for d in found if d.verdict == "a larger"]
+    if holds and not against:
+        word = "**holds**" if len(holds) == len(found) else "partly"
+    elif against:
+        word = "**against**" if not holds else "mixed"
+    else:
+        word = "not shown"
+    shown = "; ".join(
+        f"{_short(d.label)} {d.shown()}" for d in (*holds, *against)
+    )  # fmt: skip
+    return f"{word}: {len(holds)} of {len(found)} for, {len(against)} against" + (
+        f" ({shown})" if shown else ""
+    )
+
+
+def _short(label: str) -> str:
+    """'ALOS vs LOS at 1.5 L, max amplitude (full, still water)' → '1.5 L, max amplitude'."""
+    text = label.rsplit(" (", 1)[0]
+    for prefix in ("ALOS vs LOS at ", "amp control vs max amplitude, ", "1.75 L vs "):
+        text = text.removeprefix(prefix)
+    return text
+
+
+def claims_markdown(sets: Sequence[Setting]) -> str:
+    """Which of the paper's claims holds in which setting, with the intervals: one row per
+    claim, one column per setting and water."""
+    columns = [
+        (st, model, current)
+        for st in sets
+        for model in st.settings.plant_models
+        for current in st.settings.cross_currents_mps
+    ]
+    head = " | ".join(f"{st.name}, {model} plant, {_water(c)}" for st, model, c in columns)
+    lines = [
+        "## The paper's claims in each setting",
+        "",
+        "A claim holds where every paired comparison it makes shows the paper's direction "
+        "(95 % interval excluding 0), partly where some do and none goes against it; the "
+        "intervals listed are those that exclude 0 (a − b relative to b, over paired seeds).",
+        "",
+        f"| claim | {head} |",
+        "|---|" + "---|" * len(columns),
+    ]
+    for claim, prefix in CLAIMS:
+        cells_ = [
+            claim_verdict(
+                [
+                    d
+                    for d in _find(st.comparisons, prefix)
+                    if d.label.endswith(f"({model}, {_water(c)})")
+                ]
+            )
+            for st, model, c in columns
+        ]
+        lines.append(f"| {claim} | " + " | ".join(cells_) + " |")
+    best = []
+    for st, model, c in columns:
+        at = [st.grid[(model, c, PAPER_LOOKAHEAD_L, *k)] for k in PAPER_TABLE2]
+        smallest = min(at, key=lambda cell: cell.mean("rmse_m"))
+        alos_amp = st.grid[(model, c, PAPER_LOOKAHEAD_L, "alos", True)]
+        verdict = "yes" if smallest is alos_amp else "no"
+        best.append(
+            f"{verdict}: smallest {ROW_NAMES[(smallest.key[3], smallest.key[4])]} "
+            f"{smallest.mean('rmse_m'):.3f} m; ALOS with amplitude control "
+            f"{alos_amp.shown('rmse_m')} m"
+        )
+    lines.append(
+        "| ALOS with amplitude control is the best at 1.75 L (mean) | " + " | ".join(best) + " |"
+    )
+    return "\n".join(lines) + "\n"
+
+
 def run_experiment(
     out_dir: Path,
     settings: ExperimentSettings | None = None,
     jobs: int = 0,
     scheduler: str | None = None,
+    paper_set: bool = False,
 ) -> list[RunResult]:
+    """The grid of ``settings`` (default: ``make run``'s) into ``out_dir``; with
+    ``paper_set`` also the same grid in the paper's own setting (``papers_setting``) into
+    ``out_dir/paper``, both in one batch. Returns every result, the default set's first."""
     s = settings if settings is not None else ExperimentSettings()
     out_dir.mkdir(parents=True, exist_ok=True)
     specs = grid_specs(s)
-    results = run_many(specs, jobs, scheduler, what=f"experiment ({len(specs)} runs)")
-    write_results(results, out_dir, s)
+    paper = papers_setting(s)
+    extra = grid_specs(paper) if paper_set else []
+    total = len(specs) + len(extra)
+    results = run_many([*specs, *extra], jobs, scheduler, what=f"experiment ({total} runs)")
+    mine, papers = results[: len(specs)], results[len(specs) :]
+    if not paper_set:
+        write_results(mine, out_dir, s)
+        return results
+    write_results(papers, out_dir / "paper", paper)
+    both = (
+        Setting.of("tuned defaults", mine, s),
+        Setting.of("the paper's controller", papers, paper),
+    )
+    write_results(mine, out_dir, s, claims_markdown(both))
     return results
 
 
-def write_results(results: Sequence[RunResult], out_dir: Path, s: ExperimentSettings) -> None:
-    """table2.csv, table2.md, summary.md and the figures (module docstring)."""
+def write_results(
+    results: Sequence[RunResult], out_dir: Path, s: ExperimentSettings, claims: str = ""
+) -> None:
+    """table2.csv, table2.md, summary.md (``claims`` first, when given) and the figures
+    (module docstring)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
     write_csv(results, out_dir / "table2.csv")
     grid = cells(results)
     comparisons = claim_comparisons(grid, s)
     (out_dir / "table2.md").write_text(table2_markdown(grid, s))
-    (out_dir / "summary.md").write_text(summary_markdown(grid, comparisons, s))
+    summary = summary_markdown(grid, comparisons, s)
+    if claims:
+        title, _, rest = summary.partition("\n\n")
+        summary = f"{title}\n\n{claims}\n{rest}"
+    (out_dir / "summary.md").write_text(summary)
     still = min(s.cross_currents_mps, key=abs)
     for model in s.plant_models:
         for lookahead in LOOKAHEADS_L:

@@ -39,6 +39,7 @@ from firmware_py.guidance.path import (
     PAPER_LENGTH_M,
     PAPER_PERIODS,
 )
+from firmware_py.param_table import PAPER_SETTINGS
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key
 from groundstation.metrics import distance_to_polyline, tracking_figures
@@ -60,6 +61,16 @@ AMP_MODES = ("paper", "preview")  # MAP_AMP_MODE 0 (the paper), 1
 #         and gyro — taken as they come (EST_TYPE 0): the true state, no filter
 #   ideal the same ideal sensors through the EKF: what the sensors' noise costs, alone
 FEEDBACKS = ("ekf", "truth", "ideal")
+
+
+def paper_steering() -> tuple[str, str, tuple[tuple[str, float], ...]]:
+    """The paper's controller as a run takes it (``--paper-settings``): what it steers on
+    (heading), what amplitude control takes (eq. 15 on the heading error now) and the rest
+    of firmware_py.param_table's PAPER_SETTINGS as parameters (k, X, b, R)."""
+    paper = dict(PAPER_SETTINGS)
+    steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
+    amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
+    return steer_on, amp_mode, tuple(paper.items())
 
 
 @dataclass(frozen=True)

@@ -188,10 +188,73 @@ def test_the_experiment_command_is_the_same_under_both_names(
         seeds=2, feedback="truth", plant_models=("full",), cross_currents_mps=(0.03,),
         steer_on="course", run_up_s=5.0, timeout_s=50.0,
     )  # fmt: skip
-    assert asked == [{"out": tmp_path, "settings": expected, "jobs": 1, "scheduler": None}]
+    assert asked == [
+        {"out": tmp_path, "settings": expected, "jobs": 1, "scheduler": None, "paper_set": False}
+    ]
     assert "Table II" in capsys.readouterr().out
     # and a bad option is a usage error (exit 2) that runs nothing
     for bad in (["--seeds", "0"], ["--models", "webots"], ["--run-up", "99"]):
         with pytest.raises(SystemExit) as exit_info:
             main(["experiment", "--out", str(tmp_path), *bad])
         assert exit_info.value.code == 2 and len(asked) == 1
+
+
+def test_the_papers_set_is_the_papers_controller_on_the_papers_plant() -> None:
+    s = ExperimentSettings(seeds=3, params=(("MAP_K", 2.0),))
+    paper = experiment.papers_setting(s)
+    assert paper.plant_models == ("paper",)
+    assert (paper.steer_on, paper.amp_mode) == ("heading", "paper")
+    params = dict(paper.params)
+    assert params["MAP_X1"] == 30.0 and params["WP_RADIUS"] == 0.25
+    assert params["MAP_K"] == 2.0  # a parameter given for the experiment still overrides
+    assert (paper.seeds, paper.cross_currents_mps, paper.feedback) == (3, (0.0, 0.05), "ekf")
+    specs = experiment.grid_specs(paper)
+    assert len(specs) == 12 * 2 * 3 and {r.plant_model for r in specs} == {"paper"}
+
+
+def test_the_claims_table_says_which_claim_holds_in_which_setting() -> None:
+    mine = [fake(s, paper_like(s)) for s in experiment.grid_specs(SETTINGS)]
+    paper_s = experiment.papers_setting(SETTINGS)
+    # the paper's setting with ALOS 0.05 m worse: that claim goes against the paper there
+    papers = [
+        fake(s, paper_like(s) + (0.05 if s.guidance == "alos" else 0.0))
+        for s in experiment.grid_specs(paper_s)
+    ]
+    md = experiment.claims_markdown(
+        (
+            experiment.Setting.of("tuned defaults", mine, SETTINGS),
+            experiment.Setting.of("the paper's controller", papers, paper_s),
+        )
+    )
+    header = md.splitlines()[4]
+    assert "tuned defaults, full plant, still water" in header
+    assert "the paper's controller, paper plant, still water" in header
+    alos = next(line for line in md.splitlines() if line.startswith("| ALOS beats LOS"))
+    mine_cell, paper_cell = alos.split(" | ")[1:3]
+    assert mine_cell.startswith("**holds**: 6 of 6 for, 0 against (1.5 L, max amplitude −")
+    assert paper_cell.startswith("**against**: 0 of 6 for, 6 against (1.5 L, max amplitude +")
+    best = next(line for line in md.splitlines() if line.startswith("| ALOS with amplitude"))
+    assert best.split(" | ")[1].startswith("yes") and best.split(" | ")[2].startswith("no")
+
+
+def test_make_runs_grid_writes_both_verdict_sets(tmp_path: Path) -> None:
+    # Given both sets cut to 4 simulated seconds a run, one seed, still water
+    settings = ExperimentSettings(seeds=1, cross_currents_mps=(0.0,), timeout_s=4.0)
+    results = experiment.run_experiment(tmp_path, settings, jobs=2, paper_set=True)
+    assert len(results) == 24
+    # then the default set keeps its files' names, and the paper's set has the same in paper/
+    for out in (tmp_path, tmp_path / "paper"):
+        for name in ("table2.csv", "table2.md", "summary.md", "forest.png", "fig8_1.75L.png"):
+            assert (out / name).stat().st_size > 0
+    with open(tmp_path / "paper" / "table2.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert {(r["plant_model"], r["steer_on"], r["amp_mode"]) for r in rows} == {
+        ("paper", "heading", "paper")
+    }
+    with open(tmp_path / "table2.csv") as handle:
+        assert {r["plant_model"] for r in csv.DictReader(handle)} == {"full"}
+    summary = (tmp_path / "summary.md").read_text()
+    assert summary.index("## The paper's claims in each setting") < summary.index(
+        "## full plant model, still water"
+    )
+    assert "the paper's controller, paper plant, still water" in summary
