@@ -19,14 +19,21 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, replace
-from enum import IntEnum
+from dataclasses import replace
 
-from firmware_py import cpg
+from firmware_py import cpg, failsafe
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
-from firmware_py.failsafe import GcsAction, circle_heading_error, fence_breach, turn_away_sign
+from firmware_py.failsafe import (
+    GcsAction,
+    circle_heading_error,
+    clear_course,
+    fence_breach,
+    fence_room,
+    path_inside,
+    turn_away_sign,
+)
 from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.guidance.lookahead import LookaheadMode
 from firmware_py.guidance.los import GuidanceConfig, GuidanceOutput, GuidanceState, los_step
@@ -39,69 +46,18 @@ from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
 from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
 from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step, steer_step
+from firmware_py.tick_types import (
+    FailsafeEvent,
+    FailsafeKind,
+    LookaheadCommand,
+    Severity,
+    Steering,
+    TickReport,
+)
 
 EVENT_QUEUE_LEN = 32
+FAILSAFE_LOG_LEN = 32  # the failsafes raised, kept for the run's report (the first ones)
 MAX_TICK_DT_S = 0.5  # a gap longer than this is treated as a pause, not integrated
-
-
-class Severity(IntEnum):
-    """MAVLink MAV_SEVERITY values."""
-
-    EMERGENCY = 0
-    ALERT = 1
-    CRITICAL = 2
-    ERROR = 3
-    WARNING = 4
-    NOTICE = 5
-    INFO = 6
-    DEBUG = 7
-
-
-class FailsafeKind(IntEnum):
-    SENSOR = 0  # no sensor frame for FS_SENSOR_TMO: servos neutral
-    GCS = 1  # no ground-station heartbeat for FS_GCS_TMO: FS_GCS_ACT says what happens
-    ESTIMATOR = 2  # the EKF diverged: servos neutral; cleared by disarming (filter reset)
-    RESET = 3  # the sensor clock jumped back (plant restarted); cleared once nav is valid
-    FENCE = 4  # about to leave the pool fence: HOLD; cleared once no longer heading out
-
-
-@dataclass(frozen=True, eq=False)
-class Steering:
-    """What steering decided this tick: the gait's targets and why."""
-
-    guidance: GuidanceOutput | None  # None when not following
-    heading_error_rad: float  # wrap(χ_d − ψ or χ) [rad]; NaN when the body is stilled
-    command: cpg.CpgCommand  # the CPG's amplitude and offset targets, gait joints [rad]
-    on_course: bool = False  # the course over ground, not the heading, was fed back
-
-    @property
-    def course_rad(self) -> float:
-        """The desired course χ_d [rad]; NaN when not following (for the fence)."""
-        return self.guidance.course_rad if self.guidance is not None else math.nan
-
-
-@dataclass(frozen=True)
-class LookaheadCommand:
-    """A look-ahead from outside the configured law: Δ = base × ``scale``, where the base is
-    ``lookahead_m`` [m] or, when None, the law of ``LOS_DELTA_MODE`` 0/1 (fixed or adaptive).
-    A learned policy's decision, or a learning agent's (``Controller.command_lookahead``)."""
-
-    scale: float = 1.0  # [-], > 0
-    lookahead_m: float | None = None  # [m], > 0; None: the configured law's
-
-
-@dataclass(frozen=True)
-class TickReport:
-    """What one tick saw and decided, for telemetry and tests."""
-
-    time_usec: int
-    mode: ModeId
-    nav: NavState
-    guidance: GuidanceOutput | None  # None when not following
-    heading_error_rad: float  # wrap(χ_d − ψ or χ, LOS_FEEDBACK); NaN when not following
-    joint_angles_rad: tuple[float, ...]  # commanded θ of every joint before servo limits
-    pwm_us: tuple[int, ...]
-    on_course: bool = False  # steered on the course over ground (LOS_FEEDBACK = course)
 
 
 class Controller:
@@ -137,6 +93,9 @@ class Controller:
         self.reached: deque[int] = deque(maxlen=EVENT_QUEUE_LEN)  # MISSION_ITEM_REACHED seqs
         self.failsafes: dict[FailsafeKind, str] = {}  # active failsafes and their reasons
         self.failsafe_count = 0  # failsafes raised since start
+        self.failsafe_log: list[FailsafeEvent] = []  # the first FAILSAFE_LOG_LEN raised
+        self.fence_clearances = 0  # times the fence steered clear of an edge (AUTO went on)
+        self._clearing: failsafe.Edge | None = None  # the edge the fence is steering clear of
         self.clock_resets = 0  # sensor clock went backwards (plant restarted)
         self._resume_pending = False  # FS_SENSOR_RESUME: resume AUTO once nav is valid
         self._resume_allowed = False  # the sensor failsafe stopped a running mission
@@ -307,6 +266,8 @@ class Controller:
             return
         self.failsafes[kind] = reason
         self.failsafe_count += 1
+        if len(self.failsafe_log) < FAILSAFE_LOG_LEN:
+            self.failsafe_log.append(FailsafeEvent(self._last_time_usec or 0, kind, reason))
         self.say(Severity.CRITICAL, f"failsafe: {reason}")
         if hold:
             self.modes.hold()
@@ -377,6 +338,7 @@ class Controller:
             # a learned look-ahead decides first on the second tick, on the first's report
             self._policy_command, self._policy_countdown = LookaheadCommand(), 1
             self._policy_guidance = None
+        self._clearing = None
         if mode == ModeId.AUTO and self._guidance.finished:
             self._guidance = GuidanceState()
         if mode == ModeId.STANDBY:
@@ -415,7 +377,7 @@ class Controller:
         behaviour = self._behaviour(nav)
         steering = self._steer(behaviour, nav, frame.time_usec, dt, cfg)
         angles, pwm = self._gait(behaviour, steering.command, dt, cfg)
-        self._fence_check(nav, cfg, steering.course_rad)
+        self._fence_check(nav, cfg, steering)
         self.last = TickReport(
             time_usec=frame.time_usec,
             mode=self.modes.id,
@@ -494,8 +456,12 @@ class Controller:
             self._guidance = replace(self._guidance, finished=True)
             self._last_waypoint = None
         self.reached.extend(guidance.reached)
+        steered = guidance
+        if self._clearing is not None:  # the fence steers clear of a wall (_fence_check)
+            course = clear_course(guidance.course_rad, self._clearing)
+            steered = replace(guidance, course_rad=course)
         self._steering, errors = steer_step(
-            self._steering, guidance, self.mission, nav, dt, cfg.steering
+            self._steering, steered, self.mission, nav, dt, cfg.steering
         )
         gait = self._gait_command
         residual = self._mapping_residual
@@ -513,7 +479,7 @@ class Controller:
             self.mission_completed_usec = time_usec
             self.say(Severity.INFO, "mission complete")
             self._request(ModeId.HOLD)
-        return Steering(guidance, errors.heading_error_rad, gait, errors.on_course)
+        return Steering(steered, errors.heading_error_rad, gait, errors.on_course, guidance)
 
     def _learned_lookahead(self, cfg: ControllerConfig) -> LookaheadCommand:
         """Stage 2a (``LOS_DELTA_MODE`` = 2) — the policy decides every decision period, on
@@ -578,23 +544,52 @@ class Controller:
             if self._request(ModeId.HOLD) == "" and self._request(ModeId.AUTO) == "":
                 self.say(Severity.NOTICE, "sensor stream back: mission resumed")
 
-    def _fence_check(self, nav: NavState, cfg: ControllerConfig, course_rad: float) -> None:
-        """The fence, after guidance has said where it steers (``course_rad``, NaN when not
-        following): a breach stops the mission (HOLD) and makes HOLD circle away from the
-        edge from the next tick on; the failsafe clears once no edge is ahead."""
+    def _fence_check(self, nav: NavState, cfg: ControllerConfig, steering: Steering) -> None:
+        """The fence, after guidance has said where it steers (``steering.course_rad``, NaN
+        when not following). A breach in AUTO on a mission whose path ahead stays inside
+        the fence steers clear of the edge from the next tick on and the mission goes on
+        (``failsafe.path_inside``, ``clear_course``), until guidance's own course has a
+        margin of room again; any other breach stops the mission (HOLD) and makes HOLD
+        circle away from the edge from the next tick on, and its failsafe clears once no
+        edge is ahead."""
         if not (self.modes.armed and nav.valid):
             return
         # where the vehicle is going over a tail beat, not the head's sway within one
         mean = self._beat_mean
         breach = fence_breach(
-            nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence, course_rad
+            nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence, steering.course_rad
         )
         if breach is not None and not self._circling:
+            if self._can_clear(steering, cfg):
+                if self._clearing is None:
+                    self.fence_clearances += 1
+                    self.say(Severity.WARNING, f"fence: steering clear, {breach.describe()}")
+                self._clearing = breach.edge
+                return
             self.raise_failsafe(f"fence: {breach.describe()}", FailsafeKind.FENCE, hold=True)
             if self.modes.id == ModeId.HOLD:  # (FAILSAFE stays neutral)
                 self._circling = turn_away_sign(nav.psi_rad, breach.edge)
         elif breach is None and FailsafeKind.FENCE in self.failsafes:
             self.clear_failsafe(FailsafeKind.FENCE)  # AUTO may be requested again
+        elif breach is None and self._clearing is not None:
+            own = steering.mission_guidance
+            room = fence_room(
+                nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence,
+                own.course_rad if own is not None else math.nan,
+            )  # fmt: skip
+            if room is None or room.room_m >= cfg.fence.margin_m:
+                self._clearing = None
+                self.say(Severity.INFO, "fence: clear, back on the mission's course")
+
+    def _can_clear(self, steering: Steering, cfg: ControllerConfig) -> bool:
+        """May the fence steer clear rather than stop: following a mission whose path ahead
+        (to the active segment's end, and at least the look-ahead on) is inside the fence."""
+        own = steering.mission_guidance
+        if self.modes.id != ModeId.AUTO or own is None or self.mission is None:
+            return False
+        return path_inside(
+            self.mission, own.segment, own.along_track_m, cfg.guidance.lookahead_m, cfg.fence
+        )
 
     @property
     def guidance_state(self) -> GuidanceState:

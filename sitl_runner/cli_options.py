@@ -13,11 +13,10 @@ from typing import Any
 import vehicles
 from firmware_py.frame import Frame
 from firmware_py.learned.mlp import PolicyFileError, load_policy
-from firmware_py.param_table import paper_settings
 from groundstation.cli.common import add_mission_file_option
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import parse_pair, parse_window
-from sitl_runner.run import AMP_MODES, STEER_ON, RunSpec
+from sitl_runner.run import AMP_MODES, FEEDBACKS, RunSpec, paper_steering
 from vehicles.options import add_vehicle_option, vehicle_from_args
 
 
@@ -124,9 +123,10 @@ def run_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--feedback",
-        choices=("ekf", "truth"),
+        choices=FEEDBACKS,
         default="ekf",
-        help="ekf: steer on the EKF over noisy sensors; truth: ideal sensors, no filter",
+        help="ekf: steer on the EKF over noisy sensors; truth: on ideal sensors (exact fix, "
+        "velocity, compass, gyro) with no filter; ideal: the EKF over those ideal sensors",
     )
     scenario_args(p)
     steering_args(p)
@@ -169,10 +169,8 @@ def steering_choice(
     if not args.paper_settings:
         return args.steer_on or "course", args.amp_mode or "preview", params
     frame = Frame.from_vehicle(vehicle if vehicle is not None else vehicles.default())
-    paper = paper_settings(frame)
-    steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
-    amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
-    return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper.items(), *params)
+    steer_on, amp_mode, paper = paper_steering(frame)
+    return args.steer_on or steer_on, args.amp_mode or amp_mode, (*paper, *params)
 
 
 def spec_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> RunSpec:

@@ -75,8 +75,8 @@ from firmware_py.comms.standard_modes import (
     mode_of_standard,
 )
 from firmware_py.comms.streams import StreamRates
-from firmware_py.controller import Severity
 from firmware_py.modes import ModeId
+from firmware_py.tick_types import Severity
 
 # -- custom_mode ---------------------------------------------------------------------------
 CUSTOM_MODE: dict[ModeId, int] = {mode: int(mode) for mode in ModeId}

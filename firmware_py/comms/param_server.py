@@ -43,9 +43,9 @@ from firmware_py.comms.codec import (
     mavlink,
     text_field,
 )
-from firmware_py.controller import Severity
 from firmware_py.params import ParamStore, ParamType, Value
 from firmware_py.persist import ImmediateStorage, Storage
+from firmware_py.tick_types import Severity
 
 REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 INT32 = mavlink.MAV_PARAM_TYPE_INT32

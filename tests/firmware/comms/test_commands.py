@@ -23,10 +23,11 @@ from firmware_py.comms.commands import (
 )
 from firmware_py.comms.mission_server import MissionServer
 from firmware_py.comms.streams import StreamRates
-from firmware_py.controller import Controller, Severity
+from firmware_py.controller import Controller
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.messages import PositionFix, SensorFrame
 from firmware_py.modes import ModeId
+from firmware_py.tick_types import Severity
 from tests.firmware.comms.wire import HOME, VEHICLE, Wire, command_long, count, paper_mission
 
 C = mavlink
