@@ -165,6 +165,9 @@ def _storage(path: Path) -> Any:
     return optuna.storages.JournalStorage(JournalFileBackend(str(path)))
 
 
+RESUME_SEED_STRIDE = 1000  # a resumed run's sampler seeds: past every worker's of earlier runs
+
+
 def _study(s: TuneSettings, sampler_seed: int) -> Any:
     import warnings
 
@@ -205,12 +208,17 @@ def _objective(s: TuneSettings, names: Sequence[str]) -> Callable[[Any], float]:
     return objective
 
 
-def _worker(s: TuneSettings, names: Sequence[str], trials: int, worker: int) -> int:
-    """One worker process: its share of the trials on the shared study."""
+def _worker(
+    s: TuneSettings, names: Sequence[str], trials: int, worker: int, resumed_at: int = 0
+) -> int:
+    """One worker process: its share of the trials on the shared study, which held
+    ``resumed_at`` trials when this run began. Its sampler's seed differs by worker and by
+    resumption: a resumed study seeded as it began would sample its first random points
+    again."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = _study(s, s.sampler_seed + worker)
+    study = _study(s, s.sampler_seed + worker + RESUME_SEED_STRIDE * resumed_at)
 
     def say(study: Any, trial: Any) -> None:
         state = trial.state.name.lower()
@@ -225,7 +233,8 @@ def run_study(s: TuneSettings, scheduler: str | None = None) -> Any:
     """Run ``s.trials`` trials in ``s.workers`` processes (or Dask tasks) on the shared study;
     return the study."""
     names = s.space or tuple(space_for(s.base))
-    _study(s, s.sampler_seed)  # create it (and check the storage) before the workers start
+    # create it (and check the storage) before the workers start; a resumed study's trials
+    resumed_at = len(_study(s, s.sampler_seed).trials)
     shares = [
         s.trials // s.workers + (1 if i < s.trials % s.workers else 0) for i in range(s.workers)
     ]
@@ -235,16 +244,22 @@ def run_study(s: TuneSettings, scheduler: str | None = None) -> Any:
 
         with Client(scheduler) as client:
             futures = [
-                client.submit(_worker, s, names, n, i, pure=False) for i, n in enumerate(shares)
+                client.submit(_worker, s, names, n, i, resumed_at, pure=False)
+                for i, n in enumerate(shares)
             ]
             client.gather(futures)
     elif len(shares) == 1:
-        _worker(s, names, shares[0], 0)
+        _worker(s, names, shares[0], 0, resumed_at)
     else:
         with ProcessPoolExecutor(max_workers=len(shares)) as pool:
             list(
                 pool.map(
-                    _worker, [s] * len(shares), [names] * len(shares), shares, range(len(shares))
+                    _worker,
+                    [s] * len(shares),
+                    [names] * len(shares),
+                    shares,
+                    range(len(shares)),
+                    [resumed_at] * len(shares),
                 )
             )
     return _study(s, s.sampler_seed)

@@ -45,6 +45,11 @@ def test_a_tiny_study_runs_resumes_and_reports_the_issue_keys(tmp_path: Path, ca
     body = json.loads(report.read_text())
     assert body["trials_complete"] + body["trials_pruned"] == 4
     assert "held-out seeds [5, 6, 7]" in capsys.readouterr().out
+    # and the resumed run sampled new points: seeded as the first run, its sampler had
+    # drawn the first run's random points again
+    trials = tune._study(tune.TuneSettings(base=RunSpec(), storage=storage), 0).trials
+    points = {tuple(sorted(t.params.items())) for t in trials}
+    assert len(points) == 4
 
 
 def test_overlapping_seeds_are_refused(tmp_path: Path) -> None:
