@@ -549,9 +549,9 @@ class Controller:
         when not following). A breach in AUTO on a mission whose path ahead stays inside
         the fence steers clear of the edge from the next tick on and the mission goes on
         (``failsafe.path_inside``, ``clear_course``), until guidance's own course has a
-        margin of room again; any other breach stops the mission (HOLD) and makes HOLD
-        circle away from the edge from the next tick on, and its failsafe clears once no
-        edge is ahead."""
+        margin of room again; any other breach, or one whose nose would reach the edge within
+        FENCE_PREDICT (carried by a current faster than it swims), stops the mission (HOLD):
+        HOLD circles away from the edge from the next tick on; cleared once none is ahead."""
         if not (self.modes.armed and nav.valid):
             return
         # where the vehicle is going over a tail beat, not the head's sway within one
@@ -560,7 +560,7 @@ class Controller:
             nav.x_m, nav.y_m, nav.psi_rad, mean.vn_mps, mean.ve_mps, cfg.fence, steering.course_rad
         )
         if breach is not None and not self._circling:
-            if self._can_clear(steering, cfg):
+            if breach.distance_m >= 0.0 and self._can_clear(steering, cfg):
                 if self._clearing is None:
                     self.fence_clearances += 1
                     self.say(Severity.WARNING, f"fence: steering clear, {breach.describe()}")
