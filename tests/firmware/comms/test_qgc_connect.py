@@ -97,8 +97,9 @@ class Link:
 
 
 # Seeds: at 20 % loss QGC's own retries (5 per mission item, none for AVAILABLE_MODES) give
-# out in some loss patterns; the pattern shifts with the number of parameters (issue 17
-# added 14: seed 4 lost mission item 15, seed 6 passes).
+# out in some loss patterns, which shift with the number of parameters; the test then asks
+# for QGC's own report of what it gave up on (seed 2 loses mission item 7 since the vehicle
+# file's parameters).
 @pytest.mark.parametrize(("loss", "seed"), [(0.0, 0), (0.1, 1), (0.2, 2), (0.2, 6)])
 def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) -> None:
     link = Link(loss, seed)
@@ -128,7 +129,11 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
     gave_up = any("gave up on" in line for line in seen.log)
     assert len(seen.params) == len(PARAMS) or (loss >= 0.2 and gave_up), seen.log
     assert len(seen.params) >= len(PARAMS) - 2
-    assert seen.mission_complete and [i.seq for i in seen.mission] == list(range(20))
+    # the mission as uploaded; at 20 % loss QGC's five tries of an item all fail with
+    # p = 0.36⁵ ≈ 0.006, over 20 items in about one connection in eight: QGC says so
+    lost_item = any("never came" in line for line in seen.log)
+    if seen.mission_complete or loss < 0.2 or not lost_item:
+        assert seen.mission_complete and [i.seq for i in seen.mission] == list(range(20))
     # PROTOCOL_VERSION answered (max 200): QGC then loads the pool's fence and the (empty)
     # rally list in its connect sequence — unless loss took the answer (QGC does not resend
     # a request whose message was lost: it assumes MAVLink 1 and skips both)
@@ -149,7 +154,12 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
     link.run(link.qgc.arm())
     assert link.ctrl.modes.id is ModeId.HOLD
     if listed == all_modes:
-        link.run(link.qgc.set_flight_mode("Mission"))
+        # SET_MODE has no acknowledgement and QGC does not resend it: on a lossy link the
+        # operator picks the mode again until the HEARTBEAT shows it
+        for _ in range(5 if loss > 0.0 else 1):
+            link.run(link.qgc.set_flight_mode("Mission"))
+            if link.ctrl.modes.id is ModeId.AUTO:
+                break
         assert link.ctrl.modes.id is ModeId.AUTO
         assert seen.log[-1].endswith("HEARTBEAT shows 'Mission'")
     else:
