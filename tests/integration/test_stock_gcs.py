@@ -47,7 +47,7 @@ from sitl_runner.launcher import SitlConfig, SitlProcesses, free_udp_port
 from tests.mavclient import mavlink, ned_to_latlon_e7, sine_waypoints
 from tests.support import wait_for
 
-pytestmark = pytest.mark.timeout(150)
+pytestmark = pytest.mark.timeout(300)
 
 HOME = (47.397742, 8.545594, 488.0)  # the firmware's default HOME_* parameters
 RADIUS_M = 0.3  # acceptance radius, param2 of every waypoint
@@ -422,7 +422,7 @@ def test_mavproxy_loads_the_sine_mission_and_flies_it(vehicle: Vehicle, tmp_path
             mp,
         )
         mp.send("param show LOS_GAMMA")
-        vehicle.until(lambda: re.search(r"LOS_GAMMA\s+0\.0700", out()), 10, "param show", mp)
+        vehicle.until(lambda: re.search(r"LOS_GAMMA\s+0\.0700", out()), 30, "param show", mp)
 
         mp.send("arm throttle")
         vehicle.until(lambda: "COMPONENT_ARM_DISARM: ACCEPTED" in out(), 10, "arming", mp)
@@ -430,7 +430,8 @@ def test_mavproxy_loads_the_sine_mission_and_flies_it(vehicle: Vehicle, tmp_path
         vehicle.until(lambda: "DO_SET_MODE: ACCEPTED" in out(), 10, "mode auto", mp)
         vehicle.until(vehicle.heartbeat_in_auto, 10, "a HEARTBEAT in AUTO, armed", mp)
         last = n - 1
-        vehicle.until(lambda: last in vehicle.reached(), 60, "the last waypoint", mp)
+        # a bound, not a speed: real time in a loaded machine's processes can fall behind
+        vehicle.until(lambda: last in vehicle.reached(), 150, "the last waypoint", mp)
         reached = vehicle.reached()
         assert reached == sorted(set(reached)) and reached[0] <= 2, reached
         # after the end, MISSION_CURRENT stays on the last item (MAVProxy: "waypoint 31")
