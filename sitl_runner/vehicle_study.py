@@ -142,29 +142,63 @@ def _finite_sd(values: Any) -> float:
 
 
 def answer(verdicts_: Sequence[VehicleVerdict]) -> str:
-    """The study's answer, from the bands."""
+    """The study's answer, from the bands. A vehicle whose band is its whole sweep (no
+    look-ahead shown better than another) constrains nothing: a common band needs two
+    vehicles that do. A best at the sweep's edge is said, its optimum may lie beyond."""
     bands = [set(v.band_L) for v in verdicts_ if v.band_L]
     if len(bands) < 2:
         return "Fewer than two vehicles finished their missions: no comparison across bodies."
     common = set.intersection(*bands)
-    paper = PAPER_LOOKAHEAD_L in common
     names = ", ".join(v.vehicle for v in verdicts_)
+    flat = [v.vehicle for v in verdicts_ if v.band_L and set(v.band_L) == set(v.mean_rmse_L)]
+    sensitive = [v for v in verdicts_ if v.band_L and v.vehicle not in flat]
+    notes = []
+    if flat:
+        notes.append(
+            f" {_names(flat)} track{'s' if len(flat) == 1 else ''} as well at every "
+            f"look-ahead of the sweep: none is shown better than another at 95 %."
+        )
+    for v in sensitive:
+        sweep = sorted(v.mean_rmse_L)
+        if v.best_L in (sweep[0], sweep[-1]):
+            notes.append(
+                f" The {v.vehicle}'s best, {v.best_L:g} L, is at the sweep's edge: its "
+                "optimum may lie beyond."
+            )
+    if common and len(sensitive) < 2:
+        which = f"only the {sensitive[0].vehicle}'s" if sensitive else "no vehicle's"
+        band = (
+            f" (best band {', '.join(f'{d:g}' for d in sensitive[0].band_L)} L)"
+            if sensitive
+            else ""
+        )
+        return (
+            f"Not decided across bodies: {which} tracking depends on the look-ahead{band}, "
+            f"so the bands of {names} overlap without showing a common optimum in body "
+            f"lengths.{''.join(notes)}"
+        )
     if common:
         shown = ", ".join(f"{d:g}" for d in sorted(common))
         tail = (
             " The paper's 1.75 L is among them."
-            if paper
+            if PAPER_LOOKAHEAD_L in common
             else " The paper's 1.75 L is not among them for every vehicle."
         )
         return (
             f"Consistent with a property of body length: every vehicle ({names}) has a "
             f"look-ahead of {shown} L within its best band (not shown different from its "
-            f"best at 95 %).{tail}"
+            f"best at 95 %).{tail}{''.join(notes)}"
         )
     return (
         f"The best look-ahead depends on the robot: no look-ahead in body lengths lies within "
-        f"the best band of every vehicle ({names})."
+        f"the best band of every vehicle ({names}).{''.join(notes)}"
     )
+
+
+def _names(items: Sequence[str]) -> str:
+    """ "a", "a and b", "a, b and c"; capitalised."""
+    text = items[0] if len(items) == 1 else f"{', '.join(items[:-1])} and {items[-1]}"
+    return "The " + text
 
 
 def write_csv(results: Sequence[RunResult], path: Path) -> None:

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from sitl_runner.run import RunResult, RunSpec
 from sitl_runner.vehicle_study import StudySettings, answer, study_specs, summary_markdown, verdicts
 
-LENGTH = {"dolphin": 0.758, "fish": 0.255}
+LENGTH = {"dolphin": 0.758, "fish": 0.255, "eel": 0.9}
 
 
 def _result(
@@ -70,6 +72,30 @@ def test_a_shared_best_band_is_a_property_of_body_length() -> None:
     assert "1.75 L is among them" in answer(found)
     text = summary_markdown(found, SETTINGS)
     assert "| 1.75 | 0.05" in text and "vs the best" in text
+
+
+def test_a_vehicle_that_tracks_alike_at_every_lookahead_constrains_nothing() -> None:
+    # the study's own outcome (docs/tuning.md): two vehicles flat, one sensitive at the edge
+    curves = {
+        "dolphin": {1.0: 0.05, 1.75: 0.05, 3.0: 0.05},
+        "fish": {1.0: 0.20, 1.75: 0.20, 3.0: 0.20},
+        "eel": {1.0: 0.32, 1.75: 0.30, 3.0: 0.28},
+    }
+    settings = replace(SETTINGS, vehicles=("dolphin", "fish", "eel"))
+    # seeds differ from each other far more than look-aheads do (as in the study), and a
+    # flat curve's look-aheads differ by a sign that alternates with the seed
+    runs = [
+        _result(v, d, seed, err + 0.01 * seed + 0.001 * (-1) ** (seed + i))
+        for v, curve in curves.items()
+        for i, (d, err) in enumerate(curve.items())
+        for seed in range(settings.seeds)
+    ]
+    found = verdicts(runs, settings)
+    assert [v.band_L for v in found[:2]] == [(1.0, 1.75, 3.0)] * 2 and found[2].band_L == (3.0,)
+    text = answer(found)
+    assert text.startswith("Not decided across bodies: only the eel's tracking depends")
+    assert "The dolphin and fish track as well at every look-ahead" in text
+    assert "The eel's best, 3 L, is at the sweep's edge" in text
 
 
 def test_disjoint_bands_say_the_best_depends_on_the_robot() -> None:
