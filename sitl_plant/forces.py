@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from sitl_plant.compiled import jit, jit_inline
+from sitl_plant.compiled import jit_inline
 from sitl_plant.foils import (
     N_FOIL_STATES,
     FoilCoefficients,
@@ -180,8 +180,8 @@ def foil_pitch_rates(kin: LinkKinematics, stage: int, r_radps: float, hm: HydroM
     return rates
 
 
-@jit
-def link_forces_l(
+@jit_inline  # inlined into the step's 12 force evaluations: a call would count a reference
+def link_forces_l(  # to each of the model's arrays, and pass them all, every time
     v_l: np.ndarray,
     pitch_rates: np.ndarray,
     foil_states: np.ndarray,

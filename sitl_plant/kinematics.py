@@ -250,8 +250,8 @@ def joint_frames(theta_rad: np.ndarray, km: KinematicModel) -> JointFrames:
                         r_loc[j, a, b] = rodrigues + (1.0 - cos_th) * km.skew2[j, a, b]
         for a in range(3):
             frames[s, 0, a, a] = 1.0
-        for group in km.groups:
-            g0, g1, parent = group[0], group[1], group[2]
+        for g in range(km.groups.shape[0]):  # by index: no view of a row per group
+            g0, g1, parent = km.groups[g, 0], km.groups[g, 1], km.groups[g, 2]
             for j in range(g0, g1):
                 if parent == 0:
                     frames[s, j + 1] = r_loc[j]

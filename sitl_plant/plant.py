@@ -155,7 +155,18 @@ class PlantModel(NamedTuple):
     max_substep_us: float  # largest integration substep [µs]
 
 
-_MODELS: dict[int, tuple[PlantConfig, PlantModel, ModelRef]] = {}
+class _Derived(NamedTuple):
+    """What `step` needs of a config besides its state, built once per config."""
+
+    config: PlantConfig  # the config itself: the cache is keyed by its identity
+    model: PlantModel
+    ref: ModelRef  # the compiled step's handle on `model`
+    n_joints: int
+    n_foil_values: int  # N_FOIL_STATES × its foils
+    layout: StateLayout  # where `advance`'s vector holds each part of the new state
+
+
+_MODELS: dict[int, _Derived] = {}
 
 #: The servos' fastest pole 2ζω_n times the substep h stays below this [-]: the dolphin's
 #: 7 ms substep (tests/plant/test_convergence.py) puts its servos at 0.54, and every vehicle's
@@ -177,12 +188,12 @@ def max_substep_s(config: PlantConfig) -> float:
     return min(config.max_substep_s, SERVO_STEP_BOUND / fastest)
 
 
-def _derived(config: PlantConfig) -> tuple[PlantModel, ModelRef]:
-    """The model of `config` and the compiled step's handle on it, built once per config
-    (cache keyed by object identity)."""
+def _derived(config: PlantConfig) -> _Derived:
+    """The model of `config`, the compiled step's handle on it and its sizes, built once
+    per config (cache keyed by object identity)."""
     hit = _MODELS.get(id(config))
-    if hit is not None and hit[0] is config:
-        return hit[1], hit[2]
+    if hit is not None and hit.config is config:
+        return hit
     if len(_MODELS) > 64:
         _MODELS.clear()
     g = config.geometry
@@ -197,14 +208,17 @@ def _derived(config: PlantConfig) -> tuple[PlantModel, ModelRef]:
         world=build_world_model(config.world),
         max_substep_us=max_substep_s(config) * 1e6,
     )
-    ref = make_ref(m)
-    _MODELS[id(config)] = (config, m, ref)
-    return m, ref
+    n_joints, n_foils = config.n_joints, config.n_foils
+    derived = _Derived(
+        config, m, make_ref(m), n_joints, N_FOIL_STATES * n_foils, state_layout(n_joints, n_foils)
+    )
+    _MODELS[id(config)] = derived
+    return derived
 
 
 def plant_model(config: PlantConfig) -> PlantModel:
     """The derived model of `config`, built once."""
-    return _derived(config)[0]
+    return _derived(config).model
 
 
 # Layout of the body's integrator state: [η (3), P (3), foil states (4F)]
@@ -498,23 +512,20 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     """
     if not math.isfinite(dt_s) or dt_s < 0.0:
         raise ValueError(f"dt_s must be finite and ≥ 0, got {dt_s}")
-    n_joints, n_foils = config.n_joints, config.n_foils
+    derived = _derived(config)
+    n_joints = derived.n_joints
     pwm = validate_pwm(pwm_us, n_joints)
     dt_us = round(dt_s * 1e6)
     if dt_us == 0:
         return state
-    if (
-        state.theta_rad.shape[0] != n_joints
-        or state.foil_states.shape[0] != N_FOIL_STATES * n_foils
-    ):
+    if state.theta_rad.shape[0] != n_joints or state.foil_states.shape[0] != derived.n_foil_values:
         raise ValueError(
             f"the state has {state.theta_rad.shape[0]} joints and {state.foil_states.shape[0]} "
             f"foil states; vehicle {config.geometry.name!r} has {n_joints} and "
-            f"{N_FOIL_STATES * n_foils} (start from config.initial_state())"
+            f"{derived.n_foil_values} (start from config.initial_state())"
         )
-    _, ref = _derived(config)
     y, wall_contacts, in_contact = advance(
-        ref,
+        derived.ref,
         state.theta_rad,
         state.theta_dot_radps,
         state.eta,
@@ -526,8 +537,8 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
         dt_us,
     )
     y.setflags(write=False)  # the new state's arrays are read-only views of it
-    layout = state_layout(n_joints, n_foils)
-    return PlantState(
+    layout = derived.layout
+    return PlantState.of_step(  # read-only float64 views: what PlantState would check
         time_usec=state.time_usec + dt_us,
         eta=y[layout.eta],
         nu=y[layout.nu],
@@ -556,10 +567,14 @@ class Plant:
         self.config = config if config is not None else PlantConfig()
         self.state = initial if initial is not None else self.config.initial_state()
         self.sensors = SensorModel(seed, self.config.sensors)
+        self._truth: tuple[PlantState, TruthState] | None = None  # (of this state, truth)
 
     def truth(self) -> TruthState:
-        """Ground truth now."""
-        return TruthState.from_state(self.state, self.config.geometry.antenna_x_b_m)
+        """Ground truth now (built once per state: the frame and the truth log both ask)."""
+        state = self.state
+        if self._truth is None or self._truth[0] is not state:
+            self._truth = (state, TruthState.from_state(state, self.config.geometry.antenna_x_b_m))
+        return self._truth[1]
 
     def sample(self) -> SensorSample:
         """The sensor frame for the current simulation time (call once per time)."""

@@ -99,6 +99,9 @@ class ServoModel(NamedTuple):
     gain_rad_per_us: np.ndarray  # [rad/µs]
     natural_frequency_radps: np.ndarray  # ω_n [rad/s]
     two_zeta_wn: np.ndarray  # 2ζω_n [1/s]
+    # ω_n²/(2ζω_n) = ω_n/(2ζ): the position loop's speed per radian [1/s], once per joint
+    # here rather than at each of the step's 12 evaluations (the same two operations)
+    position_gain: np.ndarray
     rate_limit_radps: np.ndarray  # ω_max [rad/s]
     lower_rad: np.ndarray  # mechanical limits [rad]
     upper_rad: np.ndarray
@@ -107,16 +110,14 @@ class ServoModel(NamedTuple):
 def build_servo_model(cfg: ServoConfig) -> ServoModel:
     """Degrees to radians, once."""
     deg = math.pi / 180.0
+    wn = [float(w) for w in cfg.natural_frequency_radps]
+    two_zeta_wn = [2.0 * z * w for z, w in zip(cfg.damping_ratio, wn, strict=True)]
     model = ServoModel(
         np.array([float(c) for c in cfg.centre_us]),
         np.array([float(g) * deg for g in cfg.deg_per_us]),
-        np.array(cfg.natural_frequency_radps, dtype=float),
-        np.array(
-            [
-                2.0 * z * w
-                for z, w in zip(cfg.damping_ratio, cfg.natural_frequency_radps, strict=True)
-            ]
-        ),
+        np.array(wn),
+        np.array(two_zeta_wn),
+        np.array([w * w / tzw for w, tzw in zip(wn, two_zeta_wn, strict=True)]),
         np.array([r * deg for r in cfg.rate_limit_deg_s]),
         np.array([math.radians(a) for a in cfg.lower_deg]),
         np.array([math.radians(a) for a in cfg.upper_deg]),
@@ -181,11 +182,9 @@ def servo_acceleration(
     n = theta_rad.shape[0]
     out = np.empty(n)
     for j in range(n):
-        wn = servo.natural_frequency_radps[j]
         two_zeta_wn = servo.two_zeta_wn[j]
-        gain = wn * wn / two_zeta_wn  # ω_n/(2ζ): the position loop's speed per radian
         w_max = servo.rate_limit_radps[j]
-        speed_cmd = (cmd.theta_c_rad[j] - theta_rad[j]) * gain * cmd.drive[j]
+        speed_cmd = (cmd.theta_c_rad[j] - theta_rad[j]) * servo.position_gain[j] * cmd.drive[j]
         speed_cmd = min(max(speed_cmd, -w_max), w_max)
         out[j] = two_zeta_wn * (speed_cmd - theta_dot_radps[j])
     return out

@@ -76,6 +76,35 @@ class PlantState:
                 object.__setattr__(self, name, _frozen_array(value, shape))
 
     @classmethod
+    def of_step(
+        cls,
+        time_usec: int,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        theta_rad: np.ndarray,
+        wall_contacts: int,
+        in_contact: bool,
+        theta_dot_radps: np.ndarray,
+        foil_states: np.ndarray,
+    ) -> PlantState:
+        """The state `plant.step` returns, without `__post_init__`'s checks: its arrays are
+        read-only, contiguous float64 views of the compiled step's one vector, of the sizes
+        its config gives — what the checks would find (a quarter of the Python around the
+        compiled step went to them)."""
+        state = object.__new__(cls)
+        state.__dict__.update(
+            time_usec=time_usec,
+            eta=eta,
+            nu=nu,
+            theta_rad=theta_rad,
+            wall_contacts=wall_contacts,
+            in_contact=in_contact,
+            theta_dot_radps=theta_dot_radps,
+            foil_states=foil_states,
+        )
+        return state
+
+    @classmethod
     def initial(
         cls,
         x_m: float = 1.0,
@@ -127,8 +156,8 @@ class TruthState:
     def from_state(cls, state: PlantState, antenna_x_b_m: float = 0.0) -> TruthState:
         """Project a `PlantState` onto the truth message: the pose and velocity of the point
         ``antenna_x_b_m`` [m] ahead of the body origin on its x axis (the GPS antenna)."""
-        x, y, psi = (float(v) for v in state.eta)
-        u, v, r = (float(w) for w in state.nu)
+        x, y, psi = state.eta.tolist()  # Python floats, the same values
+        u, v, r = state.nu.tolist()
         c, s = math.cos(psi), math.sin(psi)
         return cls(
             time_usec=state.time_usec,
@@ -139,6 +168,6 @@ class TruthState:
             u_mps=u,
             v_mps=v + r * antenna_x_b_m,
             r_radps=r,
-            joint_rad=tuple(float(a) for a in state.theta_rad),
+            joint_rad=tuple(state.theta_rad.tolist()),
             wall_contacts=state.wall_contacts,
         )
