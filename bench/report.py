@@ -7,6 +7,7 @@ from collections.abc import Callable
 from typing import Any
 
 from bench.common import machine_label
+from bench.ratios import RATIO_ROWS
 
 
 def _fmt(value: Any, digits: int = 0) -> str:
@@ -57,6 +58,17 @@ def markdown(r: dict[str, Any]) -> str:
         (
             "plant step (20 ms), p50 / p99",
             lambda: f"{v('plant_step_us_p50')} / {v('plant_step_us_p99')} µs",
+        ),
+        (
+            "plant step on its open-loop gait, p50: dolphin / fish / eel",
+            lambda: (
+                f"{v('plant_step_gait_us_p50_dolphin')} / {v('plant_step_gait_us_p50_fish')} / "
+                f"{v('plant_step_gait_us_p50_eel')} µs"
+            ),
+        ),
+        (
+            "the REMUS 100 step of PythonVehicleSimulator beside ours, one process",
+            lambda: f"{v('peer_step_us_p50', 1)} µs against {v('peer_plant_step_us_p50', 1)} µs",
         ),
         (
             "a process ready for its first frame: firmware / plant / sweep worker",
@@ -137,8 +149,32 @@ def markdown(r: dict[str, Any]) -> str:
         "|---|---|",
     ]
     lines += [f"| {name} | {cell()} |" for name, cell in rows]
+    lines += ["", *ratio_table(r, v)]
     unmeasured = sorted(k.removesuffix("_reason") for k in r if k.endswith("_reason"))
     if unmeasured:
         lines += ["", "¹ not measured:"]
         lines += [f"* `{key}`: {r[f'{key}_reason']}" for key in unmeasured]
     return "\n".join(lines) + "\n"
+
+
+def ratio_table(r: dict[str, Any], v: Callable[[str, int], str]) -> list[str]:
+    """Issue 29's ratios, each with its goal and the absolute figures it comes from, and the
+    load average before each section."""
+    lines = [
+        "| ratio | value | goal | from |",
+        "|---|---|---|---|",
+    ]
+    for key, label, goal, inputs in RATIO_ROWS:
+        beside = ", ".join(f"{name} {v(name, _digits(name))}" for name in inputs)
+        lines.append(f"| {label} (`{key}`) | {v(key, 2)} | {goal} | {beside} |")
+    loads = r.get("load_avg") or {}
+    if loads:
+        parts = [f"{name} {_fmt(values[0], 1)}" for name, values in loads.items() if values]
+        lines += ["", "Load average (1 min) before each section: " + ", ".join(parts) + "."]
+    return lines
+
+
+def _digits(key: str) -> int:
+    if key.startswith("process_ready") or key.endswith("_busy"):
+        return 2
+    return 0 if key.endswith(("_per_s", "_us")) else 1

@@ -14,7 +14,10 @@ fail. Sections, in order:
     speed     plant_compile_s, plant_cache_load_s, rtf_inprocess, rtf_lockstep_zenoh, the
               time split of a lockstep step, tick_us_*, plant_step_us_*, ekf_us_*
                                                                            (bench/speed.py);
-              process_ready_s and its parts: firmware, plant, sweep worker (bench/startup.py)
+              process_ready_s and its parts: firmware, plant, sweep worker (bench/startup.py);
+              plant_step_gait_us_p50_<vehicle>: the dolphin's, the fish's, the eel's plant
+              step on its open-loop gait (bench/plant_step.py); peer_step_ratio: our plant
+              step ÷ PythonVehicleSimulator's REMUS 100 step, one process   (bench/peer.py)
     realtime  rt_period_dev_us_* idle and with the other core loaded, and the largest
               steady real-time speed-up                                  (bench/realtime.py)
     sweep     sweep12_wall_s serial and on all cores; runs per minute for 12, 48, 192 runs
@@ -24,6 +27,9 @@ fail. Sections, in order:
               simulated hour in lockstep                                   (bench/memory.py)
     gym       gym_steps_per_s, gym_vec_steps_per_s, gym_vec_scaling and where the time goes:
               PathFollow-v1 alone and one copy per core in AsyncVectorEnv     (bench/gym_steps.py)
+
+After the sections, the ratios of issue 29 from the figures (bench/ratios.py):
+``inprocess_efficiency``, ``lockstep_over_inprocess``, ``tick_p99_over_p50``.
 
 It also writes ``bench/results.md``, the table that the README's Benchmarks section shows.
 """
@@ -39,7 +45,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import gym_steps, memory, realtime, speed, startup, sweep, upload
+from bench import (
+    gym_steps,
+    memory,
+    peer,
+    plant_step,
+    ratios,
+    realtime,
+    speed,
+    startup,
+    sweep,
+    upload,
+)
 from bench.common import SPEC, Figures, machine
 from bench.report import markdown
 
@@ -95,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
             speed.lockstep(args.repeat),
             speed.costs(args.repeat),
             startup.measure(args.repeat),
+            plant_step.vehicle_costs(args.repeat),
+            peer.measure(),
         ),
         "realtime": lambda: run_realtime(args, results),
         "sweep": lambda: merge(sweep.grid(args.repeat), sweep.scaling()),
@@ -113,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         results["notes"].update(figures.notes)
         print(f"bench: {name} took {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
     keep_previous(results, previous)
+    add_ratios(results)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=1, default=float) + "\n")
     table = markdown(results)
@@ -134,6 +154,16 @@ def keep_previous(results: dict[str, Any], previous: dict[str, Any]) -> None:
             results[key] = value
         elif isinstance(value, dict) and key in ("load_avg", "notes"):
             results[key] = {**value, **results[key]}
+
+
+def add_ratios(results: dict[str, Any]) -> None:
+    """The ratios of bench/ratios.py from every figure so far, replacing old ones (with
+    their spread or reason)."""
+    figures = ratios.derived(results)
+    for key in (*figures.values, *figures.reasons):
+        for stale in (key, f"{key}_spread", f"{key}_reason"):
+            results.pop(stale, None)
+    results.update(figures.as_json())
 
 
 def merge(*parts: Figures) -> Figures:
