@@ -34,8 +34,10 @@ import numpy.typing as npt
 
 import vehicles
 from firmware_py.comms.geo import Home
+from firmware_py.frame import Frame
 from firmware_py.guidance.path import DEFAULT_POINTS, PAPER_PERIODS, paper_path_for
 from firmware_py.learned.mlp import load_policy
+from firmware_py.param_table import paper_settings
 from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key
 from groundstation.metrics import distance_to_polyline, tracking_figures
@@ -51,6 +53,23 @@ CONNECT_TIMEOUT_S = 30.0
 RUN_UP_SPEED_MPS = 0.23
 STEER_ON = ("heading", "course")  # LOS_FEEDBACK 0 (the paper), 1
 AMP_MODES = ("paper", "preview")  # MAP_AMP_MODE 0 (the paper), 1
+# What the controller steers on (docs/tuning.md, "Truth feedback and ideal sensors"):
+#   ekf   the EKF on the plant's noisy sensors (EST_TYPE 1)
+#   truth ideal sensors — an exact fix and velocity over ground every period, exact compass
+#         and gyro — taken as they come (EST_TYPE 0): the true state, no filter
+#   ideal the same ideal sensors through the EKF: what the sensors' noise costs, alone
+FEEDBACKS = ("ekf", "truth", "ideal")
+
+
+def paper_steering(frame: Frame) -> tuple[str, str, tuple[tuple[str, float], ...]]:
+    """The paper's controller as a run takes it (``--paper-settings``): what it steers on
+    (heading), what amplitude control takes (eq. 15 on the heading error now) and the rest
+    of firmware_py.param_table's PAPER_SETTINGS as parameters (k, X on the vehicle's own
+    steering joints, b, R)."""
+    paper = paper_settings(frame)
+    steer_on = STEER_ON[int(paper.pop("LOS_FEEDBACK"))]
+    amp_mode = AMP_MODES[int(paper.pop("MAP_AMP_MODE"))]
+    return steer_on, amp_mode, tuple(paper.items())
 
 
 @dataclass(frozen=True)
@@ -60,7 +79,7 @@ class RunSpec:
     guidance: str = "alos"  # "los" (eq. 8) or "alos" (eq. 11–12)
     lookahead_L: float = 1.75  # Δ in body lengths
     amp_control: bool = True  # eq. 15 on; False = maximum amplitude
-    feedback: str = "ekf"  # "ekf" on noisy sensors, or "truth" (ideal sensors, no filter)
+    feedback: str = "ekf"  # one of FEEDBACKS: "ekf" (noisy sensors), "truth", "ideal"
     seed: int = 0
     current_n_mps: tuple[float, float] = (0.0, 0.0)
     gps_dropouts_s: tuple[Window, ...] = ()
@@ -84,8 +103,8 @@ class RunSpec:
     def __post_init__(self) -> None:
         if self.guidance not in ("los", "alos"):
             raise ValueError(f"guidance must be los or alos, got {self.guidance!r}")
-        if self.feedback not in ("ekf", "truth"):
-            raise ValueError(f"feedback must be ekf or truth, got {self.feedback!r}")
+        if self.feedback not in FEEDBACKS:
+            raise ValueError(f"feedback must be one of {FEEDBACKS}, got {self.feedback!r}")
         if not (math.isfinite(self.lookahead_L) and self.lookahead_L > 0):
             raise ValueError(f"look-ahead must be positive, got {self.lookahead_L}")
         if not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
@@ -104,7 +123,7 @@ class RunSpec:
             "LOS_ADAPTIVE": 1.0 if self.guidance == "alos" else 0.0,
             "LOS_DELTA_L": self.lookahead_L,
             "MAP_AMP_CTRL": 1.0 if self.amp_control else 0.0,
-            "EST_TYPE": 1.0 if self.feedback == "ekf" else 0.0,
+            "EST_TYPE": 0.0 if self.feedback == "truth" else 1.0,
             "LOS_FEEDBACK": float(STEER_ON.index(self.steer_on)),
             "MAP_AMP_MODE": float(AMP_MODES.index(self.amp_mode)),
             # a policy given is a policy flown (LOS_DELTA_MODE 2), unless params say otherwise
@@ -118,7 +137,7 @@ class RunSpec:
             vehicle=self.vehicle,
             seed=self.seed,
             current_n_mps=self.current_n_mps,
-            ideal_sensors=self.feedback == "truth",
+            ideal_sensors=self.feedback != "ekf",
             gps_dropouts_s=self.gps_dropouts_s,
             gps_outliers_s=self.gps_outliers_s,
             plant_model=self.plant_model,
@@ -153,6 +172,18 @@ class RunSpec:
         )
 
 
+@dataclass(frozen=True)
+class Failsafe:
+    """A failsafe the firmware raised during a run."""
+
+    time_s: float  # simulated time of the run [s]
+    kind: str  # the firmware's FailsafeKind name: SENSOR, GCS, ESTIMATOR, RESET, FENCE
+    reason: str
+
+    def describe(self) -> str:
+        return f"{self.kind} at {self.time_s:.1f} s ({self.reason})"
+
+
 @dataclass
 class RunResult:
     spec: RunSpec
@@ -174,6 +205,20 @@ class RunResult:
     track_xy: FloatArray = field(repr=False)  # true positions over the mission, NED [m]
     rmse_first_period_m: float = math.nan  # over the path's first sine period (start from rest)
     rmse_after_first_period_m: float = math.nan  # over the rest of the path
+    # how the run ended, from the firmware: its mode, each failsafe raised (time from the
+    # start [s], kind, reason) and how often the fence steered clear of a wall in AUTO
+    final_mode: str = ""
+    failsafes: tuple[Failsafe, ...] = ()
+    fence_clearances: int = 0
+
+    def why_not_completed(self) -> str:
+        """ "" for a completed run; else what stopped it, as the summary prints it."""
+        if self.completed:
+            return ""
+        if not self.failsafes:
+            return f"no failsafe; mode {self.final_mode} at the timeout"
+        raised = "; ".join(f.describe() for f in self.failsafes)
+        return f"mode {self.final_mode}; failsafes: {raised}"
 
     def summary(self) -> dict[str, Any]:
         body = {k: v for k, v in asdict(self).items() if k not in ("path_xy", "track_xy")}
@@ -266,6 +311,7 @@ def _result(
     overruns: int,
     frames_dropped: int,
     wall_contacts: int,
+    ending: Ending,
 ) -> RunResult:
     start = started_usec if started_usec is not None else int(truth_t[0])
     figures = tracking_figures(path_xy, truth_t, truth_xy, start, completed_usec, est_t, est_xy)
@@ -292,7 +338,28 @@ def _result(
         rmse_after_first_period_m=rest,
         path_xy=path_xy,
         track_xy=truth_xy[window],
+        final_mode=ending.mode,
+        failsafes=ending.failsafes,
+        fence_clearances=ending.fence_clearances,
     )
+
+
+@dataclass(frozen=True)
+class Ending:
+    """How the firmware saw the run end (its stats, or the in-process controller)."""
+
+    mode: str
+    failsafes: tuple[Failsafe, ...]
+    fence_clearances: int
+
+    @staticmethod
+    def from_stats(fw: dict[str, Any]) -> Ending:
+        """From dolphin-fw's --stats-json."""
+        events = tuple(
+            Failsafe(int(e["time_usec"]) * 1e-6, str(e["kind"]), str(e["reason"]))
+            for e in fw.get("failsafe_log", [])
+        )
+        return Ending(str(fw.get("mode", "")), events, int(fw.get("fence_clearances", 0)))
 
 
 def run_inprocess(spec: RunSpec) -> RunResult:
@@ -320,6 +387,7 @@ def run_inprocess(spec: RunSpec) -> RunResult:
         started, controller.mission_completed_usec,
         sim.sim_s, wall_s, sim.vehicle.control.report().overruns,
         sim.vehicle.frames.dropped, sim.plant.state.wall_contacts,
+        Ending.from_stats(sim.vehicle.stats()),
     )  # fmt: skip
 
 
@@ -393,4 +461,5 @@ def run_processes(
         run_end_s(fw["mission_completed_usec"], float(plant["sim_s"])), wall_s,
         int(fw["control_loop"]["overruns"]),
         int(plant["frames_dropped"]) + int(fw["frames_dropped"]), int(plant["wall_contacts"]),
+        Ending.from_stats(fw),
     )  # fmt: skip

@@ -20,7 +20,7 @@ from collections import deque
 from pathlib import Path
 from typing import IO
 
-from firmware_py.controller import TickReport
+from firmware_py.tick_types import TickReport
 
 HEADER = "time_usec,mode,x_m,y_m,psi_rad,valid,xte_m,course_rad,beta_rad,segment\n"
 QUEUE_ROWS = 50_000  # 1000 s of rows at 50 Hz waiting for the disk, at most (~5 MB)

@@ -60,9 +60,9 @@ from firmware_py.comms.mission import (
     load_mission,
     mission_to_json,
 )
-from firmware_py.controller import Severity
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.persist import ImmediateStorage, Storage
+from firmware_py.tick_types import Severity
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
 FENCE = mavlink.MAV_MISSION_TYPE_FENCE

@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 from firmware_py.comms.codec import mavlink
 from firmware_py.comms.param_server import ParamServer, decode_set_value, encode_value
 from firmware_py.config import new_param_store
-from firmware_py.controller import Severity
 from firmware_py.params import ParamDef, ParamStore, ParamType
 from firmware_py.persist import ImmediateStorage
+from firmware_py.tick_types import Severity
 from tests.firmware.comms.wire import VEHICLE, Wire
 
 INT32, REAL32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32

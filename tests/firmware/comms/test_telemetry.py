@@ -9,9 +9,10 @@ from firmware_py.app.telemetry import LoopFigures, Telemetry
 from firmware_py.comms.codec import mavlink
 from firmware_py.comms.gcs import GcsEndpoint
 from firmware_py.comms.geo import global_to_ned
-from firmware_py.controller import Controller, FailsafeKind
+from firmware_py.controller import Controller
 from firmware_py.messages import PositionFix, SensorFrame
 from firmware_py.modes import ModeId
+from firmware_py.tick_types import FailsafeKind
 from tests.firmware.comms.wire import HOME, Wire, count, paper_mission
 
 
