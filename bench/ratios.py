@@ -11,7 +11,9 @@ null with ``<key>_reason`` when one of its inputs was not measured:
     lockstep_over_inprocess  rtf_lockstep_zenoh_loop ÷ rtf_inprocess: two processes over
                              Zenoh lockstep (from the release at t = 0) against one
     tick_p99_over_p50        tick_us_p99 ÷ tick_us_p50: how uneven the tick is
-    gym_vec_scaling          written by the gym section (bench/gym_steps.py)
+    gym_vec_scaling          written by the gym section (bench/gym_steps.py), beside
+                             gym_vec_yardstick: what a perfectly parallel job scaled to at
+                             that moment (the machine's share of it)
     process_ready_s          written by the speed section (bench/startup.py): the slowest
                              process ready — firmware, plant, sweep worker
     peer_step_ratio          written by the speed section (bench/peer.py): our plant step ÷
@@ -53,7 +55,13 @@ RATIO_ROWS: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
         "gym_vec_scaling",
         "vectorised gym steps/s ÷ single, one environment per core",
         "≥ 1.6",
-        ("gym_vec_steps_per_s", "gym_steps_per_s", "gym_vec_worker_busy"),
+        (
+            "gym_vec_steps_per_s",
+            "gym_steps_per_s",
+            "gym_vec_worker_busy",
+            "gym_vec_barrier",
+            "gym_vec_yardstick",
+        ),
     ),
     (
         "peer_step_ratio",

@@ -126,10 +126,12 @@ def markdown(r: dict[str, Any]) -> str:
             lambda: f"{rng('gym_steps_per_s')} / {rng('gym_vec_steps_per_s')}",
         ),
         (
-            "vectorised ÷ alone; workers busy; CPU per step alone / in a worker",
+            "vectorised ÷ alone; workers busy; at the barrier; CPU per step alone / in a "
+            "worker; a perfectly parallel job's scaling then",
             lambda: (
                 f"{v('gym_vec_scaling', 2)}; {v('gym_vec_worker_busy', 2)}; "
-                f"{v('gym_cpu_ms_per_step', 1)} / {v('gym_vec_cpu_ms_per_step', 1)} ms"
+                f"{v('gym_vec_barrier', 2)}; {v('gym_cpu_ms_per_step', 1)} / "
+                f"{v('gym_vec_cpu_ms_per_step', 1)} ms; {v('gym_vec_yardstick', 2)}"
             ),
         ),
         (
@@ -175,6 +177,6 @@ def ratio_table(r: dict[str, Any], v: Callable[[str, int], str]) -> list[str]:
 
 
 def _digits(key: str) -> int:
-    if key.startswith("process_ready") or key.endswith("_busy"):
+    if key.startswith("process_ready") or key.endswith(("_busy", "_barrier", "_yardstick")):
         return 2
     return 0 if key.endswith(("_per_s", "_us")) else 1

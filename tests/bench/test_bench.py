@@ -5,9 +5,13 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
+from bench import ratios
 from bench.common import Figures, percentile
 from bench.realtime import RealtimeRun
 from bench.report import markdown
+from bench.run import add_ratios
 
 
 def test_a_figure_is_the_median_with_its_spread_beside_it() -> None:
@@ -65,10 +69,38 @@ def test_the_table_shows_the_gym_throughput() -> None:
     results = {"gym_steps_per_s": 55.9, "gym_vec_steps_per_s": 101.2, "repeat": 1,
                "gym_vec_scaling": 1.81, "gym_vec_worker_busy": 0.93,
                "gym_cpu_ms_per_step": 9.4, "gym_vec_cpu_ms_per_step": 9.9,
+               "gym_vec_barrier": 0.96, "gym_vec_yardstick": 1.95,
                "tick_policy_us_p50": 161.0, "tick_policy_us_p99": 420.0,
                "policy_decision_us_p50": 88.0}  # fmt: skip
     table = markdown(results)
     assert "PathFollow-v1 steps per second" in table
     assert "| 56 / 101 |" in table
-    assert "| 1.81; 0.93; 9.4 / 9.9 ms |" in table
+    assert "| 1.81; 0.93; 0.96; 9.4 / 9.9 ms; 1.95 |" in table
     assert "| 161 / 420 µs; 88 µs |" in table
+
+
+def test_the_ratios_come_from_the_figures_and_say_which_input_is_missing() -> None:
+    # given the figures of a run (tick 150 + step 50 µs: the bound is 20 ms / 200 µs = 100)
+    results = {"rtf_inprocess": 70.0, "tick_us_p50": 150.0, "plant_step_us_p50": 50.0,
+               "tick_us_p99": 360.0}  # fmt: skip
+    # when the ratios are derived
+    r = ratios.derived(results).as_json()
+    # then each is its quotient, and one whose input is missing is null with the reason
+    assert r["inprocess_efficiency"] == pytest.approx(0.70)
+    assert r["tick_p99_over_p50"] == pytest.approx(2.4)
+    assert r["lockstep_over_inprocess"] is None
+    assert "rtf_lockstep_zenoh_loop" in r["lockstep_over_inprocess_reason"]
+
+
+def test_a_partial_run_replaces_the_old_ratios() -> None:
+    results = {"rtf_inprocess": 40.0, "rtf_lockstep_zenoh_loop": 20.0,
+               "lockstep_over_inprocess": 0.1, "lockstep_over_inprocess_reason": "old",
+               "inprocess_efficiency": 0.3}  # fmt: skip
+    add_ratios(results)
+    assert results["lockstep_over_inprocess"] == pytest.approx(0.5)
+    assert "lockstep_over_inprocess_reason" not in results
+    assert results["inprocess_efficiency"] is None  # no tick or step figure: not kept
+    table = markdown(results)
+    assert "| lockstep over Zenoh (loop) ÷ in-process (`lockstep_over_inprocess`) | 0.50 |" in (
+        table
+    )
