@@ -42,7 +42,14 @@ RATIO_ROWS: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
         "lockstep_over_inprocess",
         "lockstep over Zenoh (loop) ÷ in-process",
         "≥ 0.5",
-        ("rtf_lockstep_zenoh_loop", "rtf_inprocess", "step_cpu_firmware_us", "step_cpu_plant_us"),
+        (
+            "rtf_lockstep_zenoh_loop",
+            "rtf_inprocess",
+            "step_cpu_firmware_us",
+            "step_cpu_firmware_main_us",
+            "step_cpu_plant_us",
+            "step_cpu_plant_main_us",
+        ),
     ),
     ("tick_p99_over_p50", "tick p99 ÷ tick p50", "≤ 2.5", ("tick_us_p99", "tick_us_p50")),
     (

@@ -13,7 +13,8 @@ the per-call costs of the firmware's tick and the plant's step.
                           both ways, the firmware's decoding and waking up)
     step_cpu_*_us         CPU time per lockstep step of the plant and of the firmware process,
                           every thread (Zenoh's own included): unlike the split, it does not
-                          grow when other work on the machine takes the cores
+                          grow when other work on the machine takes the cores;
+                          step_cpu_*_main_us the same of each process's main thread alone
     tick_us_p50/p99/max   one full control tick (estimator, guidance, mapping, CPG, servos,
                           and encoding the answer), as the firmware's scheduler times it,
                           against the 20 ms period (``tick_period_fraction_p99``)
@@ -86,6 +87,10 @@ def lockstep(repeat: int) -> Figures:
                 # what the step costs whatever else the machine runs
                 "step_cpu_plant_us": float(plant["stepping_cpu_s"]) / steps * 1e6,
                 "step_cpu_firmware_us": float(fw["loop_cpu_s"]) / steps * 1e6,
+                # of which the main thread (decode, tick, encode, publish; the link loop):
+                # the rest is Zenoh's threads and the flight log's writer
+                "step_cpu_plant_main_us": float(plant["stepping_main_cpu_s"]) / steps * 1e6,
+                "step_cpu_firmware_main_us": float(fw["loop_main_cpu_s"]) / steps * 1e6,
                 # a frame resent after 0.2 s without an answer (a stalled process on a busy
                 # machine): lockstep stays deterministic, but the run's time includes the wait
                 "lockstep_frames_dropped": float(r.frames_dropped),

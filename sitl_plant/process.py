@@ -108,6 +108,7 @@ class RunReport:
     stepping_wall_s: float = math.nan
     waiting_s: float = math.nan
     stepping_cpu_s: float = math.nan  # CPU of all the process's threads over that time [s]
+    stepping_main_cpu_s: float = math.nan  # of its main thread alone (the rest: Zenoh's) [s]
     period_us_p99: float = math.nan  # real time: wall period between steps
     overruns: int = 0  # real time: steps that started more than a period late
     # real time: simulated seconds per wall second from the firmware's first answer on
@@ -303,7 +304,7 @@ class PlantRunner:
     # -- lockstep -------------------------------------------------------------------------
     def run_lockstep(self) -> RunReport:
         start = self.clock()
-        released = released_cpu = math.nan
+        released = released_cpu = released_main_cpu = math.nan
         steps = 0
         error = ""
         try:
@@ -314,6 +315,7 @@ class PlantRunner:
                 if pwm is not None and steps == 0:
                     pwm = self._hold(payload, sample.time_usec, pwm)
                     released, released_cpu = self.clock(), time.process_time()
+                    released_main_cpu = time.thread_time()
                 if pwm is None:
                     break  # stopped while waiting
                 self._step(pwm)
@@ -326,6 +328,7 @@ class PlantRunner:
             "lockstep", end - start, steps, error,
             stepping_wall_s=end - released, waiting_s=self._waiting_s,
             stepping_cpu_s=time.process_time() - released_cpu,
+            stepping_main_cpu_s=time.thread_time() - released_main_cpu,
         )  # fmt: skip
 
     def _hold(self, payload: bytes, frame_usec: int, pwm: np.ndarray) -> np.ndarray | None:

@@ -247,6 +247,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     inputs = InputWait(zlink, gcs, storage)
     loop_cpu_s = time.process_time()  # the CPU of every thread of the process, from here
+    loop_main_cpu_s = time.thread_time()  # and of this, the main thread alone
     try:
         if args.realtime:
             run_realtime(vehicle, zlink, stop, args.speedup, inputs)
@@ -269,6 +270,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stats["zenoh"] = zlink.counters()  # "overflowed": sensor payloads the ring dropped
         stats["gcs_link"] = {"received": gcs.received, "sent": gcs.sent, "errors": gcs.send_errors}
         stats["loop_cpu_s"] = time.process_time() - loop_cpu_s  # after start-up [s]
+        stats["loop_main_cpu_s"] = time.thread_time() - loop_main_cpu_s  # (Zenoh's: not)
         stats["gcs_links"] = gcs.counters()
         stats["pace_warnings"] = vehicle.pace_warnings  # real time: windows not kept
         if args.stats_json is not None:
