@@ -66,9 +66,11 @@ class RingQueue:
             if self._wake_r is None or not self._wake_pending:
                 return
             self._wake_pending = False
-            with contextlib.suppress(OSError):  # BlockingIOError: nothing left
-                while self._wake_r.recv(64):
-                    pass
+            # One recv: at most one byte is ever pending (put and wakeup_fd send one only
+            # while _wake_pending was False, under the same lock) — a second recv would
+            # only raise BlockingIOError, a syscall and an exception at every wake-up
+            with contextlib.suppress(OSError):  # BlockingIOError: nothing there
+                self._wake_r.recv(64)
 
     def close(self) -> None:
         for sock in (self._wake_r, self._wake_w):
