@@ -126,6 +126,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", type=Path, metavar="FILE", help="write the result as JSON")
     run.add_argument("--plot", type=Path, metavar="FIG.png", help="plot track over path")
     run.add_argument("--run-dir", type=Path, help="keep the processes' logs here")
+    run.add_argument(
+        "--speedup", type=float, metavar="X",
+        help="the processes in real time at this speed-up instead of lockstep (a busy "
+        "machine may not keep it: the vehicle then says so, and the result shows the pace)",
+    )  # fmt: skip
     _fleet_args(run)
 
     sweep = sub.add_parser(
@@ -186,13 +191,16 @@ def _fleet_options(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     spec = spec_from_args(args, parser)
+    if args.speedup is not None and (args.inprocess or not args.speedup > 0.0):
+        parser.error("--speedup takes a positive number, and the processes (not --inprocess)")
+    options = {**_fleet_options(args), "speedup": args.speedup}
     if args.inprocess:
         result = run_inprocess(spec)
     elif args.run_dir is not None:
-        result = run_processes(spec, args.run_dir, **_fleet_options(args))
+        result = run_processes(spec, args.run_dir, **options)
     else:
         with tempfile.TemporaryDirectory(prefix="dolphin-sitl-") as tmp:
-            result = run_processes(spec, Path(tmp), **_fleet_options(args))
+            result = run_processes(spec, Path(tmp), **options)
     print_result(result)
     if args.json is not None:
         args.json.write_text(result.to_json() + "\n")

@@ -187,7 +187,7 @@ class Failsafe:
 @dataclass
 class RunResult:
     spec: RunSpec
-    transport: str  # "inprocess" or "zenoh-lockstep"
+    transport: str  # "inprocess", "zenoh-lockstep" or "zenoh-realtime-x<speed-up>"
     rmse_m: float
     mae_m: float
     max_error_m: float
@@ -405,10 +405,12 @@ def run_processes(
     zenoh_router: str | None = None,
     zenoh_acl: bool = False,
     signing_key: Path | None = None,
+    speedup: float | None = None,
 ) -> RunResult:
-    """dolphin-plant and dolphin-fw in lockstep over Zenoh; returns when the last waypoint
-    is reached or the simulated timeout has passed. ``zenoh_router``: both processes meet
-    at that router; ``signing_key``: the firmware signs and the ground station too."""
+    """dolphin-plant and dolphin-fw in lockstep over Zenoh (or, with ``speedup``, in real
+    time at that speed-up); returns when the last waypoint is reached or the simulated
+    timeout has passed. ``zenoh_router``: both processes meet at that router;
+    ``signing_key``: the firmware signs and the ground station too."""
     t0 = time.perf_counter()
     gcs_port = free_udp_port()
     config = SitlConfig(
@@ -418,7 +420,9 @@ def run_processes(
         scenario=spec.scenario(),
         fw_params=spec.firmware_params(),
         duration_s=spec.timeout_s,
-        start_paused=True,
+        realtime=speedup is not None,
+        speedup=speedup if speedup is not None else 1.0,
+        start_paused=speedup is None,  # lockstep holds t = 0 until the mission is up
         zenoh_router=zenoh_router,
         zenoh_acl=zenoh_acl,
         signing_key=signing_key,
@@ -432,7 +436,8 @@ def run_processes(
         client = VehicleClient(link)
         mission = fly_mission(spec, client)
         last_seq = mission.last_seq
-        procs.release()
+        if speedup is None:
+            procs.release()
         done = False
         while not done and not procs.plant_finished():
             procs.check_alive_firmware()
@@ -452,8 +457,9 @@ def run_processes(
         started = scored_start_usec(
             mission, flight["time_usec"].astype(np.int64), flight["segment"].astype(np.int64)
         )
+    transport = "zenoh-lockstep" if speedup is None else f"zenoh-realtime-x{speedup:g}"
     return _result(
-        spec, "zenoh-lockstep", mission.path_xy,
+        spec, transport, mission.path_xy,
         truth[:, 0].astype(np.int64), truth[:, 1:3],
         flight["time_usec"][valid].astype(np.int64),
         np.column_stack((flight["x_m"][valid], flight["y_m"][valid])),

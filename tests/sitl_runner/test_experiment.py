@@ -137,6 +137,12 @@ def test_bad_run_options_are_refused_with_a_usage_error(capsys) -> None:
         sitl_main(["run", "--inprocess", "--current", "1,2,3"])
     assert exit_info.value.code == 2
     assert "--current" in capsys.readouterr().err
+    # real time is the processes' (not one process's), at a positive speed-up
+    for bad in (["--inprocess", "--speedup", "4"], ["--speedup", "0"], ["--speedup", "-1"]):
+        with pytest.raises(SystemExit) as exit_info:
+            sitl_main(["run", *bad])
+        assert exit_info.value.code == 2
+        assert "--speedup takes a positive number" in capsys.readouterr().err
 
 
 def test_same_spec_same_result() -> None:
