@@ -15,7 +15,13 @@ when asked);
 
 measures the plant against the swimming literature and the vehicle's own references
 (sitl_plant/validate.py, its tables and plots sitl_plant/validate_report.py;
-docs/validation.md).
+docs/validation.md);
+
+    dolphin-plant identify --vehicle FILE --log LOG --fit NAME[,NAME…] --out F --report DIR
+    dolphin-plant identify --plan [--vehicle FILE]
+
+fits named coefficients of a vehicle file to a flight log, or prints the manoeuvres to fly
+for one (sitl_plant/identify/; docs/identification.md).
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from sitl_plant.gait import Gait
+from sitl_plant.identify.command import add_identify_arguments, identify_from_args
 from sitl_plant.maneuver import MANEUVERS, ManeuverResult, ManeuverSettings, run_maneuver
 from sitl_plant.plant import PlantConfig
 from sitl_plant.rigid_body import PLANT_MODELS
@@ -146,6 +153,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="CPG frequencies of the sweep [Hz] (default: the vehicle's, and its references')",
     )
     val.add_argument("--workers", type=int, default=2, help="processes to run the trials in")
+    ident = sub.add_parser(
+        "identify",
+        help="fit a vehicle file's coefficients to a flight log (docs/identification.md)",
+        description=(
+            "Replay the log's servo pulses open loop through the plant, segment by segment "
+            "from the measured state, and fit the named coefficients within the vehicle "
+            "file's bounds (scipy least squares); report the fit with its bootstrap "
+            "uncertainty, what the log cannot determine and the held-out segments' "
+            "prediction against the unfitted model; write the fitted vehicle file with its "
+            "provenance. --plan prints what to fly to record such a log."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    add_identify_arguments(ident)
     return parser
 
 
@@ -191,6 +212,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "run":
         return run_from_args(args, parser)
+    if args.command == "identify":
+        return identify_from_args(args, parser)
     if args.command == "maneuver":
         vehicle = vehicle_from_args(args, parser)
         gait = Gait.of(vehicle)

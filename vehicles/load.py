@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from vehicles.check import check
+from vehicles.coefficients import bound_problems, bounds_of
 from vehicles.model import (
     Control,
     Foil,
@@ -59,11 +60,20 @@ def loads(text: str, source: Path | str = "<string>", key: str = "") -> Vehicle:
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise VehicleFileError(name, [Problem("(file)", "toml", f"not valid TOML: {exc}")]) from exc
+    return from_document(document, source, key)
+
+
+def from_document(
+    document: Mapping[str, Any], source: Path | str = "<string>", key: str = ""
+) -> Vehicle:
+    """Check and build a vehicle from a parsed file (identification builds its candidates
+    so); raises `VehicleFileError`."""
+    name = str(source)
     problems = check(document)
     if problems:
         raise VehicleFileError(name, problems)
     vehicle = _build(document, Path(source) if isinstance(source, Path) else None, key)
-    problems = semantic_problems(vehicle)
+    problems = semantic_problems(vehicle) + bound_problems(document)
     if problems:
         raise VehicleFileError(name, problems)
     return vehicle
@@ -199,6 +209,7 @@ def _build(doc: Mapping[str, Any], source: Path | None, key: str) -> Vehicle:
             for r in doc["references"]
         ),
         parameters={str(k): float(x) for k, x in doc.get("parameters", {}).items()},
+        bounds=bounds_of(doc),
         source=source,
         key=key,
     )

@@ -244,6 +244,8 @@ class Vehicle:
     sensors: Sensors
     references: tuple[Reference, ...]
     parameters: dict[str, float] = field(default_factory=dict)
+    # [identification]: the bounds a fit may move each named coefficient within
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     source: Path | None = None  # the file it was read from
     key: str = ""  # the shipped name ("dolphin"), or the file's stem
 

@@ -363,6 +363,56 @@ _REFERENCE = (
     Key("note", "str", "how it was measured, or what is assumed", required=False),
 )
 
+_BOUND = (
+    Key(
+        "name",
+        "str",
+        "a coefficient of this file, as `dolphin-plant identify --fit` names it: "
+        "hull.cross_flow_cn, hull.form_factor, links.<link>.cross_flow_cn, "
+        "foils.<foil>.<key> (or foils.*.<key>), joints.<joint>.servo.<key> (or "
+        "joints.*.servo.<key>); docs/identification.md",
+    ),
+    Key("lower", "float", "lowest value the fit may give it, in its key's unit"),
+    Key("upper", "float", "highest value, > lower"),
+    Key("note", "str", "why these bounds", required=False),
+)
+
+_FITTED = (
+    Key("name", "str", "the coefficient"),
+    Key("value", "float", "the fitted value, in its key's unit"),
+    Key("prior", "float", "its value in the file the fit started from"),
+    Key("std", "float", "its standard error (bootstrap over segments)", minimum=0.0),
+    Key("identifiable", "bool", "the log determined it (false: the file keeps the prior)"),
+)
+
+_PROVENANCE = (
+    Key("log", "str", "the flight log the coefficients were fitted to"),
+    Key("log_sha256", "str", "its SHA-256"),
+    Key("command", "str", "the command that fitted them"),
+    Key("date", "str", "when (ISO 8601, UTC)"),
+    Key("base_vehicle", "str", "the vehicle file the fit started from"),
+    Key("segments", "int", "segments fitted on", minimum=0),
+    Key("held_out_segments", "int", "segments held out to judge the fit", minimum=0),
+    Key("fitted", "tables", "each coefficient fitted", keys=_FITTED, required=False),
+)
+
+_IDENTIFICATION = (
+    Key(
+        "coefficients",
+        "tables",
+        "the coefficients a fit may move, with their bounds",
+        keys=_BOUND,
+        required=False,
+    ),
+    Key(
+        "provenance",
+        "table",
+        "written by dolphin-plant identify: where this file's fitted values come from",
+        keys=_PROVENANCE,
+        required=False,
+    ),
+)
+
 _VEHICLE = (
     Key("name", "str", "what the vehicle is called"),
     Key(
@@ -416,5 +466,13 @@ FORMAT = Key(
         ),
         Key("sensors", "table", "where the sensors sit", keys=_SENSORS),
         Key("references", "tables", "published measurements of the real robot", keys=_REFERENCE),
+        Key(
+            "identification",
+            "table",
+            "system identification: the bounds of the coefficients a fit may move, and "
+            "where fitted values come from (docs/identification.md)",
+            keys=_IDENTIFICATION,
+            required=False,
+        ),
     ),
 )
