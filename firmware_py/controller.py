@@ -20,14 +20,16 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, replace
-from enum import IntEnum
 
 from firmware_py import cpg
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
+from firmware_py.events import FailsafeKind as FailsafeKind  # re-exported: the tick's events
+from firmware_py.events import Severity as Severity
 from firmware_py.failsafe import GcsAction, circle_heading_error, fence_breach, turn_away_sign
 from firmware_py.frame import DOLPHIN, Frame
+from firmware_py.guidance.lookahead import LookaheadCommand as LookaheadCommand
 from firmware_py.guidance.lookahead import LookaheadMode
 from firmware_py.guidance.los import GuidanceConfig, GuidanceOutput, GuidanceState, los_step
 from firmware_py.guidance.path import WaypointPath
@@ -39,30 +41,10 @@ from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
 from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
 from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step, steer_step
+from firmware_py.sysid import ScriptState, script_step
 
 EVENT_QUEUE_LEN = 32
 MAX_TICK_DT_S = 0.5  # a gap longer than this is treated as a pause, not integrated
-
-
-class Severity(IntEnum):
-    """MAVLink MAV_SEVERITY values."""
-
-    EMERGENCY = 0
-    ALERT = 1
-    CRITICAL = 2
-    ERROR = 3
-    WARNING = 4
-    NOTICE = 5
-    INFO = 6
-    DEBUG = 7
-
-
-class FailsafeKind(IntEnum):
-    SENSOR = 0  # no sensor frame for FS_SENSOR_TMO: servos neutral
-    GCS = 1  # no ground-station heartbeat for FS_GCS_TMO: FS_GCS_ACT says what happens
-    ESTIMATOR = 2  # the EKF diverged: servos neutral; cleared by disarming (filter reset)
-    RESET = 3  # the sensor clock jumped back (plant restarted); cleared once nav is valid
-    FENCE = 4  # about to leave the pool fence: HOLD; cleared once no longer heading out
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,16 +60,6 @@ class Steering:
     def course_rad(self) -> float:
         """The desired course χ_d [rad]; NaN when not following (for the fence)."""
         return self.guidance.course_rad if self.guidance is not None else math.nan
-
-
-@dataclass(frozen=True)
-class LookaheadCommand:
-    """A look-ahead from outside the configured law: Δ = base × ``scale``, where the base is
-    ``lookahead_m`` [m] or, when None, the law of ``LOS_DELTA_MODE`` 0/1 (fixed or adaptive).
-    A learned policy's decision, or a learning agent's (``Controller.command_lookahead``)."""
-
-    scale: float = 1.0  # [-], > 0
-    lookahead_m: float | None = None  # [m], > 0; None: the configured law's
 
 
 @dataclass(frozen=True)
@@ -158,6 +130,8 @@ class Controller:
         self._gait_command: cpg.CpgCommand | None = None  # command_gait: targets from outside
         self._lookahead_command: LookaheadCommand | None = None  # command_lookahead
         self._mapping_residual: MappingResidual | None = None  # command_mapping
+        self._script = ScriptState()  # SYSID: where the identification programme is
+        self._script_cpg: cpg.CpgConfig | None = None  # the CPG at its manoeuvre's frequency
         # the learned look-ahead: its decision in force, ticks to its next one, the last
         # guidance output while following (what the policy observes) and the guidance
         # configuration its base makes (cached: (config it came from, base) → config)
@@ -373,6 +347,7 @@ class Controller:
 
     def on_mode_enter(self, mode: ModeId) -> None:
         self._circling = 0.0
+        self._script = ScriptState()  # SYSID starts its programme from the beginning
         if mode == ModeId.AUTO:
             # a learned look-ahead decides first on the second tick, on the first's report
             self._policy_command, self._policy_countdown = LookaheadCommand(), 1
@@ -458,6 +433,8 @@ class Controller:
         to the side ``_circling`` says; anything else stills the body (zero targets)."""
         if behaviour is Behaviour.FOLLOW:
             return self._follow(nav, time_usec, dt, cfg)
+        if behaviour is Behaviour.SCRIPT:
+            return self._scripted(nav, time_usec, cfg)
         if behaviour is Behaviour.CIRCLE:
             heading_error = circle_heading_error(
                 nav.x_m, nav.y_m, nav.psi_rad, self._circling, cfg.fence
@@ -467,6 +444,21 @@ class Controller:
             command = cpg.CpgCommand(*cpg_targets(heading_error, cfg.mapping, 0.0))
             return Steering(None, heading_error, command)
         return Steering(None, math.nan, cpg.CpgCommand(self._still, self._still))
+
+    def _scripted(self, nav: NavState, time_usec: int, cfg: ControllerConfig) -> Steering:
+        """SYSID: the identification programme's targets and frequency (sysid.py), each
+        manoeuvre announced; at its end, HOLD."""
+        steps, last = self.frame.programme, self._script.step
+        self._script, out = script_step(steps, self._script, time_usec, nav.psi_rad, cfg.mapping)
+        self._script_cpg = None
+        if out.step is None:
+            self.say(Severity.INFO, "identification programme complete")
+            self._request(ModeId.HOLD)
+            return Steering(None, math.nan, out.command)
+        if out.step != last:
+            self.say(Severity.INFO, f"sysid {out.step + 1}/{len(steps)}: {steps[out.step].kind}")
+        self._script_cpg = replace(cfg.cpg, freq_hz=out.frequency_hz)
+        return Steering(None, math.nan, out.command)
 
     def _follow(self, nav: NavState, time_usec: int, dt: float, cfg: ControllerConfig) -> Steering:
         """Guidance along the mission (eq. 7–12) and the mapping of its heading error; the
@@ -553,7 +545,8 @@ class Controller:
             self._cpg = cpg.CpgState.initial(cfg.cpg)
             self._servo = ServoState(self._neutral, self._servo.clamped, self._servo.faults)
             return self._neutral, neutral_pulses(cfg.servo)
-        self._cpg = cpg.step(self._cpg, command, dt, cfg.cpg)
+        script = self._script_cpg if behaviour is Behaviour.SCRIPT else None
+        self._cpg = cpg.step(self._cpg, command, dt, script if script is not None else cfg.cpg)
         if self._gait_first:
             angles = self._cpg.angles_rad() + self._at_trim
         else:

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import vehicles
+from vehicles.maneuvers import ManeuverStep, identification_programme
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,8 @@ class Frame:
     loop_hz: int  # SCHED_LOOP_HZ
     servos: tuple[ServoDefaults, ...]  # per joint (SRVn_* of its channel)
     parameters: dict[str, float] = field(default_factory=dict)  # the file's other defaults
+    # what mode SYSID flies (vehicles/maneuvers.py)
+    programme: tuple[ManeuverStep, ...] = ()
 
     @classmethod
     def from_vehicle(cls, v: vehicles.Vehicle) -> Frame:
@@ -143,6 +146,7 @@ class Frame:
                 for j in v.joints
             ),
             parameters=dict(v.parameters),
+            programme=identification_programme(v),
         )
 
     @property

@@ -7,10 +7,12 @@ HEARTBEAT is the ``ModeId`` value.
 
     STANDBY (disarmed) ──arm──▶ HOLD ──▶ AUTO ──mission done──▶ HOLD
          ▲                        ▲ ◀──────┘
+         │                        ├──▶ SYSID ──programme done──▶ HOLD
          └──── disarm (always) ───┴──── FAILSAFE ◀── any failsafe while armed
 
 A failsafe whose action is "hold" (fence, ground station lost with FS_GCS_ACT = 1) takes
-AUTO to HOLD instead; while any failsafe is active, AUTO and HOLD refuse to be entered.
+AUTO or SYSID to HOLD instead; while any failsafe is active, AUTO, SYSID and HOLD refuse to
+be entered.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ class ModeId(IntEnum):
     FAILSAFE = 9  # armed, something failed: servos at trim until the operator acts
     HOLD = 16  # armed, not swimming: the gait winds down and the robot glides to rest
     # (unless the fence stopped it: then it circles there, turning away from the edge)
+    SYSID = 25  # armed, flying the identification programme as a scripted gait, no
+    # guidance (firmware_py/sysid.py; numbered as ArduCopter's SystemId mode, ArduSub has
+    # none; docs/identification.md)
 
 
 class Behaviour(Enum):
@@ -38,6 +43,7 @@ class Behaviour(Enum):
     FOLLOW = "follow"  # guidance → mapping → CPG
     CIRCLE = "circle"  # mapping → CPG at full yaw offset: HOLD circles where a fence breach
     # stopped it (this body glides for metres: circling is how it stays put)
+    SCRIPT = "script"  # the identification programme → CPG (frequency, amplitudes, offsets)
 
 
 @dataclass(frozen=True)
@@ -105,7 +111,19 @@ class Failsafe(Mode):
     id, armed, behaviour = ModeId.FAILSAFE, True, Behaviour.NEUTRAL
 
 
-MODES: dict[ModeId, Mode] = {m.id: m for m in (Standby(), Hold(), Auto(), Failsafe())}
+class SystemId(Mode):
+    id, armed, behaviour = ModeId.SYSID, True, Behaviour.SCRIPT
+
+    def check(self, status: VehicleStatus) -> str:
+        # the zig-zag steers on the heading estimate; no mission is needed
+        if status.failsafe:
+            return f"failsafe active: {status.failsafe}"
+        if not status.nav_valid:
+            return "no valid position and heading estimate"
+        return ""
+
+
+MODES: dict[ModeId, Mode] = {m.id: m for m in (Standby(), Hold(), Auto(), Failsafe(), SystemId())}
 
 # Which requested transitions are allowed at all (the target's check() still applies).
 # FAILSAFE is entered only by the vehicle itself (``ModeMachine.failsafe``), never requested.
@@ -118,12 +136,19 @@ TRANSITIONS: frozenset[tuple[ModeId, ModeId]] = frozenset(
         (ModeId.HOLD, ModeId.STANDBY),  # disarm
         (ModeId.AUTO, ModeId.STANDBY),
         (ModeId.FAILSAFE, ModeId.STANDBY),
+        (ModeId.HOLD, ModeId.SYSID),
+        (ModeId.SYSID, ModeId.HOLD),
+        (ModeId.SYSID, ModeId.STANDBY),
     }
 )
 
 REFUSAL_HINTS: dict[tuple[ModeId, ModeId], str] = {
     (ModeId.STANDBY, ModeId.AUTO): "disarmed: arm first",
     (ModeId.FAILSAFE, ModeId.AUTO): "in failsafe: recover to HOLD first",
+    (ModeId.STANDBY, ModeId.SYSID): "disarmed: arm first",
+    (ModeId.FAILSAFE, ModeId.SYSID): "in failsafe: recover to HOLD first",
+    (ModeId.AUTO, ModeId.SYSID): "following a mission: HOLD first",
+    (ModeId.SYSID, ModeId.AUTO): "flying the identification programme: HOLD first",
 }
 
 
@@ -166,9 +191,9 @@ class ModeMachine:
 
     def hold(self) -> bool:
         """Stop swimming because of the vehicle's own checks (fence, ground station lost):
-        AUTO → HOLD without HOLD's entry checks; True if the mode changed. Any other mode
-        stays (FAILSAFE is already stopped, STANDBY is disarmed)."""
-        if self.mode.id != ModeId.AUTO:
+        AUTO or SYSID → HOLD without HOLD's entry checks; True if the mode changed. Any
+        other mode stays (FAILSAFE is already stopped, STANDBY is disarmed)."""
+        if self.mode.id not in (ModeId.AUTO, ModeId.SYSID):
             return False
         self._switch(ModeId.HOLD)
         return True

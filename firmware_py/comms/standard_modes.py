@@ -2,7 +2,7 @@
 MAV_CMD_DO_SET_STANDARD_MODE; https://mavlink.io/en/services/standard_modes.html).
 
 A ground station that knows no robodolphin (QGroundControl with a generic autopilot) builds
-its mode menu from this table: one AVAILABLE_MODES per row, ``mode_index`` 1…4 in this order,
+its mode menu from this table: one AVAILABLE_MODES per row, ``mode_index`` 1…5 in this order,
 standard modes first (the spec: a mode that is both standard and custom is listed as
 standard). A mode is mapped to a standard one only where it means the same:
 
@@ -14,6 +14,8 @@ standard). A mode is mapped to a standard one only where it means the same:
 | STANDBY  | — (custom)      | disarmed; entered by disarming, so not in a mode menu    |
 | FAILSAFE | — (custom)      | servos at trim: it returns nowhere, so not SAFE_RECOVERY; |
 |          |                 | entered by the vehicle only                              |
+| SYSID    | — (custom)      | flies the identification programme (a scripted gait);   |
+|          |                 | no standard mode means that                              |
 
 The HEARTBEAT's ``base_mode`` carries, beside CUSTOM_MODE_ENABLED (and SAFETY_ARMED when
 armed), the MAV_MODE_FLAG bits the spec gives each kind of mode: AUTO_ENABLED ("the
@@ -57,6 +59,7 @@ MODE_LISTINGS: tuple[ModeListing, ...] = (
     ModeListing(ModeId.HOLD, mavlink.MAV_STANDARD_MODE_POSITION_HOLD, "Hold", True, _AUTO),
     ModeListing(ModeId.STANDBY, NON_STANDARD, "Standby", False, 0),
     ModeListing(ModeId.FAILSAFE, NON_STANDARD, "Failsafe", False, 0),
+    ModeListing(ModeId.SYSID, NON_STANDARD, "System identification", True, 0),
 )
 _BY_MODE: dict[ModeId, ModeListing] = {listing.mode: listing for listing in MODE_LISTINGS}
 assert set(_BY_MODE) == set(ModeId), "every mode is listed once"

@@ -74,3 +74,13 @@ def absolute_lookahead_L(action: float, low_L: float, high_L: float) -> float:
     a = min(max(action, -1.0), 1.0)
     log_low, log_high = math.log(low_L), math.log(high_L)
     return math.exp(log_low + 0.5 * (a + 1.0) * (log_high - log_low))
+
+
+@dataclass(frozen=True)
+class LookaheadCommand:
+    """A look-ahead from outside the configured law: Δ = base × ``scale``, where the base is
+    ``lookahead_m`` [m] or, when None, the law of ``LOS_DELTA_MODE`` 0/1 (fixed or adaptive).
+    A learned policy's decision, or a learning agent's (``Controller.command_lookahead``)."""
+
+    scale: float = 1.0  # [-], > 0
+    lookahead_m: float | None = None  # [m], > 0; None: the configured law's

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from groundstation.client.errors import VehicleTimeout
 from groundstation.link import GCS_COMPONENT, GCS_SYSTEM, MavMessage, MavTransport, mavlink
 
-DOLPHIN_MODES: dict[str, int] = {"STANDBY": 0, "AUTO": 3, "FAILSAFE": 9, "HOLD": 16}
-REQUESTABLE_MODES = ("STANDBY", "AUTO", "HOLD")
+DOLPHIN_MODES: dict[str, int] = {"STANDBY": 0, "AUTO": 3, "FAILSAFE": 9, "HOLD": 16, "SYSID": 25}
+REQUESTABLE_MODES = ("STANDBY", "AUTO", "HOLD", "SYSID")
 MAV_TYPE_GCS = mavlink.MAV_TYPE_GCS
 UINT16_MAX = 65535
 STATUSTEXT_LEN = 50

@@ -34,7 +34,7 @@ import multiprocessing
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -47,6 +47,8 @@ from sitl_plant.plant import PlantConfig
 from sitl_plant.world import WorldConfig
 from vehicles.coefficients import CoefficientError, coefficient_value, locate, set_coefficient
 from vehicles.load import from_document
+
+Values: TypeAlias = "Sequence[float] | np.ndarray"  # one value per coefficient
 
 POSITION_SCALE_M = 0.05  # a position error of this much weighs one unit [m]
 HEADING_SCALE_RAD = math.radians(3.0)  # a heading error of this much weighs one unit [rad]
@@ -122,7 +124,7 @@ def coefficients_for(
 
 
 def candidate_document(
-    doc: Mapping[str, Any], coefficients: Sequence[Coefficient], values: Sequence[float]
+    doc: Mapping[str, Any], coefficients: Sequence[Coefficient], values: Values
 ) -> Any:
     """A copy of the document with the coefficients set to ``values``."""
     out = copy.deepcopy(doc)
@@ -132,7 +134,7 @@ def candidate_document(
 
 
 def candidate_config(
-    doc: Mapping[str, Any], coefficients: Sequence[Coefficient], values: Sequence[float]
+    doc: Mapping[str, Any], coefficients: Sequence[Coefficient], values: Values
 ) -> PlantConfig:
     """The plant of the candidate, in open water (a log's walls are not the model's)."""
     vehicle = from_document(candidate_document(doc, coefficients, values), key="candidate")
@@ -207,7 +209,7 @@ class Replayer:
         else:
             _init_worker(*init)
 
-    def per_segment(self, values: Sequence[float], which: Sequence[int]) -> dict[int, np.ndarray]:
+    def per_segment(self, values: Values, which: Sequence[int]) -> dict[int, np.ndarray]:
         """Residuals of each segment in ``which`` for the coefficients at ``values``."""
         key = tuple(float(v) for v in values)
         self.evaluations += 1
@@ -216,7 +218,7 @@ class Replayer:
         results = self._pool.map(_replay_task, tasks) if self._pool else map(_replay_task, tasks)
         return {i: r for chunk in results for i, r in chunk}
 
-    def tracks(self, values: Sequence[float], which: Sequence[int]) -> dict[int, Track]:
+    def tracks(self, values: Values, which: Sequence[int]) -> dict[int, Track]:
         """The replays themselves (for the report), here in this process."""
         config = candidate_config(self.doc, self.coefficients, values)
         return {i: replay(self.segments[i], config, OBSERVER_RADPS) for i in which}

@@ -328,7 +328,7 @@ def read_tlog(path: Path, vehicle: vehicles.Vehicle, sysid: int | None = None) -
     if not poses.t and raw_gps.t:
         poses, position_source = raw_gps, "GPS_RAW_INT"
     if poses.t and position_source in ("GLOBAL_POSITION_INT", "GPS_RAW_INT"):
-        origin = home if home is not None else poses.values[0]
+        origin = home if home is not None else (poses.values[0][0], poses.values[0][1])
         poses.values = [latlon_to_ned(lat, lon, origin) for lat, lon in poses.values]
     elif local.t:
         poses, position_source = local, "LOCAL_POSITION_NED"

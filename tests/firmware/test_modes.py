@@ -17,8 +17,8 @@ def machine_in(mode: ModeId) -> ModeMachine:
     m = ModeMachine(Ctx())
     if mode != ModeId.STANDBY:
         assert m.request(ModeId.HOLD, READY) == ""
-    if mode == ModeId.AUTO:
-        assert m.request(ModeId.AUTO, READY) == ""
+    if mode in (ModeId.AUTO, ModeId.SYSID):
+        assert m.request(mode, READY) == ""
     if mode == ModeId.FAILSAFE:
         assert m.failsafe()
     assert m.id == mode
@@ -50,6 +50,12 @@ def test_normal_sequence_arm_auto_hold_disarm() -> None:
         (ModeId.AUTO, ModeId.FAILSAFE, READY, "not allowed"),
         (ModeId.FAILSAFE, ModeId.AUTO, READY, "recover to HOLD"),
         (ModeId.FAILSAFE, ModeId.HOLD, VehicleStatus(True, True, "gcs lost"), "failsafe"),
+        (ModeId.STANDBY, ModeId.SYSID, READY, "arm first"),
+        (ModeId.FAILSAFE, ModeId.SYSID, READY, "recover to HOLD"),
+        (ModeId.AUTO, ModeId.SYSID, READY, "HOLD first"),
+        (ModeId.SYSID, ModeId.AUTO, READY, "HOLD first"),
+        (ModeId.HOLD, ModeId.SYSID, VehicleStatus(False, False, ""), "estimate"),
+        (ModeId.HOLD, ModeId.SYSID, VehicleStatus(True, False, "fence"), "failsafe"),
     ],
 )
 def test_refused_transitions_leave_the_mode_and_say_why(
@@ -87,3 +93,14 @@ def test_disarm_is_always_allowed() -> None:
         m = machine_in(start)
         assert m.request(ModeId.STANDBY, VehicleStatus(False, False, "x")) == ""
         assert not m.armed
+
+
+def test_sysid_needs_no_mission_and_stops_like_auto() -> None:
+    m = machine_in(ModeId.HOLD)
+    assert m.request(ModeId.SYSID, VehicleStatus(True, False, "")) == ""  # no mission needed
+    assert m.armed
+    assert m.hold() and m.id == ModeId.HOLD  # a fence or lost GCS stops it (AUTO's rule)
+    m = machine_in(ModeId.SYSID)
+    assert m.failsafe() and m.id == ModeId.FAILSAFE
+    m = machine_in(ModeId.SYSID)
+    assert m.request(ModeId.STANDBY, READY) == "" and not m.armed

@@ -321,5 +321,5 @@ def test_heartbeat_is_a_generic_submarine_with_our_custom_mode(mode: ModeId) -> 
     # what MAVProxy shows: pymavlink names a submarine's custom modes after ArduSub's
     assert (
         mavutil.mode_string_v10(msg)
-        == {0: "STABILIZE", 3: "AUTO", 9: "SURFACE", 16: "POSHOLD"}[int(mode)]
+        == {0: "STABILIZE", 3: "AUTO", 9: "SURFACE", 16: "POSHOLD", 25: "Mode(25)"}[int(mode)]
     )

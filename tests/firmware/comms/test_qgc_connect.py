@@ -112,14 +112,20 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
     # command is resent): on a lossy link it may end with no list, and then shows the
     # generic plugin's "Custom:0x…" — a QGC limitation the vehicle cannot repair.
     listed = [(m.name, m.custom_mode) for m in seen.modes]
-    all_modes = [("Mission", 3), ("Position", 16), ("Standby", 0), ("Failsafe", 9)]
+    all_modes = [
+        ("Mission", 3),
+        ("Position", 16),
+        ("Standby", 0),
+        ("Failsafe", 9),
+        ("System identification", 25),
+    ]
     if loss == 0.0:
         assert listed == all_modes
     else:
         failed = any("AVAILABLE_MODES" in line and "no " in line for line in seen.log)
         assert listed == all_modes or (listed == [] and failed), seen.log
     if listed == all_modes:
-        assert seen.menu == ["Mission", "Position"]
+        assert seen.menu == ["Mission", "Position", "System identification"]
         assert seen.mode_name(int(link.qgc.heartbeat.custom_mode)) == "Standby"
     # every parameter, the mission as uploaded. QGC re-requests a lost parameter by index
     # five times; at 20 % loss each try fails with p = 1 − 0.8² ≈ 0.36, so over ~120
@@ -191,4 +197,10 @@ def test_a_streamed_modes_monitor_buys_qgc_one_more_try_not_a_retry(loss: float,
     seen = link.qgc.seen
     assert seen.modes_requests == 1, seen.log
     if loss == 0.0:
-        assert [m.name for m in seen.modes] == ["Mission", "Position", "Standby", "Failsafe"]
+        assert [m.name for m in seen.modes] == [
+            "Mission",
+            "Position",
+            "Standby",
+            "Failsafe",
+            "System identification",
+        ]
