@@ -94,6 +94,20 @@ class CpgCommand:
     offset_target_rad: Sequence[float]  # X̄_i, one per gait joint [rad]
 
 
+def checked_command(command: CpgCommand, n: int) -> CpgCommand:
+    """Targets from outside the tick (``Controller.command_gait``) for ``n`` gait joints,
+    as floats (as the tick's own are); ValueError if a shape or value is wrong."""
+    amp = tuple(float(a) for a in command.amp_target_rad)
+    offset = tuple(float(x) for x in command.offset_target_rad)
+    if len(amp) != n or len(offset) != n:
+        raise ValueError(f"gait targets need shape ({n},) each")
+    if not all(math.isfinite(v) for v in (*amp, *offset)):
+        raise ValueError("gait targets must be finite")
+    if any(a < 0.0 for a in amp):
+        raise ValueError("gait amplitudes must be ≥ 0")
+    return CpgCommand(amp, offset)
+
+
 def _phase_rates(phase: Sequence[float], cfg: CpgConfig) -> list[float]:
     """dφ_i/dt = 2π f + Σ_j ω_ij sin(φ_j − φ_i − Δφ_ij) along the chain: the pull of the
     joint ahead (j = i − 1, Δφ = +lag), then that of the joint behind (j = i + 1,

@@ -5,6 +5,8 @@ describes (``dolphin-plant identify --plan``; docs/identification.md).
 
     state, out = script_step(steps, state, time_usec, psi_rad, mapping)
 
+or, in the control tick, ``Programme`` (its state, its announcements, HOLD at its end).
+
 Each manoeuvre sets the CPG's frequency, its amplitudes (× CPG_AMPn) and the steering
 joints' offsets (× MAP_Xn, + to starboard); a zig-zag flips its offsets each time the
 heading has moved its angle from where the zig-zag began (the Kempf zig-zag, on the
@@ -14,11 +16,15 @@ estimated heading). ``out.step`` is None once the programme has ended.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 from firmware_py.angles import wrap_pi
-from firmware_py.cpg import CpgCommand
+from firmware_py.config import ControllerConfig
+from firmware_py.cpg import CpgCommand, CpgConfig
 from firmware_py.mapping import MappingConfig
+from firmware_py.modes import ModeId
+from firmware_py.tick_types import Severity, Steering
 from vehicles.maneuvers import ManeuverStep, step_at
 
 
@@ -68,3 +74,39 @@ def script_step(
         offset[i] = side * x
     out = ScriptOutput(index, CpgCommand(amplitude, tuple(offset)), m.frequency_hz)
     return ScriptState(start, index, side, base), out
+
+
+class Programme:
+    """Mode SYSID's side of the control tick: the programme flown from its beginning each
+    time the mode is entered (``restart``), each manoeuvre announced, HOLD asked for at its
+    end; ``cpg`` is the CPG's configuration at the manoeuvre's frequency while it flies
+    (None otherwise: the configured one)."""
+
+    def __init__(self, steps: tuple[ManeuverStep, ...]) -> None:
+        self.steps = steps
+        self.restart()
+
+    def restart(self) -> None:
+        self.state = ScriptState()
+        self.cpg: CpgConfig | None = None
+
+    def steer(
+        self,
+        time_usec: int,
+        psi_rad: float,
+        cfg: ControllerConfig,
+        say: Callable[[Severity, str], None],
+        request: Callable[[ModeId], str],
+    ) -> Steering:
+        last = self.state.step
+        self.state, out = script_step(self.steps, self.state, time_usec, psi_rad, cfg.mapping)
+        self.cpg = None
+        if out.step is None:
+            say(Severity.INFO, "identification programme complete")
+            request(ModeId.HOLD)
+        else:
+            if out.step != last:
+                kind = self.steps[out.step].kind
+                say(Severity.INFO, f"sysid {out.step + 1}/{len(self.steps)}: {kind}")
+            self.cpg = replace(cfg.cpg, freq_hz=out.frequency_hz)
+        return Steering(None, math.nan, out.command)

@@ -20,9 +20,10 @@ import numpy as np
 import numpy.typing as npt
 
 import vehicles
-from firmware_py.controller import Controller, TickReport
+from firmware_py.controller import Controller
 from firmware_py.guidance.los import GuidanceOutput
 from firmware_py.modes import ModeId
+from firmware_py.tick_types import TickReport
 from groundstation.client import VehicleClient
 from groundstation.metrics import distance_to_polyline
 from groundstation.mission import mission_xy, waypoints_from_ned

@@ -18,11 +18,11 @@ import numpy as np
 import numpy.typing as npt
 
 from firmware_py.angles import wrap_pi
-from firmware_py.controller import TickReport
 from firmware_py.guidance.los import GuidanceOutput
 from firmware_py.guidance.path import WaypointPath, course_ahead
 from firmware_py.learned.observation import Field
 from firmware_py.steering import speed_over_ground
+from firmware_py.tick_types import TickReport
 
 FloatArray = npt.NDArray[np.float64]
 NEAR_M, FAR_M = 0.5, 1.5  # how far ahead the path's curvature is averaged [m]

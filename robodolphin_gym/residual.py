@@ -32,10 +32,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from firmware_py.controller import LookaheadCommand
 from firmware_py.guidance.lookahead import absolute_lookahead_L, residual_scale
 from firmware_py.learned.observation import LOOKAHEAD_VIEW, Field, lookahead_observation
 from firmware_py.mapping import MappingResidual
+from firmware_py.tick_types import LookaheadCommand
 from robodolphin_gym.envs import DolphinEnv, FloatArray, ObsArray
 from robodolphin_gym.episode import Episode
 

@@ -23,7 +23,7 @@ from sitl_runner.cli_options import (
     steering_choice,
 )
 from sitl_runner.experiment import ExperimentSettings
-from sitl_runner.run import RunSpec
+from sitl_runner.run import FEEDBACKS, RunSpec
 from vehicles.options import add_vehicle_option, vehicle_from_args
 
 EXPERIMENT_HELP = (
@@ -48,9 +48,10 @@ def add_study_parsers(sub: Any) -> None:
     add_vehicle_option(p)
     p.add_argument(
         "--feedback",
-        choices=("ekf", "truth"),
+        choices=FEEDBACKS,
         default="ekf",
-        help="steer on the EKF over noisy sensors or on ideal sensors",
+        help="steer on the EKF over noisy sensors (ekf), on ideal sensors with no filter "
+        "(truth) or on the EKF over ideal sensors (ideal)",
     )
     p.add_argument(
         "--seeds", type=int, default=5, help="runs per configuration, seeds 0…K−1 (paired)"
@@ -84,6 +85,13 @@ def add_study_parsers(sub: Any) -> None:
         "--param", action="append", default=[], metavar="NAME=VALUE",
         help="further firmware parameter for every run (repeatable)",
     )  # fmt: skip
+    p.add_argument(
+        "--paper-set",
+        action="store_true",
+        help="also run the grid in the paper's own setting — its controller (as "
+        "--paper-settings) on its plant (eq. 1-5), same seeds, currents and feedback — into "
+        "OUT/paper/, and open summary.md with the paper's claims in both settings (make run)",
+    )
     p.add_argument(
         "--animate",
         action="store_true",
@@ -216,7 +224,9 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
         RunSpec(run_up_s=settings.run_up_s, params=settings.params)  # the same checks as a run
     except ValueError as exc:
         parser.error(str(exc))
-    results = run_experiment(args.out, settings, jobs=args.jobs, scheduler=args.scheduler)
+    results = run_experiment(
+        args.out, settings, jobs=args.jobs, scheduler=args.scheduler, paper_set=args.paper_set
+    )
     if args.animate:
         from sitl_runner.animation import animate_experiment, animated_runs
 
@@ -225,6 +235,8 @@ def cmd_experiment(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     print(f"{len(results)} runs, {done} completed; results in {args.out}/:")
     for name in ("table2.md", "table2.csv", "summary.md", "forest.png", "fig8_1.75L.png"):
         print(f"  {args.out / name}")
+    if args.paper_set:
+        print(f"  {args.out / 'paper'}/ (the paper's setting: the same files)")
     print((args.out / "table2.md").read_text().split("## The whole grid")[0].strip())
     if done < len(results):
         # a mission that does not finish is a result (its row says so), not a failure of

@@ -38,7 +38,7 @@ from firmware_py.comms.signing import (
     timestamp_from_unix,
 )
 from firmware_py.config import new_param_store
-from firmware_py.controller import Controller, Severity
+from firmware_py.controller import Controller
 from firmware_py.estimation import Estimator
 from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.hil import HilDecoder, ServoEncoder
@@ -47,6 +47,7 @@ from firmware_py.messages import SensorFrame
 from firmware_py.params import ParamStore
 from firmware_py.persist import ImmediateStorage, Storage
 from firmware_py.scheduler import Scheduler, Task
+from firmware_py.tick_types import Severity
 
 LINK_HZ = 50
 SIGNING_NOTICE_S = 10.0  # at most one STATUSTEXT about rejected unsigned messages per this
@@ -436,6 +437,11 @@ class Vehicle:
             "signing": self.options.signing_key is not None,
             "failsafes": {k.name: reason for k, reason in self.controller.failsafes.items()},
             "failsafe_count": self.controller.failsafe_count,
+            "failsafe_log": [
+                {"time_usec": e.time_usec, "kind": e.kind.name, "reason": e.reason}
+                for e in self.controller.failsafe_log
+            ],
+            "fence_clearances": self.controller.fence_clearances,
             "gcs_handler_errors": self.endpoint.errors,
             "servo_clamps": list(self.controller.servo_clamps),
             "clock_resets": self.controller.clock_resets,

@@ -27,7 +27,7 @@ from typing import Any, TypeVar
 
 from pymavlink.dialects.v20 import development as mavlink
 
-from firmware_py.controller import Severity
+from firmware_py.tick_types import Severity
 
 __all__ = [
     "MAVLINK_MSG_ID_PROTOCOL_VERSION",

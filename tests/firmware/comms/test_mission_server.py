@@ -18,10 +18,10 @@ from firmware_py.comms.mission_server import (
     mission_current_message,
     mission_item_reached_message,
 )
-from firmware_py.controller import Severity
 from firmware_py.failsafe import FenceConfig
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.persist import ImmediateStorage
+from firmware_py.tick_types import Severity
 from tests.firmware.comms.wire import (
     HOME,
     VEHICLE,
