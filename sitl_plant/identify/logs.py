@@ -133,11 +133,12 @@ class _Stream:
 
 def _clean(
     stream: _Stream, counts: LogCounts, width: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, values, epoch): clock jumps split epochs; duplicates dropped; the few samples out
-    of order sorted into their epoch."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(t, values, epoch, clock jumps): clock jumps split epochs; duplicates dropped; the
+    few samples out of order sorted into their epoch. The jumps are returned, not counted:
+    each stream sees the vehicle's clock jump (the log's count is theirs, not their sum)."""
     if not stream.t:
-        return np.zeros(0), np.zeros((0, width)), np.zeros(0, dtype=int)
+        return np.zeros(0), np.zeros((0, width)), np.zeros(0, dtype=int), 0
     t = np.asarray(stream.t, dtype=float)
     vals = np.asarray(stream.values, dtype=float).reshape(len(stream.t), width)
     epoch = np.zeros(t.size, dtype=int)
@@ -146,7 +147,6 @@ def _clean(
         step = t[i] - last
         if step < -CLOCK_JUMP_S or step > 10 * CLOCK_JUMP_S:
             e += 1
-            counts.clock_jumps += 1
             last = t[i]
         elif step < 0:
             counts.out_of_order += 1
@@ -158,7 +158,7 @@ def _clean(
     keep = np.ones(t.size, dtype=bool)
     keep[1:] = ~((np.diff(t) == 0) & (np.diff(epoch) == 0))
     counts.duplicates += int(np.sum(~keep))
-    return t[keep], vals[keep], epoch[keep]
+    return t[keep], vals[keep], epoch[keep], e
 
 
 def _gaps(t: np.ndarray, epoch: np.ndarray) -> int:
@@ -191,12 +191,13 @@ def _assemble(
         raise LogError(f"{source}: no positions in the log ({found}); {meta.pop('hint_poses')}")
     meta.pop("hint_pulses", None)
     meta.pop("hint_poses", None)
-    pt, pv, pe = _clean(pulses, counts, n_joints)
-    xt, xv, xe = _clean(poses, counts, 2)
-    ht, hv, he = _clean(headings, counts, 1)
+    pt, pv, pe, pj = _clean(pulses, counts, n_joints)
+    xt, xv, xe, xj = _clean(poses, counts, 2)
+    ht, hv, he, hj = _clean(headings, counts, 1)
+    counts.clock_jumps = max(pj, xj, hj)
     counts.pulse_gaps, counts.pose_gaps = _gaps(pt, pe), _gaps(xt, xe)
-    rt, rv, _ = _clean(rates or _Stream(), LogCounts(), 1)
-    vt, vv, _ = _clean(velocities or _Stream(), LogCounts(), 2)
+    rt, rv, _, _ = _clean(rates or _Stream(), LogCounts(), 1)
+    vt, vv, _, _ = _clean(velocities or _Stream(), LogCounts(), 2)
     return FlightLog(
         source=source,
         pulse_t_s=pt,
