@@ -22,6 +22,13 @@ from groundstation.link import DEFAULT_URL, mavlink
 from groundstation.tlog import TlogWriter
 
 NO_MISSION_TOTAL = 65535  # MISSION_CURRENT.total without a mission
+# what `record --stream-hz` asks for: the servo outputs and the pose, at the rate a system
+# identification needs (dolphin-plant identify replays the pulses; docs/identification.md)
+IDENTIFICATION_STREAMS = (
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+)
 
 
 def cmd_monitor(args: argparse.Namespace) -> int:
@@ -54,6 +61,8 @@ def cmd_monitor(args: argparse.Namespace) -> int:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
+    if args.stream_hz is not None and not 0.0 < args.stream_hz <= 1000.0:
+        raise UsageError(f"--stream-hz must be in (0, 1000] Hz, got {args.stream_hz:g}")
     try:
         tlog = TlogWriter(args.file, append=args.append)
     except OSError as exc:
@@ -74,6 +83,16 @@ def cmd_record(args: argparse.Namespace) -> int:
                 c.param_list()
             except GcsError as exc:
                 print(f"{PROG}: warning: parameters not read: {exc}", file=sys.stderr)
+        if args.stream_hz is not None:
+            interval_us = round(1e6 / args.stream_hz)
+            for msg_id in IDENTIFICATION_STREAMS:
+                try:
+                    result = c.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, interval_us)
+                except GcsError as exc:
+                    result = -1
+                    print(f"{PROG}: warning: stream {msg_id} not set: {exc}", file=sys.stderr)
+                if result > 0:
+                    print(f"{PROG}: warning: stream {msg_id} refused ({result})", file=sys.stderr)
         final_seen = False  # MISSION_ITEM_REACHED of the last item
         seen_active = False  # MISSION_CURRENT ACTIVE, so that a later COMPLETE is this run's
         complete = False
@@ -160,6 +179,15 @@ def register(add: Adder, conn: argparse.ArgumentParser) -> None:
         help="stop when the vehicle reports the mission complete",
     )
     p.add_argument("--append", action="store_true", help="append to FILE instead of replacing it")
+    p.add_argument(
+        "--stream-hz",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="ask the vehicle to stream SERVO_OUTPUT_RAW, ATTITUDE and GLOBAL_POSITION_INT at "
+        "HZ (MAV_CMD_SET_MESSAGE_INTERVAL): a log for dolphin-plant identify wants the pulses "
+        "at the control rate (default: the vehicle's rates)",
+    )
     p.add_argument(
         "--no-mission",
         action="store_true",

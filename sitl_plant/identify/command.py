@@ -79,11 +79,13 @@ def print_plan(vehicle: vehicles.Vehicle) -> None:
     for i, s in enumerate(steps, 1):
         print(f"  {i}. t = {t:5.0f} s  {s.describe()}")
         t += s.duration_s
+    rate = vehicle.control.control_rate_hz
     print(
-        f"Total {programme_duration_s(steps):.0f} s, in open water (or one manoeuvre at a time "
-        "in a pool, several logs). The firmware flies it in mode SYSID "
-        "(dolphin-gcs mode SYSID); record it with dolphin-gcs record and stream "
-        "SERVO_OUTPUT_RAW at the control rate (docs/identification.md)."
+        f"Total {programme_duration_s(steps):.0f} s, in open water (its straight runs are "
+        "longer than a pool). The firmware flies it in mode SYSID (dolphin-gcs arm; "
+        "dolphin-gcs mode SYSID); record it with the pulses and the pose at the control "
+        f"rate: dolphin-gcs record --stream-hz {2 * rate} FILE.tlog (twice the rate: the "
+        "vehicle's link loop then sends them every loop; docs/identification.md)."
     )
 
 

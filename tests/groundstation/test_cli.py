@@ -88,6 +88,7 @@ def test_bad_input_exits_2_with_one_line(
         ["monitor", "--connect", "udpin:192.168.1.2:14550"],  # needs --allow-remote
         ["upload", "--mission", str(bad)],
         ["report", str(tmp_path / "missing.tlog")],
+        ["record", str(tmp_path / "x.tlog"), "--stream-hz", "0"],
     ):
         assert main(argv) == 2
         err = capsys.readouterr().err

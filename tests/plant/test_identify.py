@@ -109,6 +109,14 @@ def test_two_coefficients_from_a_short_log(flight: tuple[Path, Path], tmp_path: 
     assert main(argv) == 0
     data = json.loads((report / "report.json").read_text(encoding="utf-8"))
     fits = {c["name"]: c for c in data["coefficients"]}
+    for name, c in fits.items():  # the figures of docs/identification.md (pytest -s)
+        print(
+            f"\n{name}: truth {TRUTH[name]:.4g}, fitted {c['first_fit']:.4g} ± {c['std']:.2g} "
+            f"({100 * (c['first_fit'] / TRUTH[name] - 1):+.1f} %), identifiable "
+            f"{c['identifiable']} {c['reason']}"
+        )
+    held = data["held_out"]
+    print(f"cost: file {data['cost']['file']:.4g}; held out {held['file']} → {held['fitted']}")
     # the straight runs determine the thrust: the lift slope, fitted with the cross-flow Cn,
     # is the truth's within 10 % and within its standard error of it ...
     slope = fits["foils.fluke.lift_slope_per_rad"]
