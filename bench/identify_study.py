@@ -78,10 +78,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=1, help="the plant's sensor-noise seed")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--max-replays", type=int, default=30, help="the optimiser's budget")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a firmware parameter (repeatable), e.g. EST_TYPE=0: the measurements as they come",
+    )
     args = p.parse_args(argv)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     robot, prior, truth = perturbed_file(out)
+    params = {}
+    for item in args.param:
+        name, _, value = item.partition("=")
+        params[name.strip()] = float(value)
     steps = identification_programme(vehicles.load(str(robot)))
     flight_s = programme_duration_s(steps)
     record_port, command_port = free_udp_port(), free_udp_port()
@@ -93,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         speedup=args.speedup or 1.0,
         duration_s=SIM_S,
         scenario=Scenario(vehicle=str(robot), open_water=True, seed=args.seed),
-        fw_params={"FENCE_ENABLE": 0},  # open water: no pool to fence
+        fw_params={"FENCE_ENABLE": 0, **params},  # open water: no pool to fence
     )
     tlog = out / "flight.tlog"
     connect = ("--connect", f"udpin:127.0.0.1:{command_port}")
