@@ -9,8 +9,9 @@ the reason for refusing. Events for the ground station (STATUSTEXT, waypoints re
 queued in bounded deques for the telemetry task to drain.
 
 Failsafes are kept by kind (``FailsafeKind``), each with its reason; while any is active
-the vehicle cannot arm, enter HOLD or AUTO. The tick raises and clears the estimator, fence
-and plant-reset ones itself; the process reports the sensor stream and the ground station
+the vehicle cannot arm, enter HOLD, AUTO or SYSID. The tick raises and clears the
+estimator, fence and plant-reset ones itself; the process reports the sensor stream and the
+ground station
 (``on_sensor_lost``/``on_sensor_back``, ``on_gcs_lost``/``on_gcs_back``, ``on_sensor_reset``),
 because only it has a wall clock.
 """
@@ -46,6 +47,7 @@ from firmware_py.modes import Behaviour, ModeId, ModeMachine, VehicleStatus
 from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
 from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step, steer_step
+from firmware_py.sysid import Programme
 from firmware_py.tick_types import (
     FailsafeEvent,
     FailsafeKind,
@@ -117,6 +119,7 @@ class Controller:
         self._gait_command: cpg.CpgCommand | None = None  # command_gait: targets from outside
         self._lookahead_command: LookaheadCommand | None = None  # command_lookahead
         self._mapping_residual: MappingResidual | None = None  # command_mapping
+        self._programme = Programme(self.frame.programme)  # what SYSID flies (sysid.py)
         # the learned look-ahead: its decision in force, ticks to its next one, the last
         # guidance output while following (what the policy observes) and the guidance
         # configuration its base makes (cached: (config it came from, base) → config)
@@ -217,16 +220,7 @@ class Controller:
         (the dolphin's 1–7) [rad], one finite value per joint each; HOLD, FAILSAFE and
         STANDBY ignore them."""
         if command is not None:
-            amp = tuple(float(a) for a in command.amp_target_rad)
-            offset = tuple(float(x) for x in command.offset_target_rad)
-            n = self.frame.n_gait
-            if len(amp) != n or len(offset) != n:
-                raise ValueError(f"gait targets need shape ({n},) each")
-            if not all(math.isfinite(v) for v in (*amp, *offset)):
-                raise ValueError("gait targets must be finite")
-            if any(a < 0.0 for a in amp):
-                raise ValueError("gait amplitudes must be ≥ 0")
-            command = cpg.CpgCommand(amp, offset)  # floats, as the tick's own targets are
+            command = cpg.checked_command(command, self.frame.n_gait)
         self._gait_command = command
 
     def command_lookahead(self, command: LookaheadCommand | None) -> None:
@@ -334,6 +328,7 @@ class Controller:
 
     def on_mode_enter(self, mode: ModeId) -> None:
         self._circling = 0.0
+        self._programme.restart()  # SYSID flies its programme from the beginning
         if mode == ModeId.AUTO:
             # a learned look-ahead decides first on the second tick, on the first's report
             self._policy_command, self._policy_countdown = LookaheadCommand(), 1
@@ -420,6 +415,8 @@ class Controller:
         to the side ``_circling`` says; anything else stills the body (zero targets)."""
         if behaviour is Behaviour.FOLLOW:
             return self._follow(nav, time_usec, dt, cfg)
+        if behaviour is Behaviour.SCRIPT:  # SYSID: the programme's targets, HOLD at its end
+            return self._programme.steer(time_usec, nav.psi_rad, cfg, self.say, self._request)
         if behaviour is Behaviour.CIRCLE:
             heading_error = circle_heading_error(
                 nav.x_m, nav.y_m, nav.psi_rad, self._circling, cfg.fence
@@ -519,7 +516,7 @@ class Controller:
             self._cpg = cpg.CpgState.initial(cfg.cpg)
             self._servo = ServoState(self._neutral, self._servo.clamped, self._servo.faults)
             return self._neutral, neutral_pulses(cfg.servo)
-        self._cpg = cpg.step(self._cpg, command, dt, cfg.cpg)
+        self._cpg = cpg.step(self._cpg, command, dt, self._programme.cpg or cfg.cpg)
         if self._gait_first:
             angles = self._cpg.angles_rad() + self._at_trim
         else:
