@@ -335,7 +335,9 @@ def build_app(source: Source) -> web.Application:
     async def websocket(request: web.Request) -> web.StreamResponse:
         if not _same_origin(request):
             raise web.HTTPForbidden(text="WebSocket from another origin")
-        ws = web.WebSocketResponse(heartbeat=10.0, max_msg_size=1 << 20)
+        # timeout bounds the close handshake: a page that has already gone never answers
+        # the server's close frame, and at shutdown aiohttp's default 10 s outlasted a stop
+        ws = web.WebSocketResponse(heartbeat=10.0, max_msg_size=1 << 20, timeout=2.0)
         await ws.prepare(request)
         sockets.add(ws)
         browser = Browser(ws)
