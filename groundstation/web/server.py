@@ -386,7 +386,9 @@ def build_app(source: Source) -> web.Application:
 
 async def serve(source: Source, host: str, port: int, ready: Any = None) -> None:
     """Serve until cancelled; ``ready(url)`` is called once the port is bound."""
-    runner = web.AppRunner(build_app(source), handle_signals=False)
+    # shutdown_timeout bounds the wait for handlers still running at Ctrl-C (a page's
+    # websocket): aiohttp's default 60 s made a stop look like a hang
+    runner = web.AppRunner(build_app(source), handle_signals=False, shutdown_timeout=2.0)
     await runner.setup()
     try:
         site = web.TCPSite(runner, host, port)
