@@ -14,6 +14,7 @@ from sitl_plant.forces import (
     foil_pitch_rates,
     hull_friction_coefficient,
     link_forces_l,
+    n_segments,
 )
 from sitl_plant.kinematics import link_kinematics, link_velocity_l
 from sitl_plant.plant import PlantConfig, plant_model
@@ -55,7 +56,7 @@ def step_diagnostics(state: PlantState, config: PlantConfig) -> StepDiagnostics:
     if j is None:
         nan = math.nan
         return StepDiagnostics(power, nan, nan, nan, kin.tail_b[0].copy())
-    base = 3 * (m.hm.k_t.shape[0] + j)
+    base = 3 * (n_segments(m.hm) + j)
     x1, x2, _, x4 = state.foil_states[N_FOIL_STATES * j : N_FOIL_STATES * (j + 1)].tolist()
     fc, dyn = foil_coefficients(m.hm, j), m.hm.foil_dynamics
     wx, wz = -float(v_l[base]), -float(v_l[base + 2])

@@ -85,17 +85,22 @@ class HydroConfig:
     foil_dynamics: FoilDynamicsConfig = field(default_factory=FoilDynamicsConfig)
 
 
+K_T, K_Y, K_Z = 0, 1, 2  # the columns of HydroModel.k_seg
+
+
 class HydroModel(NamedTuple):
     """Constant per-point coefficients (½ ρ × coefficient × area) [kg/m]: arrays, one entry
     per hull segment (S) or per foil (F), so that any vehicle runs on one compiled step."""
 
-    k_t: np.ndarray  # (S,) ½ρ (1 + k) S_wet of the hull segments (× C_f(Re) per stage)
-    k_y: np.ndarray  # (S,) ½ρ C_n A_lat
-    k_z: np.ndarray  # (S,) ½ρ C_n A_plan
+    # (S, 3) per hull segment: ½ρ (1 + k) S_wet (× C_f(Re) per stage), ½ρ C_n A_lat,
+    # ½ρ C_n A_plan (columns K_T, K_Y, K_Z). One table, not three arrays, and likewise for
+    # the foils: the compiled step counts a reference to every array of the model it
+    # passes, twelve force evaluations a step (the vehicle files' step was 12 % slower
+    # than the fixed-size one before they were packed).
+    k_seg: np.ndarray
     # (F, 8) every foil's FoilCoefficients, in that named tuple's order (`foil_coefficients`)
     foil_table: np.ndarray
-    foil_frame: np.ndarray  # (F,) the frame each foil rides on
-    foil_span_axis: np.ndarray  # (F,) the column of that frame that is its span
+    foil_axes: np.ndarray  # (F, 2) per foil: the frame it rides on, that frame's span column
     length_over_nu: float  # L/ν: Re = |u_r| L/ν [s/m]
     reynolds_min: float
     foil_dynamics: FoilDynamicsConfig
@@ -126,15 +131,24 @@ def build_hydro_model(geom: Geometry, cfg: HydroConfig, rho_kg_m3: float) -> Hyd
     cn = [link.cross_flow_cn for link in geom.links]
 
     arrays = HydroModel(
-        k_t=np.array([half_rho * form * s.wetted_area_m2 for s in segs]),
-        k_y=np.array([half_rho * c * s.lateral_area_m2 for c, s in zip(cn, segs, strict=True)]),
-        k_z=np.array([half_rho * c * s.plan_area_m2 for c, s in zip(cn, segs, strict=True)]),
+        k_seg=np.array(
+            [
+                (
+                    half_rho * form * s.wetted_area_m2,
+                    half_rho * c * s.lateral_area_m2,
+                    half_rho * c * s.plan_area_m2,
+                )
+                for c, s in zip(cn, segs, strict=True)
+            ]
+        ).reshape(-1, 3),
         foil_table=np.array(foils, dtype=float).reshape(-1, len(FoilCoefficients._fields)),
-        foil_frame=np.array([f.frame for f in geom.foils], dtype=np.intp),
-        foil_span_axis=np.array(
-            [(VERTICAL_AXES if f.vertical else HORIZONTAL_AXES)[1][0] for f in geom.foils],
+        foil_axes=np.array(
+            [
+                (f.frame, (VERTICAL_AXES if f.vertical else HORIZONTAL_AXES)[1][0])
+                for f in geom.foils
+            ],
             dtype=np.intp,
-        ),
+        ).reshape(-1, 2),
         length_over_nu=geom.length_m / cfg.kinematic_viscosity_m2_s,
         reynolds_min=cfg.reynolds_min,
         foil_dynamics=cfg.foil_dynamics,
@@ -148,8 +162,12 @@ def build_hydro_model(geom: Geometry, cfg: HydroConfig, rho_kg_m3: float) -> Hyd
 @jit_inline
 def foil_coefficients(hm: HydroModel, j: int) -> FoilCoefficients:
     """Foil j's constants as the named tuple foils.py takes."""
-    row = hm.foil_table[j]
-    return FoilCoefficients(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7])
+    t = hm.foil_table  # element by element: a row view would be one more counted array
+    return FoilCoefficients(t[j, 0], t[j, 1], t[j, 2], t[j, 3], t[j, 4], t[j, 5], t[j, 6], t[j, 7])
+
+
+def n_segments(hm: HydroModel) -> int:
+    return int(hm.k_seg.shape[0])
 
 
 def n_foils(hm: HydroModel) -> int:
@@ -172,10 +190,11 @@ def foil_pitch_rates(kin: LinkKinematics, stage: int, r_radps: float, hm: HydroM
     """Ω about each foil's span (its frame's joints + the body's yaw rate seen in it) (F,)
     [rad/s]."""
     w, ez = kin.omega_joint_l, kin.ez_l
-    count = hm.foil_frame.shape[0]
+    axes = hm.foil_axes
+    count = axes.shape[0]
     rates = np.empty(count)
     for j in range(count):
-        frame, axis = hm.foil_frame[j], hm.foil_span_axis[j]
+        frame, axis = axes[j, 0], axes[j, 1]
         rates[j] = w[stage, frame, axis] + ez[stage, frame, axis] * r_radps
     return rates
 
@@ -194,15 +213,16 @@ def link_forces_l(  # to each of the model's arrays, and pass them all, every ti
     pitch_rates: Ω about the F foils' spans; foil_states: (4F,) = 4 per foil; c_f: hull
     friction.
     """
-    n_seg = hm.k_t.shape[0]
+    k = hm.k_seg
+    n_seg = k.shape[0]
     count = hm.foil_table.shape[0]
     out = np.empty(3 * (n_seg + count))
     for i in range(n_seg):
         vt, vy, vz = v_l[3 * i], v_l[3 * i + 1], v_l[3 * i + 2]
         vn = math.sqrt(vy * vy + vz * vz)
-        out[3 * i] = -c_f * hm.k_t[i] * abs(vt) * vt
-        out[3 * i + 1] = -hm.k_y[i] * vn * vy
-        out[3 * i + 2] = -hm.k_z[i] * vn * vz
+        out[3 * i] = -c_f * k[i, K_T] * abs(vt) * vt
+        out[3 * i + 1] = -k[i, K_Y] * vn * vy
+        out[3 * i + 2] = -k[i, K_Z] * vn * vz
     rates = np.empty(N_FOIL_STATES * count)
     for j in range(count):
         base = 3 * (n_seg + j)
@@ -275,7 +295,7 @@ def settled_foil_states(
 ) -> np.ndarray:
     """The foils' states (4F,) in a steady flow with these velocities (what they relax to)."""
     out: list[float] = []
-    n_seg = hm.k_t.shape[0]
+    n_seg = n_segments(hm)
     for j in range(n_foils(hm)):
         base = 3 * (n_seg + j)
         wx, wz = -float(v_l[base]), -float(v_l[base + 2])
@@ -312,6 +332,9 @@ def dropped_wrench(
 
 
 __all__ = [
+    "K_T",
+    "K_Y",
+    "K_Z",
     "DroppedWrench",
     "HydroConfig",
     "HydroModel",
@@ -327,6 +350,7 @@ __all__ = [
     "link_forces",
     "link_forces_l",
     "n_foils",
+    "n_segments",
     "point_forces_b",
     "settled_foil_states",
 ]

@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sitl_plant.forces import (
+    K_T,
     dropped_wrench,
     helmbold_lift_slope,
     hoerner_form_factor,
@@ -105,7 +106,7 @@ def test_friction_is_ittc57_on_the_hull_reynolds_number_with_hoerners_form_facto
     kin = _kin(np.zeros(9))
     u = 0.4
     f = point_forces_b(kin, 0, np.array([u, 0.0, 0.0]), M.hm)
-    wet = sum(M.hm.k_t)  # ½ρ(1+k)S_wet summed over the hull
+    wet = sum(M.hm.k_seg[:, K_T])  # ½ρ(1+k)S_wet summed over the hull
     hull_x = float(f[:8, 0].sum())
     assert math.isclose(hull_x, -hull_friction_coefficient(u, M.hm) * wet * u * u, rel_tol=1e-9)
 
