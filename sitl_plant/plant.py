@@ -45,6 +45,7 @@ from sitl_plant.kinematics import (
     link_kinematics,
 )
 from sitl_plant.rigid_body import (
+    SIX_DOF,
     RigidBodyConfig,
     RigidBodyModel,
     build_rigid_body_model,
@@ -508,8 +509,13 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     Returns
     -------
     The new `PlantState` (ψ wrapped to (−π, π], contacts counted). Stages 1–5 run as one
-    compiled call (`advance`).
+    compiled call (`advance`). The 6-DOF model (`--model 6dof`) has its own state and step
+    (six_dof.py): it returns a `SixDofState`, a `PlantState` with depth and attitude.
     """
+    if config.rigid_body.model == SIX_DOF:
+        from sitl_plant import six_dof  # here: six_dof builds on this module
+
+        return six_dof.step(state, pwm_us, dt_s, config)
     if not math.isfinite(dt_s) or dt_s < 0.0:
         raise ValueError(f"dt_s must be finite and ≥ 0, got {dt_s}")
     derived = _derived(config)

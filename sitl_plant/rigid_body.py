@@ -52,7 +52,11 @@ from sitl_plant.compiled import jit_inline
 from sitl_plant.geometry import Geometry
 from sitl_plant.inertia import displaced_mass_kg, lamb_k_factors
 
-PLANT_MODELS = ("full", "paper")
+#: The rigid-body models: the planar full and paper ones (this module), and the articulated
+#: body in six degrees of freedom (six_dof.py), which has its own state and step.
+PLANAR_MODELS = ("full", "paper")
+SIX_DOF = "6dof"
+PLANT_MODELS = (*PLANAR_MODELS, SIX_DOF)
 
 
 @dataclass(frozen=True)
@@ -66,10 +70,19 @@ class RigidBodyConfig:
     # The paper model's yaw moment of inertia [kg·m²]; None: a uniform solid spheroid of the
     # robot's mass, I_zz = m (a² + b²)/5 = 0.178 kg·m².
     i_zz_kg_m2: float | None = None
+    # 6-DOF model only (six_dof.py, restoring.py): the acceleration of gravity [m/s²], the
+    # standard 9.80665 (CGPM 1901; what the IMU's HIL_SENSOR reads at rest, hil.py); 0 for
+    # the vacuum tests
+    gravity_mps2: float = 9.80665
+    # 6-DOF only: every link's mass lowered by this much below its centre of volume [m] (BG:
+    # ballast); the vehicle file's CG is its CB (uniform density), so 0 unless a trim asks
+    ballast_below_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in PLANT_MODELS:
             raise ValueError(f"plant model must be one of {PLANT_MODELS}, got {self.model!r}")
+        if not (self.gravity_mps2 >= 0.0 and math.isfinite(self.ballast_below_m)):
+            raise ValueError("gravity must be ≥ 0 and the ballast offset finite")
 
     @property
     def articulated(self) -> bool:
@@ -153,7 +166,9 @@ def straight_body_terms(rb: RigidBodyModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 __all__ = [
+    "PLANAR_MODELS",
     "PLANT_MODELS",
+    "SIX_DOF",
     "RigidBodyConfig",
     "RigidBodyModel",
     "build_rigid_body_model",

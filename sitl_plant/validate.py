@@ -49,7 +49,7 @@ from sitl_plant.inertia import centre_of_mass_b
 from sitl_plant.kinematics import link_kinematics, link_velocity_l
 from sitl_plant.maneuver import ManeuverSettings, open_water, run_turning_circle, run_zigzag
 from sitl_plant.plant import PlantConfig, max_substep_s, plant_model, step
-from sitl_plant.rigid_body import PLANT_MODELS
+from sitl_plant.rigid_body import PLANAR_MODELS
 from sitl_plant.state import PlantState
 from sitl_plant.world import WorldConfig
 
@@ -70,7 +70,7 @@ class ValidationSettings:
     convergence_s: float = 20.0  # dt test length: half straight, half turning [s]
     # turning and zig-zag for each: a model, or a model with Coriolis switched ("+coriolis",
     # "-coriolis") to see one assumption at a time
-    models: tuple[str, ...] = (*PLANT_MODELS, "paper+coriolis")
+    models: tuple[str, ...] = (*PLANAR_MODELS, "paper+coriolis")
     gait: Gait = field(default_factory=Gait)  # the vehicle's open-loop gait
     # the published measurements the model is checked against (its vehicle file's)
     references: tuple[vehicles.Reference, ...] = field(
