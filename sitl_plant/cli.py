@@ -5,13 +5,13 @@
 runs the plant as a process against a firmware over Zenoh (sitl_plant/run_command.py,
 its loops in sitl_plant/process.py);
 
-    dolphin-plant maneuver straight|turning-circle|zigzag [--vehicle V] [--model full|paper]
+    dolphin-plant maneuver straight|turning-circle|zigzag [--vehicle V] [--model full|paper|6dof]
 
 runs a standard maneuvering trial open loop with the vehicle's gait (the paper's for the
 dolphin), in open water, and prints the measured characteristics (and writes them as JSON
 when asked);
 
-    dolphin-plant validate [--vehicle V] [--model full|paper] [--json FILE] [--plot DIR]
+    dolphin-plant validate [--vehicle V] [--model full|paper|6dof] [--json FILE] [--plot DIR]
 
 measures the plant against the swimming literature and the vehicle's own references
 (sitl_plant/validate.py, its tables and plots sitl_plant/validate_report.py;
@@ -38,10 +38,11 @@ from sitl_plant.gait import Gait
 from sitl_plant.identify.command import add_identify_arguments, identify_from_args
 from sitl_plant.maneuver import MANEUVERS, ManeuverResult, ManeuverSettings, run_maneuver
 from sitl_plant.plant import PlantConfig
-from sitl_plant.rigid_body import PLANT_MODELS
+from sitl_plant.rigid_body import PLANT_MODELS, SIX_DOF
 from sitl_plant.run_command import add_run_arguments, run_from_args
 from sitl_plant.validate import ValidationSettings, validate
 from sitl_plant.validate_report import format_report, progress_to_stderr, write_plots
+from sitl_plant.validate_six_dof import format_six_dof, validate_six_dof
 from vehicles import Vehicle
 from vehicles.options import add_vehicle_option, vehicle_from_args
 
@@ -53,7 +54,9 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
         choices=PLANT_MODELS,
         default="full",
         help="full: articulated body with recoil, reactive forces and Coriolis terms; "
-        "paper: eq. 1-5 as the paper writes them (straight-body inertia, Coriolis ignored)",
+        "paper: eq. 1-5 as the paper writes them (straight-body inertia, Coriolis ignored); "
+        "6dof: the articulated body in six degrees of freedom with weight, buoyancy, the free "
+        "surface and the floor (sitl_plant/six_dof.py; validate runs its own rows)",
     )
     parser.add_argument(
         "--coriolis",
@@ -241,6 +244,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         if sum(lo <= f <= hi for f in v_settings.frequencies_hz) < 2:
             parser.error(f"need at least two frequencies in the fit range {lo}-{hi} Hz")
         config = config_from_args(args, vehicle)
+        if args.model == SIX_DOF:  # its own rows (validate_six_dof.py)
+            report = validate_six_dof(config, Gait.of(vehicle))
+            print(format_six_dof(report))
+            if args.json is not None:
+                args.json.parent.mkdir(parents=True, exist_ok=True)
+                args.json.write_text(json.dumps(report, indent=2) + "\n")
+                print(f"wrote {args.json}")
+            return 0
         report = validate(config, v_settings, args.workers, progress_to_stderr)
         print(format_report(report))
         if args.json is not None:

@@ -7,7 +7,7 @@ for the dolphin, so it is the link's centre of volume), lowered by `ballast_belo
 the link's own z when a trim asks for it (`RigidBodyConfig.ballast_below_m`; the file's CG
 is its CB, so 0 by default).
 
-**Buoyancy.** Each hull link's volume is cut into `N_BUOYANCY_SLICES` elliptic slices (the
+**Buoyancy.** Each hull link's volume is cut into `N_BUOYANCY_SLICES` (200) elliptic slices (the
 hull's half-width w(s) and half-height h(s), midpoint rule); slice i of volume dV_i floats
 with ρ g dV_i f_i at its centre, f_i its submerged fraction. Fully under water the forces of
 a link sum to its buoyancy at its centre of volume. With the free surface at z = 0 (NED,
@@ -43,12 +43,12 @@ from typing import NamedTuple
 import numpy as np
 
 from sitl_plant.geometry import Geometry, body_segments, segment_edges
-from sitl_plant.inertia import ChainInertia
+from sitl_plant.inertia import N_SLICES, ChainInertia
 
-#: Slices per hull link for the buoyancy (midpoint rule; the mass uses inertia.py's 200): the
-#: volume and its centroid agree with those of the 200 (tests/plant/test_six_dof.py), and
-#: the surface crossing of a slice is smooth (f(ζ) above)
-N_BUOYANCY_SLICES = 50
+#: Slices per hull link for the buoyancy: the mass's own (inertia.py, midpoint rule), so that
+#: the buoyancy's volume and centroid are the mass's to rounding — a neutral trim is neutral
+#: to the last digit (fewer slices leave CB and CG some µm apart, enough for a slow pitch)
+N_BUOYANCY_SLICES = N_SLICES
 
 
 class RestoringModel(NamedTuple):

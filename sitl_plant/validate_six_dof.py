@@ -243,11 +243,12 @@ def swimming(
     )
     theta = lambda t: gait_angles_rad(gait, t)  # noqa: E731
     six = run_6dof(six_cfg, start, seconds, theta)  # type: ignore[arg-type]
+    planar_cfg = cfg.with_model("full")
     dt = cfg.control_period_s
-    state = cfg.initial_state(x_m=0.0, y_m=0.0)
+    state = planar_cfg.initial_state(x_m=0.0, y_m=0.0)
     xs = [state.eta[:2].copy()]
     for k in range(round(seconds / dt)):
-        state = step(state, nominal_pwm_us(theta(k * dt)), dt, cfg)
+        state = step(state, nominal_pwm_us(theta(k * dt)), dt, planar_cfg)
         xs.append(state.eta[:2].copy())
     window = round(3.0 / gait.frequency_hz / dt)  # the last three cycles
     tail = six[-window:]
@@ -304,3 +305,50 @@ def validate_six_dof(config: PlantConfig, gait: Gait) -> dict[str, Any]:
         "swimming_trimmed": swimming(config, gait, trimmed=True),
         "substep": substep_convergence(config, gait),
     }
+
+
+def format_six_dof(report: dict[str, Any]) -> str:
+    """The rows as `dolphin-plant validate --model 6dof` prints them, each with its target."""
+    r, p, v = report["rest"], report["pitch_period"], report["vacuum"]
+    pm, pb = report["planar_match"], report["planar_match_ballast"]
+    sub = report["substep"]
+    lines = [
+        "6-DOF plant validation (docs/validation.md)",
+        f"rest, neutral trim at {TRIM_DEPTH_M:.2f} m, {r['duration_s']:.0f} s: depth drift "
+        f"{r['depth_drift_mm_s']:.4f} mm/s, max |w| {r['max_vertical_speed_mm_s']:.4f} mm/s "
+        f"(target < 1 mm/s) {'PASS' if r['depth_drift_mm_s'] < 1.0 else 'FAIL'}",
+        f"pitch period, BG {p['bg_m'] * 1e3:.0f} mm: measured {p['measured_s']:.3f} s over "
+        f"{p['periods']:.0f} periods, metacentric {p['predicted_s']:.3f} s (I = "
+        f"{p['inertia_free_kg_m2']:.4f} kg m2, surge and heave free; with I_yy + added = "
+        f"{p['inertia_qq_kg_m2']:.4f}: {p['predicted_qq_s']:.3f} s), "
+        f"error {100 * p['error']:+.2f} % "
+        f"(target ± 5 %) {'PASS' if abs(p['error']) < 0.05 else 'FAIL'}",
+        f"vacuum, g = 0, {v['duration_s']:.0f} s of gait + swinging yaw and flippers: CoM drift "
+        f"{v['com_drift_m'] * 1e3:.4f} mm, |H| max {v['angular_momentum_max_kg_m2_s']:.2e} of "
+        f"{v['angular_momentum_scale_kg_m2_s']:.3f} kg m2/s (target < 1 mm, < 0.1 %); head "
+        f"ranges roll {v['head_roll_range_deg']:.1f}, pitch {v['head_pitch_range_deg']:.1f}, "
+        f"yaw {v['head_yaw_range_deg']:.1f} deg",
+    ]
+    for row in (pm, pb):
+        lines.append(
+            f"planar match, pitch joints held, BG {row['ballast_m'] * 1e3:.0f} mm: "
+            f"{row['distance_m']:.3f} m travelled, max horizontal error "
+            f"{row['max_position_error_m'] * 1e3:.4f} mm = {100 * row['relative_error']:.4f} % "
+            f"(target < 1 %), heading {row['max_heading_error_deg']:.4f} deg, depth range "
+            f"{row['depth_change_mm']:.2f} mm, roll range {row['roll_range_deg']:.2f} deg"
+        )
+    for key in ("swimming_floating", "swimming_trimmed"):
+        s = report[key]
+        what = "trimmed neutral" if s["trimmed"] else "the file's vehicle, floating"
+        lines.append(
+            f"swimming ({what}, from {s['start_depth_m']:.3f} m): head heave ± "
+            f"{s['heave_amplitude_mm']:.1f} mm, pitch ± {s['pitch_amplitude_deg']:.1f} deg "
+            f"(mean {s['mean_pitch_deg']:+.1f}), mean depth {s['mean_depth_m']:.3f} m; speed "
+            f"{s['speed_mps']:.3f} m/s vs planar {s['planar_speed_mps']:.3f} m/s "
+            f"({100 * s['speed_ratio']:.0f} %)"
+        )
+    lines.append(
+        f"substep {sub['substep_s'] * 1e3:.1f} ms halved: {sub['halving_change_m'] * 1e3:.3f} mm, "
+        f"again: {sub['second_halving_change_m'] * 1e3:.3f} mm over {sub['distance_m']:.2f} m"
+    )
+    return "\n".join(lines)

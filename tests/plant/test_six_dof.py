@@ -86,8 +86,7 @@ def test_buoyancy_submerged_is_the_file_s_displaced_volume_and_acts_at_its_cb() 
     mt = six_dof_model(trim)
     tt = joint_terms(np.zeros((1, 9)), np.zeros((1, 9)), mt)
     neutral = restoring_wrench(1.0, np.array((0.0, 0.0, 1.0)), tt.slices[0], mt.restoring)
-    # the 50 slices against the mass's 200: CB and CG within 8 µm (5e-4 N·m over 64 N)
-    assert np.max(np.abs(neutral.wrench_b)) < 5e-4  # N, N·m
+    assert np.max(np.abs(neutral.wrench_b)) < 1e-12  # N, N·m: the mass's own slices
     np.testing.assert_allclose(r.segment_wet, 1.0)
     above = restoring_wrench(-1.0, np.array((0.0, 0.0, 1.0)), t.slices[0], m.restoring)
     assert above.buoyancy_n == 0.0 and above.wrench_b[2] == pytest.approx(6.0 * 9.80665)
@@ -148,12 +147,32 @@ def test_with_the_pitch_joints_held_the_horizontal_motion_is_the_planar_model_s(
 
 
 def test_straight_swimming_heaves_and_pitches_the_head() -> None:
-    row = swimming(CONFIG, GAIT, trimmed=True, seconds=12.0)
+    """The same whether the config handed in is the planar or the 6-DOF one."""
+    row = swimming(SIX, GAIT, trimmed=True, seconds=12.0)
     assert row["heave_amplitude_mm"] > 1.0 and row["pitch_amplitude_deg"] > 1.0
-    assert 0.2 < row["speed_ratio"] < 2.0
+    assert 0.5 < row["speed_ratio"] < 1.0  # it loses speed to the heave and pitch
+    assert row == swimming(CONFIG, GAIT, trimmed=True, seconds=12.0)
 
 
 def test_halving_the_substep_converges() -> None:
     row = substep_convergence(CONFIG, GAIT, seconds=4.0)
     assert row["halving_change_m"] < 1e-3
     assert row["second_halving_change_m"] < row["halving_change_m"]
+
+
+def test_a_neutral_body_drifts_with_a_uniform_current() -> None:
+    """At rest relative to the water in a 0.1 m/s north-east current: it drifts with it,
+    feeling no force (ν_r = 0), at its depth and heading."""
+    cfg = neutral_trim(
+        replace(SIX, world=replace(SIX.world, walls=False, current_n_mps=(0.1, 0.1))), 0.01
+    )
+    psi = 0.6
+    c, s = math.cos(psi), math.sin(psi)
+    nu = (c * 0.1 + s * 0.1, -s * 0.1 + c * 0.1, 0.0, 0.0, 0.0, 0.0)  # the current in {b}
+    state: PlantState = SixDofState.at((1.0, 1.0, 0.2), (0.0, 0.0, psi), nu)
+    for _ in range(50):
+        state = step(state, nominal_pwm_us(np.zeros(9)), 0.02, cfg)
+    assert isinstance(state, SixDofState)
+    np.testing.assert_allclose(state.position_n, (1.1, 1.1, 0.2), atol=1e-5)
+    np.testing.assert_allclose(state.nu6, nu, atol=1e-6)
+    assert state.roll_pitch_yaw_rad()[2] == pytest.approx(psi, abs=1e-6)
