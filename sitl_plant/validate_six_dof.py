@@ -315,7 +315,7 @@ def format_six_dof(report: dict[str, Any]) -> str:
     lines = [
         "6-DOF plant validation (docs/validation.md)",
         f"rest, neutral trim at {TRIM_DEPTH_M:.2f} m, {r['duration_s']:.0f} s: depth drift "
-        f"{r['depth_drift_mm_s']:.4f} mm/s, max |w| {r['max_vertical_speed_mm_s']:.4f} mm/s "
+        f"{r['depth_drift_mm_s']:.1e} mm/s, max |w| {r['max_vertical_speed_mm_s']:.1e} mm/s "
         f"(target < 1 mm/s) {'PASS' if r['depth_drift_mm_s'] < 1.0 else 'FAIL'}",
         f"pitch period, BG {p['bg_m'] * 1e3:.0f} mm: measured {p['measured_s']:.3f} s over "
         f"{p['periods']:.0f} periods, metacentric {p['predicted_s']:.3f} s (I = "
