@@ -3,8 +3,9 @@
 numba compiles a function the first time it is called with new argument types (about half
 a minute for the whole plant step on the 2-core development machine) and caches the machine
 code (sitl_plant/compiled.py). This command makes those calls once — one control period of
-each rigid-body model in the pool and in a current, and the diagnostics and stage functions
-as validation and the tests call them from Python — so that no run, test or benchmark pays
+each rigid-body model in the pool and in a current (the 6-DOF one in the pool), and the
+diagnostics and stage functions as validation and the tests call them from Python — so
+that no run, test or benchmark pays
 the compilation in its timing. The Makefile runs it before `make test`, `make run` and
 `make bench` (a second time it only loads the cache, ≈ 1 s). It prints how long it took and
 where the cache is; ``--json FILE`` writes the same. It also deletes the caches of earlier
@@ -55,6 +56,9 @@ def warm_up() -> None:
     dropped_wrench(kin, 0, nu_r, m.hm)
     chain_momentum_terms(kin, m.chain.inertia, m.chain.frame_point)
     wrap_pi(4.0)
+    six = pool.with_model("6dof")  # the 6-DOF kernel (six_dof_kernel.py), in the pool
+    state6 = step(PlantState.initial(u_mps=0.3), gait_pwm_us(Gait(), 0.0), 0.02, six)
+    step(state6, gait_pwm_us(Gait(), 0.02), 0.02, six)
 
 
 def prune_stale_caches() -> list[Path]:

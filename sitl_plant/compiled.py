@@ -52,6 +52,7 @@ COMPILED_MODULES = (
     "plant",
     "rigid_body",
     "servos",
+    "six_dof_kernel",
     "state",
     "world",
 )

@@ -30,8 +30,8 @@ waves (no wave-making resistance, no wave forces).
 
 **The floor** at the pool's depth (0.45 m, world.py) is a contact like the walls: after every
 substep the outline points (nose, joints, tail tip, fins' tips) are moved back above it and
-the velocity into it is removed (`pool_contact`). Floor and walls act together, in the pool
-(`WorldConfig.walls`); open water has neither.
+the velocity into it is removed (`six_dof_kernel.contact`). Floor and walls act together,
+in the pool (`WorldConfig.walls`); open water has neither.
 """
 
 from __future__ import annotations
@@ -112,7 +112,8 @@ def submerged_fraction(zeta: np.ndarray) -> np.ndarray:
 
 
 class SliceGeometry(NamedTuple):
-    """The buoyancy slices in {b} for one joint configuration (joint-only, per RK4 stage)."""
+    """The buoyancy slices in {b} for one joint configuration (joint-only, per RK4 stage),
+    or for a batch of them (a leading axis on each array)."""
 
     p_b: np.ndarray  # (N, 3) slice centres in {b} [m]
     y_axis_b: np.ndarray  # (N, 3) the slice's link y axis in {b}
@@ -121,12 +122,13 @@ class SliceGeometry(NamedTuple):
 
 
 def slice_geometry(ref_p_b: np.ndarray, frames: np.ndarray, rm: RestoringModel) -> SliceGeometry:
-    """Slices and CGs in {b} from every body's reference point (K, 3) and frame (K, 3, 3)
-    (the hull links' first: slice frames index them)."""
+    """Slices and CGs in {b} from every body's reference point (…, K, 3) and frame
+    (…, K, 3, 3) (the hull links' first: slice frames index them); leading axes batch."""
     k = rm.slice_frame
-    p = ref_p_b[k] + rm.slice_x_m[:, None] * frames[k, :, 0]
-    cg = ref_p_b + np.einsum("kij,kj->ki", frames, rm.cg_local)
-    return SliceGeometry(p, frames[k, :, 1], frames[k, :, 2], cg)
+    axes = [frames[..., a][..., k, :] for a in range(3)]  # each slice's link axes in {b}
+    p = ref_p_b[..., k, :] + rm.slice_x_m[:, None] * axes[0]
+    cg = ref_p_b + np.einsum("...kij,kj->...ki", frames, rm.cg_local)
+    return SliceGeometry(p, axes[1], axes[2], cg)
 
 
 class Restoring(NamedTuple):
@@ -173,43 +175,12 @@ def restoring_wrench(
     return Restoring(np.concatenate((force, moment)), seg_wet, float(lift.sum()))
 
 
-class Contact(NamedTuple):
-    """Outcome of `pool_contact`."""
-
-    position_n: np.ndarray  # (3,) corrected position [m]
-    velocity_n: np.ndarray  # (3,) corrected velocity of the body origin, NED [m/s]
-    contact: bool
-
-
-def pool_contact(
-    position_n: np.ndarray,
-    velocity_n: np.ndarray,
-    outline_n: np.ndarray,
-    bounds: tuple[float, float, float, float, float],
-) -> Contact:
-    """The walls and the floor as today's walls (world.py), in 3-D: translate the body back
-    by the deepest penetration of its outline points (NED, (n, 3), from the body origin)
-    and remove the velocity into the wall. bounds: (x_min, x_max, y_min, y_max, floor)."""
-    pts = position_n + outline_n
-    lo = np.array((bounds[0], bounds[2], -math.inf))
-    hi = np.array((bounds[1], bounds[3], bounds[4]))
-    shift = np.maximum(0.0, lo - pts.min(axis=0)) - np.maximum(0.0, pts.max(axis=0) - hi)
-    if not np.any(shift != 0.0):
-        return Contact(position_n, velocity_n, False)
-    v = velocity_n.copy()
-    into = (shift > 0.0) & (v < 0.0) | (shift < 0.0) & (v > 0.0)
-    v[into] = 0.0
-    return Contact(position_n + shift, v, True)
-
-
 __all__ = [
     "N_BUOYANCY_SLICES",
-    "Contact",
     "Restoring",
     "RestoringModel",
     "SliceGeometry",
     "build_restoring_model",
-    "pool_contact",
     "restoring_wrench",
     "slice_geometry",
     "submerged_fraction",

@@ -37,9 +37,12 @@ q renormalised after each substep. [F, T] is the hydrodynamic wrench plus the re
   along the head's z: they are dive planes;
 * weight and buoyancy, the free surface and the floor: restoring.py.
 
-The reactive forces stay inside M(θ) and b, as in the planar model. This path is numpy
-around the same compiled stage functions (servos, link kinematics, link forces); it shares
-no state layout or loop with the planar `plant.advance`, which stays as it was.
+The reactive forces stay inside M(θ) and b, as in the planar model. Per control period the
+joint-only terms (M, b, the force points' maps; `joint_terms`) are numpy around the
+compiled stage functions (servos, link kinematics), and the substeps run compiled
+(six_dof_kernel.py: `integrate`, the same equations as `derivative` here, which is kept as
+the readable reference the kernel is tested against). It shares no state layout or loop
+with the planar `plant.advance`, which stays as it was.
 """
 
 from __future__ import annotations
@@ -57,11 +60,11 @@ from sitl_plant.restoring import (
     RestoringModel,
     SliceGeometry,
     build_restoring_model,
-    pool_contact,
     restoring_wrench,
     slice_geometry,
 )
 from sitl_plant.servos import pwm_to_command, validate_pwm
+from sitl_plant.six_dof_kernel import JointArrays, KernelModel, integrate
 from sitl_plant.six_dof_state import SixDofState, euler_zyx_rad, quaternion_of_euler, rotation_n_b
 from sitl_plant.state import PlantState, wrap_pi
 
@@ -107,6 +110,7 @@ class SixDofModel(NamedTuple):
     current_n_mps: np.ndarray  # (3,) the uniform current in NED
     bounds: tuple[float, float, float, float, float] | None  # walls and floor; None: open
     max_substep_us: float
+    kernel: KernelModel  # the compiled substeps' constants (six_dof_kernel.py)
 
 
 _MODELS: dict[int, tuple[PlantConfig, SixDofModel]] = {}
@@ -126,6 +130,9 @@ def six_dof_model(config: PlantConfig) -> SixDofModel:
     inertia = np.asarray(chain.inertia) - np.asarray(chain.rigid) + rigid
     foils = config.geometry.foils
     n_seg = base.hm.k_seg.shape[0]
+    restoring = build_restoring_model(
+        config.geometry, chain, world.rho_kg_m3, rb.gravity_mps2, rb.ballast_below_m
+    )
     model = SixDofModel(
         base=base,
         inertia=inertia,
@@ -135,14 +142,20 @@ def six_dof_model(config: PlantConfig) -> SixDofModel:
         foil_span_axis=np.asarray(base.km.foil_span_axis),
         foil_half_chord_m=np.array([0.5 * f.chord_m for f in foils]),
         n_segments=n_seg,
-        restoring=build_restoring_model(
-            config.geometry, chain, world.rho_kg_m3, rb.gravity_mps2, rb.ballast_below_m
-        ),
+        restoring=restoring,
         current_n_mps=np.array((*world.current_n_mps, 0.0)),
         bounds=(world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m, world.depth_m)
         if world.walls
         else None,
         max_substep_us=max_substep_s(config) * 1e6,
+        kernel=KernelModel(
+            restoring,
+            base.hm,
+            np.array((*world.current_n_mps, 0.0)),
+            np.array([0.5 * f.chord_m for f in foils]),
+            world.walls,
+            np.array((world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m, world.depth_m)),
+        ),
     )
     _MODELS[id(config)] = (config, model)
     return model
@@ -160,12 +173,16 @@ class JointTerms(NamedTuple):
     p_b: np.ndarray  # (S, P, 3) the force points in {b}
     span_b: np.ndarray  # (S, F, 3) each foil's span axis in {b}
     span_joint_rate: np.ndarray  # (S, F) its joints' pitch rate about it [rad/s]
-    slices: list[SliceGeometry]  # (S,) buoyancy slices and centres of gravity
+    cg_b: np.ndarray  # (S, K, 3) the bodies' centres of gravity in {b}
     outline_b: np.ndarray  # (S, n, 3) outline points for contacts
     body_p_b: np.ndarray  # (S, K, 3) bodies' reference points in {b}
     body_frames: np.ndarray  # (S, K, 3, 3) their frames (point frames, see kinematics.py)
     body_twist_joint: np.ndarray  # (S, K, 6) their joint-caused twists, own axes
     body_g: np.ndarray  # (S, K, 6, 6) their G_k
+
+    def slices_at(self, s: int, rm: RestoringModel) -> SliceGeometry:
+        """The buoyancy slices of configuration s (numpy reference, tests)."""
+        return slice_geometry(self.body_p_b[s], self.body_frames[s], rm)
 
 
 def joint_terms(theta: np.ndarray, theta_dot: np.ndarray, m: SixDofModel) -> JointTerms:
@@ -195,11 +212,20 @@ def joint_terms(theta: np.ndarray, theta_dot: np.ndarray, m: SixDofModel) -> Joi
         [frames[:, f, :, a] for f, a in zip(ff.tolist(), axis.tolist(), strict=True)], axis=1
     ).reshape(n_cfg, ff.shape[0], 3)
     span_rate = kin.omega_joint_l[:, ff, axis]
-    slices = [slice_geometry(p_k[s], frames[s], m.restoring) for s in range(n_cfg)]
+    cg = p_k + np.einsum("skij,kj->ski", frames, m.restoring.cg_local)
     outline = np.array([hull_points_b(kin, s, km) for s in range(n_cfg)])
     return JointTerms(
-        mm, np.linalg.inv(mm), b, g_p, kin.v_joint_l, kin.p_b, span_b, span_rate, slices,
+        mm, np.linalg.inv(mm), b, g_p, kin.v_joint_l, kin.p_b, span_b, span_rate, cg,
         outline, p_k, frames, v_joint, g,
+    )  # fmt: skip
+
+
+def kernel_arrays(t: JointTerms) -> JointArrays:
+    """The joint terms as the compiled kernel takes them (contiguous float64)."""
+    c = np.ascontiguousarray
+    return JointArrays(
+        c(t.m), c(t.m_inv), c(t.b), c(t.g_p), c(t.v_joint_l), c(t.p_b), c(t.span_b),
+        c(t.span_joint_rate), c(t.body_p_b), c(t.body_frames), c(t.cg_b), c(t.outline_b),
     )  # fmt: skip
 
 
@@ -234,7 +260,7 @@ def derivative(x: np.ndarray, t: JointTerms, s: int, m: SixDofModel) -> np.ndarr
     mom = x[MOM]
     nu_r = t.m_inv[s] @ (mom - t.b[s])
     v_r, w = nu_r[:3], nu_r[3:]
-    rest = restoring_wrench(float(x[2]), down_b, t.slices[s], m.restoring)
+    rest = restoring_wrench(float(x[2]), down_b, t.slices_at(s, m.restoring), m.restoring)
     hm = m.base.hm
     v_l = t.v_joint_l[s] + (t.g_p[s] @ nu_r).reshape(-1)
     rates = t.span_joint_rate[s] + t.span_b[s] @ w
@@ -271,7 +297,9 @@ def floating_depth_m(config: PlantConfig) -> float:
     down = np.array((0.0, 0.0, 1.0))
 
     def heave(z: float) -> float:
-        return float(restoring_wrench(z, down, t.slices[0], m.restoring).wrench_b[2])
+        return float(
+            restoring_wrench(z, down, t.slices_at(0, m.restoring), m.restoring).wrench_b[2]
+        )
 
     lo, hi = -0.2, 0.2  # Z > 0 (sinks) above, ≤ 0 once submerged if it floats
     if heave(hi) >= 0.0:
@@ -332,20 +360,9 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
     x[POS], x[QUAT] = s6.position_n, s6.attitude_q
     x[MOM] = t.m[0] @ (s6.nu6 - current_b6(s6.attitude_q, m)) + t.b[0]
     x[FOILS:] = s6.foil_states
-    contacts, in_contact = s6.wall_contacts, s6.in_contact
-    for i in range(n_sub):
-        c = 4 * i
-        k1 = derivative(x, t, c, m)
-        k2 = derivative(x + 0.5 * h * k1, t, c + 1, m)
-        k3 = derivative(x + 0.5 * h * k2, t, c + 2, m)
-        k4 = derivative(x + h * k3, t, c + 3, m)
-        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        x[QUAT] /= math.sqrt(float(np.dot(x[QUAT], x[QUAT])))
-        if m.bounds is not None:
-            x, touching = _contact(x, t, c + 4, m)
-            if touching and not in_contact:
-                contacts += 1
-            in_contact = touching
+    x, contacts, in_contact = integrate(
+        x, n_sub, h, kernel_arrays(t), m.kernel, s6.wall_contacts, s6.in_contact
+    )
     q = x[QUAT]
     nu6 = t.m_inv[-1] @ (x[MOM] - t.b[-1]) + current_b6(q, m)
     yaw = wrap_pi(euler_zyx_rad(q)[2])
@@ -362,22 +379,6 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
         attitude_q=q,
         nu6=nu6,
     )
-
-
-def _contact(x: np.ndarray, t: JointTerms, s: int, m: SixDofModel) -> tuple[np.ndarray, bool]:
-    """Walls and floor after a substep (restoring.pool_contact); P recomputed if touched."""
-    assert m.bounds is not None
-    r_nb = rotation_n_b(x[QUAT])
-    cur = current_b6(x[QUAT], m)
-    nu = t.m_inv[s] @ (x[MOM] - t.b[s]) + cur
-    hit = pool_contact(x[POS], r_nb @ nu[:3], t.outline_b[s] @ r_nb.T, m.bounds)
-    if not hit.contact:
-        return x, False
-    x = x.copy()
-    x[POS] = hit.position_n
-    nu[:3] = r_nb.T @ hit.velocity_n
-    x[MOM] = t.m[s] @ (nu - cur) + t.b[s]
-    return x, True
 
 
 def neutral_trim(config: PlantConfig, ballast_below_m: float) -> PlantConfig:

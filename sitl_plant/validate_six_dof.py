@@ -140,7 +140,7 @@ def body_poses(state: SixDofState, config: PlantConfig) -> tuple[np.ndarray, np.
     m = six_dof_model(config)
     t = joint_terms(np.array([state.theta_rad]), np.array([state.theta_dot_radps]), m)
     r_n = state.rotation_n_b()
-    com = state.position_n + t.slices[0].cg_b @ r_n.T
+    com = state.position_n + t.cg_b[0] @ r_n.T
     return com, np.einsum("ab,kbc->kac", r_n, t.body_frames[0])
 
 

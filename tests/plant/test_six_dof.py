@@ -8,12 +8,20 @@ import numpy as np
 import pytest
 
 from sitl_plant import PlantConfig, PlantState, step
+from sitl_plant import six_dof_kernel as kernel
 from sitl_plant.gait import Gait, nominal_pwm_us
 from sitl_plant.inertia import chain_momentum_terms
 from sitl_plant.kinematics import link_kinematics
 from sitl_plant.restoring import restoring_wrench, submerged_fraction
 from sitl_plant.rigid_body import SIX_DOF
-from sitl_plant.six_dof import floating_depth_m, joint_terms, neutral_trim, six_dof_model
+from sitl_plant.six_dof import (
+    derivative,
+    floating_depth_m,
+    joint_terms,
+    kernel_arrays,
+    neutral_trim,
+    six_dof_model,
+)
 from sitl_plant.six_dof_state import SixDofState, euler_zyx_rad, quaternion_of_euler
 from sitl_plant.validate_six_dof import (
     BALLAST_M,
@@ -56,6 +64,28 @@ def test_the_straight_body_s_mass_matrix_has_its_mass_and_its_heave_added_mass()
     assert t.m[0, 2, 2] > 6.0 + 5.0  # heave: the hull's strips carry ~ its displaced water
 
 
+def test_the_compiled_derivative_is_the_numpy_reference_s() -> None:
+    """six_dof_kernel.derivative against six_dof.derivative: random bends and rates, random
+    attitudes and momenta, deep, at the surface and above it, in a current."""
+    cfg = replace(SIX, world=replace(SIX.world, current_n_mps=(0.05, -0.03)))
+    m = six_dof_model(cfg)
+    t = joint_terms(RNG.uniform(-0.8, 0.8, (4, 9)), RNG.uniform(-2.0, 2.0, (4, 9)), m)
+    arrays = kernel_arrays(t)
+    for s in range(4):
+        for depth in (0.3, 0.03, -0.02):
+            q = RNG.normal(size=4)
+            x = np.concatenate(
+                ((1.0, 1.0, depth), q / np.linalg.norm(q), RNG.normal(size=6), RNG.normal(size=12))
+            )
+            reference = derivative(x, t, s, m)
+            np.testing.assert_allclose(
+                kernel.derivative(x, arrays, s, m.kernel),
+                reference,
+                rtol=0.0,
+                atol=1e-13 * np.max(np.abs(reference)),
+            )
+
+
 def test_quaternion_and_euler_round_trip() -> None:
     for rpy in ((0.1, -0.4, 2.5), (-1.0, 1.2, -3.0), (0.0, 0.0, 0.0)):
         np.testing.assert_allclose(euler_zyx_rad(quaternion_of_euler(*rpy)), rpy, atol=1e-12)
@@ -78,17 +108,21 @@ def test_buoyancy_submerged_is_the_file_s_displaced_volume_and_acts_at_its_cb() 
     0.379 m), and trimmed neutral (weight = buoyancy, CG = CB) there is no moment."""
     m = six_dof_model(SIX)
     t = joint_terms(np.zeros((1, 9)), np.zeros((1, 9)), m)
-    r = restoring_wrench(1.0, np.array((0.0, 0.0, 1.0)), t.slices[0], m.restoring)
+    r = restoring_wrench(1.0, np.array((0.0, 0.0, 1.0)), t.slices_at(0, m.restoring), m.restoring)
     assert r.buoyancy_n == pytest.approx(1000.0 * 9.80665 * 0.006534, rel=2e-4)
     assert r.wrench_b[2] == pytest.approx(9.80665 * (6.0 - 6.534), rel=5e-3)  # it floats
     assert -r.wrench_b[4] / r.wrench_b[2] == pytest.approx(0.379 - 0.3555, abs=5e-4)  # x [m]
     trim = neutral_trim(SIX, 0.0)
     mt = six_dof_model(trim)
     tt = joint_terms(np.zeros((1, 9)), np.zeros((1, 9)), mt)
-    neutral = restoring_wrench(1.0, np.array((0.0, 0.0, 1.0)), tt.slices[0], mt.restoring)
+    neutral = restoring_wrench(
+        1.0, np.array((0.0, 0.0, 1.0)), tt.slices_at(0, m.restoring), mt.restoring
+    )
     assert np.max(np.abs(neutral.wrench_b)) < 1e-12  # N, N·m: the mass's own slices
     np.testing.assert_allclose(r.segment_wet, 1.0)
-    above = restoring_wrench(-1.0, np.array((0.0, 0.0, 1.0)), t.slices[0], m.restoring)
+    above = restoring_wrench(
+        -1.0, np.array((0.0, 0.0, 1.0)), t.slices_at(0, m.restoring), m.restoring
+    )
     assert above.buoyancy_n == 0.0 and above.wrench_b[2] == pytest.approx(6.0 * 9.80665)
 
 
@@ -96,7 +130,7 @@ def test_the_file_s_dolphin_floats_with_92_percent_of_its_volume_under_water() -
     z = floating_depth_m(SIX)
     m = six_dof_model(SIX)
     t = joint_terms(np.zeros((1, 9)), np.zeros((1, 9)), m)
-    r = restoring_wrench(z, np.array((0.0, 0.0, 1.0)), t.slices[0], m.restoring)
+    r = restoring_wrench(z, np.array((0.0, 0.0, 1.0)), t.slices_at(0, m.restoring), m.restoring)
     assert r.buoyancy_n == pytest.approx(6.0 * 9.80665, rel=1e-6)
     assert 0.0 < z < 0.068  # the origin under water, the back above it
 
