@@ -266,6 +266,7 @@ def swimming(
         "heave_amplitude_mm": 0.5e3 * float(np.ptp(z)),
         "pitch_amplitude_deg": 0.5 * float(np.ptp(pitch)),
         "mean_pitch_deg": float(np.mean(pitch)),
+        "roll_range_deg": float(np.ptp(np.degrees([s.roll_pitch_yaw_rad()[0] for s in six]))),
         "speed_mps": speed,
         "planar_speed_mps": planar_speed,
         "speed_ratio": speed / planar_speed,
@@ -343,7 +344,8 @@ def format_six_dof(report: dict[str, Any]) -> str:
         lines.append(
             f"swimming ({what}, from {s['start_depth_m']:.3f} m): head heave ± "
             f"{s['heave_amplitude_mm']:.1f} mm, pitch ± {s['pitch_amplitude_deg']:.1f} deg "
-            f"(mean {s['mean_pitch_deg']:+.1f}), mean depth {s['mean_depth_m']:.3f} m; speed "
+            f"(mean {s['mean_pitch_deg']:+.1f}), roll range {s['roll_range_deg']:.1f} deg, mean "
+            f"depth {s['mean_depth_m']:.3f} m; speed "
             f"{s['speed_mps']:.3f} m/s vs planar {s['planar_speed_mps']:.3f} m/s "
             f"({100 * s['speed_ratio']:.0f} %)"
         )
