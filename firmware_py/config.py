@@ -5,11 +5,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum
 
 from firmware_py.body import body_shape_problem
 from firmware_py.cpg import CpgConfig
+from firmware_py.depth import (
+    DepthConfig,
+    DepthControlConfig,
+    DepthFence,
+    DepthFilterConfig,
+    PressureConfig,
+)
 from firmware_py.ekf import EkfConfig
 from firmware_py.failsafe import FailsafeConfig, FenceConfig, GcsAction
 from firmware_py.frame import DOLPHIN, Frame
@@ -41,6 +48,7 @@ class ControllerConfig:
     ekf: EkfConfig
     failsafe: FailsafeConfig
     fence: FenceConfig
+    depth: DepthConfig = field(default_factory=DepthConfig)
 
 
 def controller_config(p: Mapping[str, Value], frame: Frame = DOLPHIN) -> ControllerConfig:
@@ -132,6 +140,31 @@ def controller_config(p: Mapping[str, Value], frame: Frame = DOLPHIN) -> Control
             nose_m=float(p["VEH_ANT_NOSE"]),  # the estimate is the GPS antenna's position
             circle_clear_m=float(p["VEH_LENGTH"]),  # the bent body's reach while circling
         ),
+        depth=depth_config(p),
+    )
+
+
+def depth_config(p: Mapping[str, Value]) -> DepthConfig:
+    """The depth filter, controller and fence in SI units."""
+    rad = math.radians
+    return DepthConfig(
+        filter=DepthFilterConfig(
+            sigma_m=float(p["DPT_NOISE"]),
+            q_acc=float(p["DPT_Q_ACC"]),
+            gate_sigma=float(p["DPT_GATE"]),
+            reject_timeout_s=float(p["DPT_REJ_TIME"]),
+            sigma_max_m=float(p["DPT_SMAX"]),
+            pressure=PressureConfig(float(p["DPT_P_SURF"]), float(p["DPT_RHO"])),
+        ),
+        control=DepthControlConfig(
+            kp_rad_per_m=float(p["DPT_KP"]),
+            ki_rad_per_m_s=float(p["DPT_KI"]),
+            kw_rad_per_mps=float(p["DPT_KW"]),
+            pitch_max_rad=rad(p["DPT_PITCH_MAX"]),
+            k_pitch=float(p["DPT_KPITCH"]),
+            flipper_max_rad=rad(p["DPT_FLIP_MAX"]),
+        ),
+        fence=DepthFence(float(p["FENCE_DPT_MIN"]), float(p["FENCE_DPT_MAX"])),
     )
 
 

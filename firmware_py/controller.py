@@ -24,6 +24,8 @@ from dataclasses import replace
 
 from firmware_py import cpg, failsafe
 from firmware_py.config import ControllerConfig, EstimatorType, controller_config, new_param_store
+from firmware_py.depth import DepthStage
+from firmware_py.depth_tick import DepthTick
 from firmware_py.ekf import EkfEstimator
 from firmware_py.estimation import DirectFeedback, Estimator
 from firmware_py.failsafe import (
@@ -48,6 +50,7 @@ from firmware_py.params import ParamStore
 from firmware_py.servo import ServoState, neutral_pulses, servo_step
 from firmware_py.steering import BeatMeanVelocity, SteeringState, beat_mean_step, steer_step
 from firmware_py.sysid import Programme
+from firmware_py.tick_commands import OutsideCommands
 from firmware_py.tick_types import (
     FailsafeEvent,
     FailsafeKind,
@@ -62,7 +65,7 @@ FAILSAFE_LOG_LEN = 32  # the failsafes raised, kept for the run's report (the fi
 MAX_TICK_DT_S = 0.5  # a gap longer than this is treated as a pause, not integrated
 
 
-class Controller:
+class Controller(OutsideCommands, DepthTick):
     """The control tick of one vehicle's ``frame`` (the paper's dolphin unless given; the
     ``params`` must be its table, `new_param_store(frame)`). ``estimator`` overrides the one
     parameter EST_TYPE selects (tests use this); ``policy`` is the learned look-ahead that
@@ -86,6 +89,9 @@ class Controller:
         # joint angles are the CPG's followed by zeros; otherwise they are placed one by one
         self._gait_first = self.frame.gait_joints == tuple(range(n_gait))
         self._at_trim = (0.0,) * (n - n_gait)
+        fin = self.frame.side_fin  # dive planes: horizontal fins after the whole gait chain
+        self._dive_planes = fin is not None and not fin.vertical and n_gait == self.frame.n_body
+        self.depth = DepthStage()  # the third dimension (firmware_py/depth/, depth_tick.py)
         self._fixed_estimator = estimator is not None
         self.estimator: Estimator = estimator if estimator is not None else DirectFeedback()
         self._estimator_type: EstimatorType | None = None
@@ -157,6 +163,7 @@ class Controller:
             nav_valid=self._nav.valid,
             mission_valid=self.mission is not None,
             failsafe=self.failsafe_reason,
+            depth_fault=self.depth.fault(),
         )
 
     def _request(self, target: ModeId) -> str:
@@ -209,40 +216,6 @@ class Controller:
         segment = max(waypoint - 1, 0)
         self._guidance = GuidanceState(segment=segment, beta_hat_rad=self._guidance.beta_hat_rad)
         return ""
-
-    def command_gait(self, command: cpg.CpgCommand | None) -> None:
-        """Drive the CPG to ``command`` instead of the mapping's targets (eq. 14–15) while the
-        mission is followed; None gives the mapping back. For steering from below the
-        guidance — a learning agent's gait (``robodolphin_gym``'s Gait-v0), a test — with
-        the rest of the tick as in flight: guidance still runs (the mission's progress, the
-        fence's course), and the CPG, the servo mapping and the failsafes act on these
-        targets as on the mapping's. Amplitudes R̄ ≥ 0 and offsets X̄ of the gait joints
-        (the dolphin's 1–7) [rad], one finite value per joint each; HOLD, FAILSAFE and
-        STANDBY ignore them."""
-        if command is not None:
-            command = cpg.checked_command(command, self.frame.n_gait)
-        self._gait_command = command
-
-    def command_lookahead(self, command: LookaheadCommand | None) -> None:
-        """Steer by ``command``'s look-ahead instead of the configured law's (None gives the
-        law back): a learning agent's action (``robodolphin_gym``'s PathFollow-v1), which
-        takes precedence over a learned policy (``LOS_DELTA_MODE`` = 2)."""
-        if command is not None:
-            base = command.lookahead_m
-            if not (math.isfinite(command.scale) and command.scale > 0.0):
-                raise ValueError(f"look-ahead scale must be positive, got {command.scale}")
-            if base is not None and not (math.isfinite(base) and base > 0.0):
-                raise ValueError(f"look-ahead must be positive, got {base}")
-        self._lookahead_command = command
-
-    def command_mapping(self, residual: MappingResidual | None) -> None:
-        """Add ``residual`` to eq. 14–15's targets at every following tick (None: the
-        mapping as configured): a learning agent's mapping function (Mapping-v0)."""
-        if residual is not None and not (
-            math.isfinite(residual.offset) and math.isfinite(residual.gain)
-        ):
-            raise ValueError(f"mapping residual must be finite, got {residual}")
-        self._mapping_residual = residual
 
     @property
     def failsafe_reason(self) -> str:
@@ -334,6 +307,10 @@ class Controller:
             self._policy_command, self._policy_countdown = LookaheadCommand(), 1
             self._policy_guidance = None
         self._clearing = None
+        if mode == ModeId.DEPTH_HOLD:
+            self.depth.start(self._nav, self.config.depth)
+        else:
+            self.depth.stop()
         if mode == ModeId.AUTO and self._guidance.finished:
             self._guidance = GuidanceState()
         if mode == ModeId.STANDBY:
@@ -382,6 +359,7 @@ class Controller:
             joint_angles_rad=angles,
             pwm_us=pwm,
             on_course=steering.on_course,
+            depth=self.depth.report(),
         )
         return ServoFrame(time_usec=frame.time_usec, pwm_us=pwm)
 
@@ -392,6 +370,7 @@ class Controller:
             nav = NavState.invalid(frame.time_usec)
         else:
             nav = self.estimator.update(frame, dt)
+            self.depth.estimate(frame, dt, self.config.depth)
         self._nav = nav
         self._beat_mean = beat_mean_step(
             self._beat_mean, nav, dt, self.config.steering.course_tau_s
@@ -417,6 +396,8 @@ class Controller:
             return self._follow(nav, time_usec, dt, cfg)
         if behaviour is Behaviour.SCRIPT:  # SYSID: the programme's targets, HOLD at its end
             return self._programme.steer(time_usec, nav.psi_rad, cfg, self.say, self._request)
+        if behaviour is Behaviour.HEADING:
+            return self._hold_heading(nav, cfg, self._still)
         if behaviour is Behaviour.CIRCLE:
             heading_error = circle_heading_error(
                 nav.x_m, nav.y_m, nav.psi_rad, self._circling, cfg.fence
@@ -518,7 +499,7 @@ class Controller:
             return self._neutral, neutral_pulses(cfg.servo)
         self._cpg = cpg.step(self._cpg, command, dt, self._programme.cpg or cfg.cpg)
         if self._gait_first:
-            angles = self._cpg.angles_rad() + self._at_trim
+            angles = self._cpg.angles_rad() + self._fin_angles(self._at_trim, dt, cfg)
         else:
             placed = list(self._neutral)
             for j, angle in zip(self.frame.gait_joints, self._cpg.angles_rad(), strict=True):
@@ -532,6 +513,7 @@ class Controller:
         plant reset, and the resumption of a mission the sensor failsafe stopped."""
         if isinstance(self.estimator, EkfEstimator) and self.estimator.divergence:
             self.raise_failsafe(f"estimator: {self.estimator.divergence}", FailsafeKind.ESTIMATOR)
+        self._depth_checks(cfg)
         if not nav.valid:
             return
         if FailsafeKind.RESET in self.failsafes:

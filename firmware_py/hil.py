@@ -5,7 +5,9 @@ given, become the fix's velocity) and ``HIL_SENSOR``, which becomes one ``Sensor
 Out: ``SERVO_OUTPUT_RAW`` stamped with the ``time_usec`` of the frame it answers. The
 compass heading is computed here from the magnetometer vector, ψ = atan2(−m_y, m_x): the
 robot swims level, so no tilt compensation is needed, and the plant's field has no
-declination.
+declination. Roll and pitch come from the accelerometer's gravity vector (``attitude_from_accel``)
+and the external pressure sensor's reading from ``abs_pressure`` when its ``fields_updated``
+bit is set (NaN otherwise; the depth filter checks its range, firmware_py/depth/).
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from mavzenoh import hilwire
 GPS_FIX_3D = 3
 UINT16_UNKNOWN = 65535  # HIL_GPS's "unknown" for vel, cog, eph, epv
 UINT32_WRAP = 1 << 32
+ACCEL_BITS = 0b111  # HIL_SENSOR_UPDATED_XACC | YACC | ZACC
+ABS_PRESSURE_BIT = 1 << 9  # HIL_SENSOR_UPDATED_ABS_PRESSURE
+TEMPERATURE_BIT = 1 << 12  # HIL_SENSOR_UPDATED_TEMPERATURE
 LatLonToNed = Callable[[int, int], tuple[float, float]]  # (lat, lon) degE7 → (x, y) [m]
 
 
@@ -31,6 +36,19 @@ def compass_heading(mag_x: float, mag_y: float) -> float:
     if not (math.isfinite(mag_x) and math.isfinite(mag_y)) or (mag_x == 0.0 and mag_y == 0.0):
         return math.nan
     return math.atan2(-mag_y, mag_x)
+
+
+def attitude_from_accel(ax: float, ay: float, az: float) -> tuple[float, float]:
+    """Roll φ and pitch θ [rad] of a body at rest from its accelerometer's specific force
+    f_b = [g sin θ, −g cos θ sin φ, −g cos θ cos φ]: φ = atan2(−f_y, −f_z),
+    θ = atan2(f_x, √(f_y² + f_z²)); NaN, NaN when the vector is zero or not finite. A
+    swimming body's own acceleration tilts this vector (a few degrees at this body's
+    beat): a tilt filter fusing the gyros is the next step once the plant reports p, q."""
+    if not (math.isfinite(ax) and math.isfinite(ay) and math.isfinite(az)):
+        return math.nan, math.nan
+    if ax == 0.0 and ay == 0.0 and az == 0.0:
+        return math.nan, math.nan
+    return math.atan2(-ay, -az), math.atan2(ax, math.hypot(ay, az))
 
 
 def gps_velocity(vel_cmps: int, cog_cdeg: int) -> tuple[float, float]:
@@ -78,12 +96,24 @@ class HilDecoder:
             if kind == "HIL_GPS":
                 self._on_gps(msg)
             elif kind == "HIL_SENSOR":
+                fields = int(msg.fields_updated)
+                roll = pitch = math.nan
+                if fields & ACCEL_BITS == ACCEL_BITS:
+                    roll, pitch = attitude_from_accel(
+                        float(msg.xacc), float(msg.yacc), float(msg.zacc)
+                    )
+                pressure = float(msg.abs_pressure) if fields & ABS_PRESSURE_BIT else math.nan
+                temp = float(msg.temperature) if fields & TEMPERATURE_BIT else math.nan
                 frames.append(
                     SensorFrame(
                         time_usec=int(msg.time_usec),
                         gyro_z_radps=float(msg.zgyro),
                         heading_rad=compass_heading(float(msg.xmag), float(msg.ymag)),
                         fix=self._pending_fix,
+                        pressure_hpa=pressure,
+                        pressure_temp_c=temp,
+                        roll_rad=roll,
+                        pitch_rad=pitch,
                     )
                 )
                 self._pending_fix = None

@@ -27,6 +27,13 @@ class SensorFrame:
     gyro_z_radps: float  # yaw rate about body z [rad/s], positive turning to starboard
     heading_rad: float  # compass heading ψ [rad] from north, clockwise; NaN if invalid
     fix: PositionFix | None = None  # a position fix that arrived with this frame
+    # the external pressure sensor's new reading [hPa] (HIL_SENSOR abs_pressure with its
+    # bit set); NaN when this frame carries none
+    pressure_hpa: float = math.nan
+    pressure_temp_c: float = math.nan  # its temperature [°C] (HIL_SENSOR temperature)
+    # roll φ and pitch θ [rad] from the accelerometer (the gravity vector); NaN: none
+    roll_rad: float = math.nan
+    pitch_rad: float = math.nan
 
 
 @dataclass(frozen=True)

@@ -7,12 +7,13 @@ HEARTBEAT is the ``ModeId`` value.
 
     STANDBY (disarmed) ──arm──▶ HOLD ──▶ AUTO ──mission done──▶ HOLD
          ▲                        ▲ ◀──────┘
+         │                        ├──▶ DEPTH_HOLD ◀──▶ AUTO
          │                        ├──▶ SYSID ──programme done──▶ HOLD
          └──── disarm (always) ───┴──── FAILSAFE ◀── any failsafe while armed
 
 A failsafe whose action is "hold" (fence, ground station lost with FS_GCS_ACT = 1) takes
-AUTO or SYSID to HOLD instead; while any failsafe is active, AUTO, SYSID and HOLD refuse to
-be entered.
+AUTO, DEPTH_HOLD or SYSID to HOLD instead; while any failsafe is active, AUTO, DEPTH_HOLD,
+SYSID and HOLD refuse to be entered.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ class ModeId(IntEnum):
     AUTO, FAILSAFE as SURFACE and HOLD as POSHOLD, and ``mode auto`` just works."""
 
     STANDBY = 0  # disarmed: servos at trim, nothing moves
+    DEPTH_HOLD = 2  # armed, holding the commanded depth while the mission goes on (or,
+    # without one, the heading it had on entry): ArduSub's ALT_HOLD, its number and meaning
     AUTO = 3  # armed, following the mission with LOS / ALOS guidance
     FAILSAFE = 9  # armed, something failed: servos at trim until the operator acts
     HOLD = 16  # armed, not swimming: the gait winds down and the robot glides to rest
@@ -44,6 +47,7 @@ class Behaviour(Enum):
     CIRCLE = "circle"  # mapping → CPG at full yaw offset: HOLD circles where a fence breach
     # stopped it (this body glides for metres: circling is how it stays put)
     SCRIPT = "script"  # the identification programme → CPG (frequency, amplitudes, offsets)
+    HEADING = "heading"  # mapping → CPG on the error to a kept heading (DEPTH_HOLD, no mission)
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,7 @@ class VehicleStatus:
     nav_valid: bool  # a usable position and heading estimate exists
     mission_valid: bool  # a mission of at least two waypoints is loaded
     failsafe: str  # the active failsafe's reason, "" when none
+    depth_fault: str = ""  # why there is no usable depth estimate, "" when there is one
 
 
 class ModeContext(Protocol):
@@ -107,6 +112,25 @@ class Auto(Mode):
         return ""
 
 
+class DepthHold(Mode):
+    """ArduSub's ALT_HOLD: the depth held (the one it was at on entry, until commanded),
+    the horizontal motion as before — the mission if one is loaded, else the heading."""
+
+    id, armed, behaviour = ModeId.DEPTH_HOLD, True, Behaviour.FOLLOW
+
+    def check(self, status: VehicleStatus) -> str:
+        if status.failsafe:
+            return f"failsafe active: {status.failsafe}"
+        if not status.nav_valid:
+            return "no valid position and heading estimate"
+        if status.depth_fault:  # ArduSub: "Depth hold requires external pressure sensor"
+            return f"depth hold needs the depth sensor: {status.depth_fault}"
+        return ""
+
+    def update(self, status: VehicleStatus) -> Behaviour:
+        return Behaviour.FOLLOW if status.mission_valid else Behaviour.HEADING
+
+
 class Failsafe(Mode):
     id, armed, behaviour = ModeId.FAILSAFE, True, Behaviour.NEUTRAL
 
@@ -123,7 +147,9 @@ class SystemId(Mode):
         return ""
 
 
-MODES: dict[ModeId, Mode] = {m.id: m for m in (Standby(), Hold(), Auto(), Failsafe(), SystemId())}
+MODES: dict[ModeId, Mode] = {
+    m.id: m for m in (Standby(), Hold(), Auto(), DepthHold(), Failsafe(), SystemId())
+}
 
 # Which requested transitions are allowed at all (the target's check() still applies).
 # FAILSAFE is entered only by the vehicle itself (``ModeMachine.failsafe``), never requested.
@@ -139,6 +165,11 @@ TRANSITIONS: frozenset[tuple[ModeId, ModeId]] = frozenset(
         (ModeId.HOLD, ModeId.SYSID),
         (ModeId.SYSID, ModeId.HOLD),
         (ModeId.SYSID, ModeId.STANDBY),
+        (ModeId.HOLD, ModeId.DEPTH_HOLD),
+        (ModeId.DEPTH_HOLD, ModeId.HOLD),
+        (ModeId.AUTO, ModeId.DEPTH_HOLD),
+        (ModeId.DEPTH_HOLD, ModeId.AUTO),
+        (ModeId.DEPTH_HOLD, ModeId.STANDBY),
     }
 )
 
@@ -149,6 +180,8 @@ REFUSAL_HINTS: dict[tuple[ModeId, ModeId], str] = {
     (ModeId.FAILSAFE, ModeId.SYSID): "in failsafe: recover to HOLD first",
     (ModeId.AUTO, ModeId.SYSID): "following a mission: HOLD first",
     (ModeId.SYSID, ModeId.AUTO): "flying the identification programme: HOLD first",
+    (ModeId.STANDBY, ModeId.DEPTH_HOLD): "disarmed: arm first",
+    (ModeId.FAILSAFE, ModeId.DEPTH_HOLD): "in failsafe: recover to HOLD first",
 }
 
 
@@ -191,9 +224,9 @@ class ModeMachine:
 
     def hold(self) -> bool:
         """Stop swimming because of the vehicle's own checks (fence, ground station lost):
-        AUTO or SYSID → HOLD without HOLD's entry checks; True if the mode changed. Any
-        other mode stays (FAILSAFE is already stopped, STANDBY is disarmed)."""
-        if self.mode.id not in (ModeId.AUTO, ModeId.SYSID):
+        AUTO, DEPTH_HOLD or SYSID → HOLD without HOLD's entry checks; True if the mode
+        changed. Any other mode stays (FAILSAFE is already stopped, STANDBY is disarmed)."""
+        if self.mode.id not in (ModeId.AUTO, ModeId.DEPTH_HOLD, ModeId.SYSID):
             return False
         self._switch(ModeId.HOLD)
         return True

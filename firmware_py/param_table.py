@@ -348,6 +348,43 @@ FENCE = (
     P("FENCE_TURN_R", F, 0.38, "m", 0.0, 10.0, "Fence: radius the vehicle turns away on"),
 )
 
+# The depth fence (issue 25): never the floor, never break the surface unless commanded. The
+# paper's pool is 0.45 m deep and the dolphin's hull 0.136 m high (Table I): its half height,
+# 0.068 m, is the shallowest depth at which its back stays under, and the floor less it the
+# deepest at which its belly stays off the floor (rounded inwards to the centimetre).
+FENCE_DEPTH = (
+    P("FENCE_DPT_MIN", F, 0.07, "m", 0.0, 100.0, "Depth fence: shallowest commanded depth but 0"),
+    P("FENCE_DPT_MAX", F, 0.38, "m", 0.01, 1000.0, "Depth fence: deepest (floor less half height)"),
+)
+
+# Depth: the external pressure sensor's filter and the depth controller (firmware_py/depth/,
+# docs/ekf.md "Depth"). The filter's noise is the sensor's (MS5837-30BA: 0.2 mbar RMS ≈ 2 mm
+# of fresh water); the controller's gains are PLACEHOLDERS, not tuned: the plant has no
+# vertical dynamics until the 6-DOF model exists (docs/tuning.md tunes them then).
+DEPTH = (
+    P(
+        "DPT_P_SURF",
+        F,
+        1013.25,
+        "hPa",
+        300.0,
+        1100.0,
+        "Depth: pressure at the surface (zero depth)",
+    ),
+    P("DPT_RHO", F, 998.2, "kg/m^3", 900.0, 1100.0, "Depth: water density (fresh, 20 °C)"),
+    P("DPT_NOISE", F, 0.0021, "m", 0.0001, 1.0, "Depth filter: pressure-depth noise σ"),
+    P("DPT_Q_ACC", F, 0.045, "m/s^2/sqrt(Hz)", 0.0, 10.0, "Depth filter: vertical accel noise"),
+    P("DPT_GATE", F, 4.0, "sigma", 1.0, 100.0, "Depth filter: innovation gate"),
+    P("DPT_REJ_TIME", F, 1.0, "s", 0.1, 60.0, "Depth sensor rejected/silent this long = fault"),
+    P("DPT_SMAX", F, 0.25, "m", 0.01, 10.0, "Depth filter: depth σ above which = fault"),
+    P("DPT_KP", F, 2.0, "rad/m", 0.0, 100.0, "Depth hold: pitch per depth error (placeholder)"),
+    P("DPT_KI", F, 0.1, "rad/m/s", 0.0, 100.0, "Depth hold: integral gain (placeholder)"),
+    P("DPT_KW", F, 1.0, "rad/(m/s)", 0.0, 100.0, "Depth hold: vertical-speed damping"),
+    P("DPT_PITCH_MAX", F, 30.0, "deg", 1.0, 90.0, "Depth hold: pitch command limit"),
+    P("DPT_KPITCH", F, 1.0, "rad/rad", 0.0, 100.0, "Depth hold: flipper angle per pitch error"),
+    P("DPT_FLIP_MAX", F, 30.0, "deg", 1.0, 90.0, "Depth hold: flipper (dive plane) limit"),
+)
+
 # How long the look-ahead is (firmware_py/guidance/lookahead.py): fixed (the paper), adaptive
 # (Lekkas & Fossen 2012) or a learned policy's (dolphin-fw --policy FILE). A group of its
 # own (issue 27). The adaptive law's defaults are the best of a 2 × 2 × 2 grid on two
@@ -398,6 +435,8 @@ def params_for(frame: Frame) -> tuple[ParamDef, ...]:
         + FAILSAFE
         + FENCE
         + LOOKAHEAD_LAW
+        + FENCE_DEPTH
+        + DEPTH
     )
     return _with_defaults(defs, frame.parameters)
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from firmware_py import cpg
+from firmware_py.depth import DepthReport
 from firmware_py.guidance.los import GuidanceOutput
 from firmware_py.messages import NavState
 from firmware_py.modes import ModeId
@@ -33,6 +34,8 @@ class FailsafeKind(IntEnum):
     ESTIMATOR = 2  # the EKF diverged: servos neutral; cleared by disarming (filter reset)
     RESET = 3  # the sensor clock jumped back (plant restarted); cleared once nav is valid
     FENCE = 4  # about to leave the pool fence: HOLD; cleared once no longer heading out
+    DEPTH = 5  # depth controlled but the depth sensor lost or rejected: FAILSAFE (surface)
+    DEPTH_FENCE = 6  # deeper than FENCE_DPT_MAX: HOLD (surface); cleared once back above it
 
 
 @dataclass(frozen=True)
@@ -82,3 +85,4 @@ class TickReport:
     joint_angles_rad: tuple[float, ...]  # commanded θ of every joint before servo limits
     pwm_us: tuple[int, ...]
     on_course: bool = False  # steered on the course over ground (LOS_FEEDBACK = course)
+    depth: DepthReport | None = None  # the depth stages' (firmware_py/depth/)

@@ -6,6 +6,12 @@ them: ideal sensors), ``HIL_STATE_QUATERNION`` ground truth. In: the firmware's
 ``SERVO_OUTPUT_RAW`` (channels 1–16 in µs, ``time_usec`` naming the frame it answers), read
 into one pulse per joint by the vehicle's channel map (the dolphin's J1–J9 on 1–9).
 
+``HIL_SENSOR`` also carries the accelerometer (xacc…zacc, every frame: the firmware's roll and
+pitch) and, when a reading is due, the external pressure sensor: ``abs_pressure`` [hPa],
+``pressure_alt`` = −depth [m] (altitude from pressure: negative below the surface, as ArduSub
+reports depth) and ``temperature`` [°C], with their ``fields_updated`` bits (9, 11, 12);
+between readings the last values are repeated with those bits clear.
+
 Positions cross the wire as WGS84 lat/lon (degE7, 1e-7° of latitude ≈ 1.1 cm) about a home
 position, by the local tangent-plane projection with the WGS84 meridian and prime-vertical
 radii at home (north = Δφ·(R_N + h0), east = Δλ·(R_E + h0)·cos φ0), the standard a GPS
@@ -23,7 +29,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink  # MAVLink 2 whatever MAVLINK20 says
 
 from mavzenoh import hilwire
-from sitl_plant.sensors import SensorSample
+from sitl_plant.sensors import SURFACE, DepthTruth, SensorSample
 from sitl_plant.state import TruthState
 
 WGS84_A_M = 6_378_137.0  # semi-major axis [m]
@@ -31,8 +37,10 @@ WGS84_E2 = (2.0 - 1.0 / 298.257223563) / 298.257223563  # first eccentricity squ
 DOLPHIN_CHANNELS = tuple(range(1, 10))  # J1..J9 on servo channels 1..9
 UINT32_WRAP = 1 << 32  # SERVO_OUTPUT_RAW.time_usec is uint32: it wraps after 71.6 min
 
-# HIL_SENSOR.fields_updated bits: gyro x/y/z (3–5) and mag x/y/z (6–8)
-_FIELDS_GYRO_MAG = 0b111111000
+# HIL_SENSOR.fields_updated bits (MAVLink HIL_SENSOR_UPDATED_FLAGS): accel x/y/z (0–2),
+# gyro x/y/z (3–5), mag x/y/z (6–8), abs_pressure (9), pressure_alt (11), temperature (12)
+_FIELDS_IMU = 0b111111111
+_FIELDS_PRESSURE = (1 << 9) | (1 << 11) | (1 << 12)
 _GPS_FIX_3D = 3
 _GPS_NO_FIX = 1
 _UNKNOWN_U16 = 65535
@@ -78,6 +86,9 @@ class HilEncoder:
         # The plant speaks for the vehicle it simulates (its system id), as HIL hardware does.
         self.mav: Any = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=1)
         self.home = home if home is not None else Home()
+        # the pressure sensor's last reading (abs_pressure, pressure_alt, temperature),
+        # repeated between readings with its bits clear; before the first: the atmosphere
+        self._pressure: tuple[float, float, float] = (1013.25, 0.0, 20.0)
 
     def _pack(self, codec: Any, *values: Any) -> bytes:
         """Wire bytes, advancing the sequence number as MAVLink.send does (pack alone
@@ -106,26 +117,55 @@ class HilEncoder:
                 hilwire.HIL_GPS, fix.time_usec, lat, lon, round(self.home.alt_m * 1000),
                 eph, _UNKNOWN_U16, vel, vn, ve, 0, cog, fix_type, 10, 0, 0,
             )  # fmt: skip
+        ax, ay, az = sample.accel_mps2
         gx, gy, gz = sample.gyro_radps
         mx, my, mz = sample.mag_gauss
+        fields = _FIELDS_IMU
+        if (reading := sample.pressure) is not None:
+            fields |= _FIELDS_PRESSURE
+            alt = -reading.depth_m + 0.0  # (+ 0.0: at the surface 0.0, never −0.0)
+            self._pressure = (reading.abs_pressure_hpa, alt, reading.temperature_c)
+        p_abs, p_alt, temperature = self._pressure
         return out + self._pack(
-            hilwire.HIL_SENSOR, sample.time_usec, 0.0, 0.0, -9.80665, gx, gy, gz, mx, my, mz,
-            1013.25, 0.0, 0.0, 20.0, _FIELDS_GYRO_MAG, 0,
+            hilwire.HIL_SENSOR, sample.time_usec, ax, ay, az, gx, gy, gz, mx, my, mz,
+            p_abs, 0.0, p_alt, temperature, fields, 0,
         )  # fmt: skip
 
-    def truth(self, truth: TruthState) -> bytes:
-        """HIL_STATE_QUATERNION of the ground truth (yaw only: roll = pitch = 0)."""
-        half = 0.5 * truth.psi_rad
-        quaternion = (math.cos(half), 0.0, 0.0, math.sin(half))
+    def truth(self, truth: TruthState, depth: DepthTruth = SURFACE) -> bytes:
+        """HIL_STATE_QUATERNION of the ground truth; roll, pitch, depth (alt = home − depth)
+        and vertical speed from ``depth`` (default: at the surface, level, as the planar
+        models are: yaw only)."""
+        quaternion = attitude_quaternion(depth.roll_rad, depth.pitch_rad, truth.psi_rad)
         lat, lon = ned_to_latlon_e7(truth.x_m, truth.y_m, self.home)
         c, s = math.cos(truth.psi_rad), math.sin(truth.psi_rad)
         vn = truth.u_mps * c - truth.v_mps * s
         ve = truth.u_mps * s + truth.v_mps * c
+        alt_mm = round((self.home.alt_m - depth.depth_m) * 1000)
         return self._pack(
             hilwire.HIL_STATE_QUATERNION, truth.time_usec, *quaternion, 0.0, 0.0,
-            truth.r_radps, lat, lon, round(self.home.alt_m * 1000), round(vn * 100),
-            round(ve * 100), 0, 0, round(math.hypot(truth.u_mps, truth.v_mps) * 100), 0, 0, 1000,
+            truth.r_radps, lat, lon, alt_mm, round(vn * 100),
+            round(ve * 100), round(depth.w_mps * 100), 0,
+            round(math.hypot(truth.u_mps, truth.v_mps) * 100), 0, 0, 1000,
         )  # fmt: skip
+
+
+def attitude_quaternion(
+    roll_rad: float, pitch_rad: float, yaw_rad: float
+) -> tuple[float, float, float, float]:
+    """(w, x, y, z) of the ZYX Euler angles (yaw, then pitch, then roll); level: exactly
+    the yaw-only quaternion (cos ψ/2, 0, 0, sin ψ/2)."""
+    half = 0.5 * yaw_rad
+    if roll_rad == 0.0 and pitch_rad == 0.0:
+        return math.cos(half), 0.0, 0.0, math.sin(half)
+    cy, sy = math.cos(half), math.sin(half)
+    cp, sp = math.cos(0.5 * pitch_rad), math.sin(0.5 * pitch_rad)
+    cr, sr = math.cos(0.5 * roll_rad), math.sin(0.5 * roll_rad)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
 
 
 @dataclass(frozen=True)

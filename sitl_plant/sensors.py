@@ -1,4 +1,5 @@
-"""Stage 6 — sensors: GPS-like position fixes, gyro and magnetometer, from ground truth.
+"""Stage 6 — sensors: GPS-like position fixes, gyro, magnetometer, accelerometer and the
+external pressure (depth) sensor, from ground truth.
 
 All randomness of the plant comes from ONE `numpy.random.Generator` seeded with an int,
 owned by the `SensorModel`. The truth never draws random numbers, so a different seed
@@ -24,6 +25,26 @@ is reported with valid = False and x_m = y_m = NaN (use `valid`). During an outl
 the receiver still says valid = True but the error is σ_out: the case an innovation gate
 must catch.
 
+Depth and attitude (issue 25): the pressure sensor is the one ArduSub's users carry, Blue
+Robotics' Bar30 (TE MS5837-30BA), and the accelerometer gives roll and pitch. Both read a
+``DepthTruth`` (depth, roll, pitch, vertical speed) that the caller passes to `sample`; its
+default is the surface (all zero), which is where today's planar models swim. They draw
+their noise from a generator of their own (``SeedSequence(seed, spawn_key=(1,))``), so the
+GPS, gyro and compass draws — and so every planar run — are exactly what they were::
+
+    pressure  p = p_atm + ρ g d + n_p (σ 0.2 mbar), rounded to 0.1 mbar, at 25 Hz
+    accel     f_b = [g sin θ, −g cos θ sin φ, −g cos θ cos φ] + n_a   (at rest: no swimming
+              acceleration is modelled — the 6-DOF plant will have to add it)
+
+MS5837-30BA datasheet (TE Connectivity, REV C2 12/2019): resolution 0.2 mbar RMS at
+OSR 8192, "a water depth resolution of 2 mm"; a conversion takes up to 18.08 ms at OSR 8192,
+one pressure and one temperature conversion per reading, so ≤ 27 readings/s: 25 Hz here.
+The compensated pressure comes in 0.1 mbar units (the 30BA's P = D1·SENS − OFF, /10 mbar).
+Its absolute accuracy (±50 mbar) is an offset a vehicle removes by reading the surface
+pressure before it dives; it is not modelled (the firmware's DPT_P_SURF is the plant's
+atmosphere). The pool is fresh water at 20 °C: ρ = 998.2 kg/m³ (IAPWS-95 at 0.1 MPa),
+g = 9.80665 m/s² (standard gravity), p_atm = 1013.25 hPa (standard atmosphere).
+
 Velocity: a receiver measures its antenna's velocity (Doppler), and HIL_GPS has the fields.
 Only the ideal receiver of truth-feedback runs reports one (``gps_velocity``, exact: the
 truth's velocity over ground at the antenna), so that ideal sensors give the controller
@@ -39,6 +60,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from sitl_plant.state import TruthState
+
+STANDARD_GRAVITY_MPS2 = 9.80665
+FRESH_WATER_RHO_KGPM3 = 998.2  # at 20 °C, 0.1 MPa (IAPWS-95)
+STANDARD_ATMOSPHERE_HPA = 1013.25
+PRESSURE_STREAM = 1  # spawn key of the pressure sensor's and accelerometer's generator
+
+
+@dataclass(frozen=True)
+class DepthTruth:
+    """The truth the depth sensor and the accelerometer read (the plant's 6-DOF state fills
+    it; the planar models are at the surface, level: the default)."""
+
+    depth_m: float = 0.0  # depth of the pressure port below the free surface [m], + down
+    roll_rad: float = 0.0  # φ [rad], + starboard side down
+    pitch_rad: float = 0.0  # θ [rad], + nose up
+    w_mps: float = 0.0  # vertical speed over ground [m/s], + down (NED)
+
+
+SURFACE = DepthTruth()
 
 
 @dataclass(frozen=True)
@@ -70,11 +110,22 @@ class SensorConfig:
     # The fix carries the antenna's velocity over ground, exact (ideal sensors only; see the
     # module docstring). Draws no random number, so it changes no other sample.
     gps_velocity: bool = False
+    # Pressure sensor (MS5837-30BA, module docstring) and the water it is in.
+    pressure_rate_hz: float = 25.0
+    pressure_sigma_hpa: float = 0.2  # 0.2 mbar RMS at OSR 8192 (1 mbar = 1 hPa)
+    pressure_step_hpa: float = 0.1  # output resolution of the compensated pressure
+    water_rho_kgpm3: float = FRESH_WATER_RHO_KGPM3
+    atmosphere_hpa: float = STANDARD_ATMOSPHERE_HPA
+    water_temperature_c: float = 20.0
+    # Accelerometer; chosen: consumer MEMS class, 0.01 m/s² per 50 Hz sample.
+    accel_sigma_mps2: float = 0.01
 
     def __post_init__(self) -> None:
-        if self.gps_rate_hz <= 0.0:
-            raise ValueError("gps_rate_hz must be > 0")
-        for name in ("gps_sigma_m", "gyro_sigma_radps", "mag_sigma_gauss"):
+        if self.gps_rate_hz <= 0.0 or self.pressure_rate_hz <= 0.0:
+            raise ValueError("gps_rate_hz and pressure_rate_hz must be > 0")
+        if self.pressure_step_hpa < 0.0 or self.water_rho_kgpm3 <= 0.0:
+            raise ValueError("pressure_step_hpa must be ≥ 0 and water_rho_kgpm3 > 0")
+        for name in ("gps_sigma_m", "gyro_sigma_radps", "mag_sigma_gauss", "pressure_sigma_hpa"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"{name} must be ≥ 0")
 
@@ -93,6 +144,15 @@ class GpsFix:
 
 
 @dataclass(frozen=True)
+class PressureReading:
+    """One reading of the external pressure sensor (HIL_SENSOR's pressure fields)."""
+
+    abs_pressure_hpa: float  # absolute pressure at the port [hPa]
+    depth_m: float  # the depth the reading means in this water, (p − p_atm)/(ρ g) [m]
+    temperature_c: float  # the sensor's temperature [°C]
+
+
+@dataclass(frozen=True)
 class SensorSample:
     """One sensor frame (HIL_SENSOR, plus HIL_GPS when `gps` is not None)."""
 
@@ -100,6 +160,9 @@ class SensorSample:
     gyro_radps: tuple[float, float, float]  # body rates x, y, z [rad/s]; x = y = 0 in 3-DOF
     mag_gauss: tuple[float, float, float]  # body-frame magnetic field x, y, z [gauss]
     gps: GpsFix | None  # a fix at the GPS rate, else None
+    # specific force, body x, y, z [m/s²]; level and at rest: (0, 0, −g)
+    accel_mps2: tuple[float, float, float] = (0.0, 0.0, -STANDARD_GRAVITY_MPS2)
+    pressure: PressureReading | None = None  # a reading at the pressure rate, else None
 
 
 class SensorModel:
@@ -120,9 +183,18 @@ class SensorModel:
         self.last_usec: int | None = None
         self.dropout_until_usec = -1
         self.outlier_until_usec = -1
+        # the depth sensor and accelerometer: their own stream (module docstring)
+        self.depth_rng = np.random.default_rng(
+            np.random.SeedSequence(seed, spawn_key=(PRESSURE_STREAM,))
+        )
+        self.pressure_period_usec = round(1e6 / cfg.pressure_rate_hz)
+        self.next_pressure_usec = 0
 
-    def sample(self, truth: TruthState, time_usec: int | None = None) -> SensorSample:
-        """Sensor frame for `truth` at `time_usec` (default: the truth's own time)."""
+    def sample(
+        self, truth: TruthState, time_usec: int | None = None, depth: DepthTruth = SURFACE
+    ) -> SensorSample:
+        """Sensor frame for `truth` at `time_usec` (default: the truth's own time); the
+        pressure sensor and the accelerometer read ``depth`` (default: at the surface)."""
         t = truth.time_usec if time_usec is None else int(time_usec)
         if self.last_usec is not None and t <= self.last_usec:
             raise ValueError(f"sensor time must increase: {t} µs after {self.last_usec} µs")
@@ -152,7 +224,33 @@ class SensorModel:
         if t >= self.next_gps_usec:
             gps = self._gps_fix(truth, t)
             self.next_gps_usec = (t // self.gps_period_usec + 1) * self.gps_period_usec
-        return SensorSample(t, (0.0, 0.0, gyro_z), mag, gps)
+        accel, pressure = self._depth_sensors(depth, t)
+        return SensorSample(t, (0.0, 0.0, gyro_z), mag, gps, accel, pressure)
+
+    def _depth_sensors(
+        self, depth: DepthTruth, t: int
+    ) -> tuple[tuple[float, float, float], PressureReading | None]:
+        """The accelerometer every frame and the pressure sensor at its rate, from their own
+        generator: three accelerometer variates per frame, one pressure variate per reading."""
+        cfg = self.config
+        noise = self.depth_rng.standard_normal(3)
+        g, sa = STANDARD_GRAVITY_MPS2, cfg.accel_sigma_mps2
+        c_th = math.cos(depth.pitch_rad)
+        accel = (
+            g * math.sin(depth.pitch_rad) + sa * float(noise[0]),
+            -g * c_th * math.sin(depth.roll_rad) + sa * float(noise[1]),
+            -g * c_th * math.cos(depth.roll_rad) + sa * float(noise[2]),
+        )
+        if t < self.next_pressure_usec:
+            return accel, None
+        self.next_pressure_usec = (t // self.pressure_period_usec + 1) * self.pressure_period_usec
+        rho_g_hpa_per_m = cfg.water_rho_kgpm3 * g * 0.01  # Pa → hPa
+        p = cfg.atmosphere_hpa + rho_g_hpa_per_m * depth.depth_m
+        p += cfg.pressure_sigma_hpa * float(self.depth_rng.standard_normal())
+        if cfg.pressure_step_hpa > 0.0:
+            p = round(p / cfg.pressure_step_hpa) * cfg.pressure_step_hpa
+        reading_depth = (p - cfg.atmosphere_hpa) / rho_g_hpa_per_m
+        return accel, PressureReading(p, reading_depth, cfg.water_temperature_c)
 
     def _gps_fix(self, truth: TruthState, t: int) -> GpsFix:
         cfg = self.config

@@ -2,7 +2,8 @@
 
 Streams (intervals from ``StreamRates``, settable by MAV_CMD_SET_MESSAGE_INTERVAL):
 HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED and GLOBAL_POSITION_INT (the estimate,
-never the truth), SERVO_OUTPUT_RAW, MISSION_CURRENT, CURRENT_MODE (standard modes), and
+never the truth), VFR_HUD, SCALED_PRESSURE2 (the external pressure sensor, as ArduSub sends
+its Bar30's), SERVO_OUTPUT_RAW, MISSION_CURRENT, CURRENT_MODE (standard modes), and
 NAMED_VALUE_FLOAT for the guidance state. Events: STATUSTEXT and MISSION_ITEM_REACHED,
 drained from the controller's queues, and CURRENT_MODE whenever the mode changes.
 
@@ -19,6 +20,12 @@ NAMED_VALUE_FLOAT names (≤ 10 characters):
     EKF_GREJ  GPS fixes the EKF's innovation gate rejected [count]
     EKF_HREJ  compass samples rejected [count]
     EKF_DR_S  seconds since the last fused fix (dead reckoning) [s]
+
+Depth as ArduSub reports it: a negative altitude below the surface — GLOBAL_POSITION_INT's
+``relative_alt`` = −depth [mm] and ``alt`` = home altitude − depth [mm], VFR_HUD's ``alt`` =
+−depth [m] and ``climb`` = −w [m/s]; LOCAL_POSITION_NED's z = depth (NED, + down) and vz = w.
+ATTITUDE carries the accelerometer's roll and pitch (0 before the first). Before the depth
+filter has a reading, depth is reported as 0 (the surface), as it was before there was one.
 
 ESTIMATOR_STATUS (when the EKF is the estimator): pos_horiz_ratio and mag_ratio are the
 GPS and compass innovation test ratios (> 1: rejected), pos_horiz_accuracy the 1σ position
@@ -90,6 +97,8 @@ class Telemetry:
             mavlink.MAVLINK_MSG_ID_ATTITUDE: self._attitude,
             mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: self._local_position,
             mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self._global_position,
+            mavlink.MAVLINK_MSG_ID_VFR_HUD: self._vfr_hud,
+            mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2: self._scaled_pressure2,
             mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: self._servo_output,
             mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self._mission_current,
             mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: self._named_values,
@@ -171,19 +180,55 @@ class Telemetry:
         ve = nav.ve_mps if math.isfinite(nav.ve_mps) else 0.0
         return nav.x_m, nav.y_m, nav.psi_rad, nav.r_radps, vn, ve
 
+    def _depth(self) -> tuple[float, float, float, float]:
+        """Depth [m] and vertical speed [m/s] (+ down), roll and pitch [rad]: 0 where none."""
+        report = self.controller.last
+        depth = report.depth if report is not None else None
+        if depth is None:
+            return 0.0, 0.0, 0.0, 0.0
+
+        def known(value: float) -> float:
+            return value if math.isfinite(value) else 0.0
+
+        d = depth.estimate
+        return known(d.depth_m), known(d.w_mps), known(depth.roll_rad), known(depth.pitch_rad)
+
     def _attitude(self, boot_ms: int) -> list[MavMessage]:
         nav = self._nav()
         if nav is None:
             return []
         _, _, psi, r, _, _ = nav
-        return [mavlink.MAVLink_attitude_message(boot_ms, 0.0, 0.0, psi, 0.0, 0.0, r)]
+        _, _, roll, pitch = self._depth()
+        return [mavlink.MAVLink_attitude_message(boot_ms, roll, pitch, psi, 0.0, 0.0, r)]
 
     def _local_position(self, boot_ms: int) -> list[MavMessage]:
         nav = self._nav()
         if nav is None:
             return []
         x, y, _, _, vn, ve = nav
-        return [mavlink.MAVLink_local_position_ned_message(boot_ms, x, y, 0.0, vn, ve, 0.0)]
+        z, w, _, _ = self._depth()
+        return [mavlink.MAVLink_local_position_ned_message(boot_ms, x, y, z, vn, ve, w)]
+
+    def _vfr_hud(self, boot_ms: int) -> list[MavMessage]:
+        nav = self._nav()
+        if nav is None:
+            return []
+        _, _, psi, _, vn, ve = nav
+        depth, w, _, _ = self._depth()
+        speed = math.hypot(vn, ve)
+        hdg = round(math.degrees(psi)) % 360
+        return [mavlink.MAVLink_vfr_hud_message(speed, speed, hdg, 0, -depth, -w)]
+
+    def _scaled_pressure2(self, boot_ms: int) -> list[MavMessage]:
+        """The external pressure sensor's last reading (ArduSub: SCALED_PRESSURE2 is the
+        Bar30): press_abs [hPa], temperature [cdegC]; nothing before the first reading."""
+        report = self.controller.last
+        depth = report.depth if report is not None else None
+        if depth is None or not math.isfinite(depth.pressure_hpa):
+            return []
+        temp = depth.temperature_c
+        cdeg = round(temp * 100) if math.isfinite(temp) else 0
+        return [mavlink.MAVLink_scaled_pressure2_message(boot_ms, depth.pressure_hpa, 0.0, cdeg, 0)]
 
     def _global_position(self, boot_ms: int) -> list[MavMessage]:
         nav = self._nav()
@@ -193,16 +238,17 @@ class Telemetry:
         home = Home.from_params(self.controller.params.values())
         lat, lon = ned_to_global(home, x, y)
         hdg = round(math.degrees(psi) * 100) % 36000
+        depth, w, _, _ = self._depth()
         return [
             mavlink.MAVLink_global_position_int_message(
                 boot_ms,
                 to_e7(lat),
                 to_e7(lon),
-                round(home.alt_m * 1000),
-                0,
+                round((home.alt_m - depth) * 1000),
+                -round(depth * 1000),
                 round(vn * 100),
                 round(ve * 100),
-                0,
+                round(w * 100),
                 hdg,
             )
         ]

@@ -208,6 +208,8 @@ class Vehicle(Protocol):
 
     def start_mission(self, first_waypoint: int = 0, last_waypoint: int | None = None) -> str: ...
 
+    def command_depth(self, depth_m: float) -> str: ...
+
 
 @dataclass(frozen=True)
 class Command:
@@ -266,6 +268,12 @@ class _Answered:
     at_s: float
 
 
+_DEPTH_TARGET_FRAMES = (
+    mavlink.MAV_FRAME_GLOBAL_INT,
+    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
+
+
 class CommandHandler:
     """Answers every command addressed to us with exactly one COMMAND_ACK.
 
@@ -305,6 +313,9 @@ class CommandHandler:
         if kind == "SET_MODE":
             self._on_set_mode_message(msg)
             return True
+        if kind == "SET_POSITION_TARGET_GLOBAL_INT":
+            self._on_position_target(msg)
+            return True
         if kind not in ("COMMAND_LONG", "COMMAND_INT"):
             return False
         if not addressed_to(msg, self.sysid, self.compid):
@@ -342,6 +353,27 @@ class CommandHandler:
         for reply in replies:
             self._send(reply)
         return True
+
+    def _on_position_target(self, msg: MavMessage) -> None:
+        """A target depth as ArduSub takes one in ALT_HOLD (our DEPTH_HOLD): the ``alt`` of
+        SET_POSITION_TARGET_GLOBAL_INT, negative below the surface, in MAV_FRAME_GLOBAL_INT
+        (as ArduSub's companion examples send it) or MAV_FRAME_GLOBAL_RELATIVE_ALT_INT; only
+        the altitude is used, and a target whose type_mask ignores z changes nothing. The
+        message has no acknowledgement: a refusal is a STATUSTEXT."""
+        if not addressed_to(msg, self.sysid, self.compid):
+            self.counters.ignored += 1
+            return
+        if int(msg.type_mask) & mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE:
+            return
+        frame = int(msg.coordinate_frame)
+        if frame not in _DEPTH_TARGET_FRAMES:
+            self._say(Severity.WARNING, f"depth target refused: frame {frame} not supported")
+            return
+        reason = self._vehicle.command_depth(-float(msg.alt))
+        if reason:
+            self._say(Severity.WARNING, f"depth target refused: {reason}")
+        else:
+            self._say(Severity.INFO, f"holding depth {-float(msg.alt):.2f} m")
 
     def _on_set_mode_message(self, msg: MavMessage) -> None:
         """SET_MODE (no ACK exists): a DO_SET_MODE without the command protocol."""

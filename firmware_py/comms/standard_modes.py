@@ -2,7 +2,7 @@
 MAV_CMD_DO_SET_STANDARD_MODE; https://mavlink.io/en/services/standard_modes.html).
 
 A ground station that knows no robodolphin (QGroundControl with a generic autopilot) builds
-its mode menu from this table: one AVAILABLE_MODES per row, ``mode_index`` 1…5 in this order,
+its mode menu from this table: one AVAILABLE_MODES per row, ``mode_index`` 1…6 in this order,
 standard modes first (the spec: a mode that is both standard and custom is listed as
 standard). A mode is mapped to a standard one only where it means the same:
 
@@ -11,6 +11,9 @@ standard). A mode is mapped to a standard one only where it means the same:
 | AUTO     | MISSION         | follows the uploaded mission                            |
 | HOLD     | POSITION_HOLD   | stays where it is (glides to rest; circles after a fence |
 |          |                 | breach)                                                  |
+| DEPTH_HOLD | ALTITUDE_HOLD | holds the depth (altitude) and lets the horizontal     |
+|          |                 | motion go on: the spec's "altitude hold" (ArduSub's      |
+|          |                 | ALT_HOLD is listed the same)                             |
 | STANDBY  | — (custom)      | disarmed; entered by disarming, so not in a mode menu    |
 | FAILSAFE | — (custom)      | servos at trim: it returns nowhere, so not SAFE_RECOVERY; |
 |          |                 | entered by the vehicle only                              |
@@ -19,8 +22,9 @@ standard). A mode is mapped to a standard one only where it means the same:
 
 The HEARTBEAT's ``base_mode`` carries, beside CUSTOM_MODE_ENABLED (and SAFETY_ARMED when
 armed), the MAV_MODE_FLAG bits the spec gives each kind of mode: AUTO_ENABLED ("the
-system finds its own goal positions") in AUTO and HOLD, and GUIDED_ENABLED ("the system
-flies waypoints / mission items") in AUTO only. STANDBY and FAILSAFE set neither.
+system finds its own goal positions") in AUTO, HOLD and DEPTH_HOLD, GUIDED_ENABLED ("the
+system flies waypoints / mission items") in AUTO, and STABILIZE_ENABLED in DEPTH_HOLD (as
+ArduSub's ALT_HOLD). STANDBY and FAILSAFE set neither.
 
 This is a plain table: no I/O, bounded (one row per ``ModeId``).
 """
@@ -57,6 +61,13 @@ class ModeListing:
 MODE_LISTINGS: tuple[ModeListing, ...] = (
     ModeListing(ModeId.AUTO, mavlink.MAV_STANDARD_MODE_MISSION, "Auto", True, _AUTO | _GUIDED),
     ModeListing(ModeId.HOLD, mavlink.MAV_STANDARD_MODE_POSITION_HOLD, "Hold", True, _AUTO),
+    ModeListing(
+        ModeId.DEPTH_HOLD,
+        mavlink.MAV_STANDARD_MODE_ALTITUDE_HOLD,
+        "Depth hold",
+        True,
+        _AUTO | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    ),
     ModeListing(ModeId.STANDBY, NON_STANDARD, "Standby", False, 0),
     ModeListing(ModeId.FAILSAFE, NON_STANDARD, "Failsafe", False, 0),
     ModeListing(ModeId.SYSID, NON_STANDARD, "System identification", True, 0),

@@ -21,6 +21,8 @@ DEFAULT_INTERVALS_US: dict[int, int] = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 100_000,  # 10 Hz
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 200_000,  # 5 Hz, the GPS rate
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 200_000,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: 200_000,  # depth as ArduSub reports it (negative alt)
+    mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2: 1_000_000,  # the external pressure sensor
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 200_000,
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 200_000,  # guidance state
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1_000_000,

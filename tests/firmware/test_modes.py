@@ -17,7 +17,7 @@ def machine_in(mode: ModeId) -> ModeMachine:
     m = ModeMachine(Ctx())
     if mode != ModeId.STANDBY:
         assert m.request(ModeId.HOLD, READY) == ""
-    if mode in (ModeId.AUTO, ModeId.SYSID):
+    if mode in (ModeId.AUTO, ModeId.SYSID, ModeId.DEPTH_HOLD):
         assert m.request(mode, READY) == ""
     if mode == ModeId.FAILSAFE:
         assert m.failsafe()

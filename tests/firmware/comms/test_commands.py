@@ -189,7 +189,7 @@ def test_set_message_interval_edits_the_stream_table() -> None:
     ("msg_id", "interval"),
     [
         (C.MAVLINK_MSG_ID_HEARTBEAT, -1),  # the GCS would lose the vehicle
-        (C.MAVLINK_MSG_ID_VFR_HUD, 100_000),  # not a stream of ours
+        (C.MAVLINK_MSG_ID_RC_CHANNELS, 100_000),  # not a stream of ours
         (C.MAVLINK_MSG_ID_ATTITUDE, math.nan),
         (C.MAVLINK_MSG_ID_ATTITUDE, 10),  # 100 kHz
         (C.MAVLINK_MSG_ID_ATTITUDE, -5),
@@ -322,5 +322,7 @@ def test_heartbeat_is_a_generic_submarine_with_our_custom_mode(mode: ModeId) -> 
     # what MAVProxy shows: pymavlink names a submarine's custom modes after ArduSub's
     assert (
         mavutil.mode_string_v10(msg)
-        == {0: "STABILIZE", 3: "AUTO", 9: "SURFACE", 16: "POSHOLD", 25: "Mode(25)"}[int(mode)]
+        == {0: "STABILIZE", 2: "ALT_HOLD", 3: "AUTO", 9: "SURFACE", 16: "POSHOLD", 25: "Mode(25)"}[
+            int(mode)
+        ]
     )

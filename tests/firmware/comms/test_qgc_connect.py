@@ -116,6 +116,7 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
     all_modes = [
         ("Mission", 3),
         ("Position", 16),
+        ("Altitude", 2),
         ("Standby", 0),
         ("Failsafe", 9),
         ("System identification", 25),
@@ -126,7 +127,7 @@ def test_qgc_connects_lists_the_modes_and_switches_them(loss: float, seed: int) 
         failed = any("AVAILABLE_MODES" in line and "no " in line for line in seen.log)
         assert listed == all_modes or (listed == [] and failed), seen.log
     if listed == all_modes:
-        assert seen.menu == ["Mission", "Position", "System identification"]
+        assert seen.menu == ["Mission", "Position", "Altitude", "System identification"]
         assert seen.mode_name(int(link.qgc.heartbeat.custom_mode)) == "Standby"
     # every parameter, the mission as uploaded. QGC re-requests a lost parameter by index
     # five times; at 20 % loss each try fails with p = 1 − 0.8² ≈ 0.36, so over ~120
@@ -210,6 +211,7 @@ def test_a_streamed_modes_monitor_buys_qgc_one_more_try_not_a_retry(loss: float,
         assert [m.name for m in seen.modes] == [
             "Mission",
             "Position",
+            "Altitude",
             "Standby",
             "Failsafe",
             "System identification",

@@ -41,25 +41,26 @@ def test_all_modes_at_once_and_one_by_index_as_qgc_asks() -> None:
     replies = bench.command(C.MAV_CMD_REQUEST_MESSAGE, AVAILABLE_MODES, 0)
     assert replies[0].get_type() == "COMMAND_ACK" and replies[0].result == C.MAV_RESULT_ACCEPTED
     modes = replies[1:]
-    assert [m.get_type() for m in modes] == ["AVAILABLE_MODES"] * 5
-    assert [m.mode_index for m in modes] == [1, 2, 3, 4, 5]
-    assert {m.number_modes for m in modes} == {5}
+    assert [m.get_type() for m in modes] == ["AVAILABLE_MODES"] * 6
+    assert [m.mode_index for m in modes] == [1, 2, 3, 4, 5, 6]
+    assert {m.number_modes for m in modes} == {6}
     table = {m.custom_mode: (m.standard_mode, m.mode_name, m.properties) for m in modes}
     not_selectable = C.MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
     assert table == {
         3: (C.MAV_STANDARD_MODE_MISSION, "Auto", 0),
         16: (C.MAV_STANDARD_MODE_POSITION_HOLD, "Hold", 0),
+        2: (C.MAV_STANDARD_MODE_ALTITUDE_HOLD, "Depth hold", 0),
         0: (C.MAV_STANDARD_MODE_NON_STANDARD, "Standby", not_selectable),
         9: (C.MAV_STANDARD_MODE_NON_STANDARD, "Failsafe", not_selectable),
         25: (C.MAV_STANDARD_MODE_NON_STANDARD, "System identification", 0),
     }
     assert all(len(m.mode_name) < MODE_NAME_LEN for m in modes)
     # QGC's StandardModes asks for index 1, then mode_index + 1 until it has number_modes
-    for index in range(1, 6):
+    for index in range(1, 7):
         ack, mode = bench.command(C.MAV_CMD_REQUEST_MESSAGE, AVAILABLE_MODES, index)
         assert ack.result == C.MAV_RESULT_ACCEPTED and mode.mode_index == index
         assert mode.custom_mode == modes[index - 1].custom_mode
-    for bad in (6, 255, -1, 0.5):
+    for bad in (7, 255, -1, 0.5):
         assert bench.ack(C.MAV_CMD_REQUEST_MESSAGE, AVAILABLE_MODES, bad) == C.MAV_RESULT_DENIED
 
 

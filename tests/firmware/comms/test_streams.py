@@ -18,6 +18,8 @@ def test_defaults_cover_every_telemetry_stream_of_the_design() -> None:
         "MISSION_CURRENT",
         "ESTIMATOR_STATUS",
         "CURRENT_MODE",  # standard modes, 0.5 Hz as the spec has it
+        "VFR_HUD",  # depth as ArduSub reports it (issue 25)
+        "SCALED_PRESSURE2",  # the external pressure sensor, as ArduSub's Bar30
     }
     assert StreamRates().interval_s(HEARTBEAT) == 1.0
 
