@@ -22,6 +22,7 @@ from firmware_py.failsafe import FailsafeConfig, FenceConfig, GcsAction
 from firmware_py.frame import DOLPHIN, Frame
 from firmware_py.guidance.lookahead import AdaptiveLookahead, LookaheadMode
 from firmware_py.guidance.los import GuidanceConfig, Switching
+from firmware_py.guidance.vertical import VerticalConfig
 from firmware_py.mapping import MappingConfig
 from firmware_py.param_table import params_for
 from firmware_py.params import ParamStore, Value
@@ -165,6 +166,11 @@ def depth_config(p: Mapping[str, Value]) -> DepthConfig:
             flipper_max_rad=rad(p["DPT_FLIP_MAX"]),
         ),
         fence=DepthFence(float(p["FENCE_DPT_MIN"]), float(p["FENCE_DPT_MAX"])),
+        vertical=VerticalConfig(
+            lookahead_m=float(p["DPT_DELTA_L"]) * float(p["VEH_LENGTH"]),
+            gamma=float(p["DPT_GAMMA"]),
+            alpha_max_rad=rad(p["DPT_ALPHA_MAX"]),
+        ),
     )
 
 

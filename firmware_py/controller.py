@@ -164,6 +164,7 @@ class Controller(OutsideCommands, DepthTick):
             mission_valid=self.mission is not None,
             failsafe=self.failsafe_reason,
             depth_fault=self.depth.fault(),
+            mission_depth=self.mission is not None and self.mission.has_depth,
         )
 
     def _request(self, target: ModeId) -> str:

@@ -21,6 +21,8 @@ import math
 from firmware_py import cpg
 from firmware_py.config import ControllerConfig
 from firmware_py.depth import DepthStage
+from firmware_py.guidance.los import GuidanceState
+from firmware_py.guidance.path import WaypointPath
 from firmware_py.mapping import cpg_targets
 from firmware_py.messages import NavState
 from firmware_py.modes import ModeId, ModeMachine
@@ -31,6 +33,9 @@ class DepthTick:
     modes: ModeMachine
     failsafes: dict[FailsafeKind, str]
     depth: DepthStage
+    mission: WaypointPath | None
+    _guidance: GuidanceState
+    _nav: NavState
     _dive_planes: bool  # the fins after the gait chain are horizontal: dive planes
 
     # the Controller's (it overrides these)
@@ -55,8 +60,14 @@ class DepthTick:
         return self.depth.command(depth_m, self.config.depth)
 
     @property
+    def depth_mission(self) -> bool:
+        """AUTO on a 3-D mission: ALOS3D's vertical half steers the dive planes."""
+        mission = self.mission
+        return self.modes.id == ModeId.AUTO and mission is not None and mission.has_depth
+
+    @property
     def depth_controlled(self) -> bool:
-        return self.modes.id == ModeId.DEPTH_HOLD
+        return self.modes.id == ModeId.DEPTH_HOLD or self.depth_mission
 
     def _depth_checks(self, cfg: ControllerConfig) -> None:
         """The depth failsafes: the depth sensor's fault while depth is controlled →
@@ -80,6 +91,11 @@ class DepthTick:
         depth is controlled on a vehicle whose fins are dive planes, then every fin at the
         depth controller's δ (the dolphin's J8 and J9 together, leading edge up for δ > 0)."""
         controlled = self.depth_controlled and self._dive_planes
+        if controlled and self.depth_mission:
+            assert self.mission is not None
+            segment = self._guidance.segment
+            delta = self.depth.follow(self.mission, segment, self._nav, dt_s, cfg.depth)
+            return (delta,) * len(at_trim)
         delta = self.depth.fins(controlled, dt_s, cfg.depth)
         if not controlled or not math.isfinite(delta):
             return at_trim

@@ -58,6 +58,7 @@ class VehicleStatus:
     mission_valid: bool  # a mission of at least two waypoints is loaded
     failsafe: str  # the active failsafe's reason, "" when none
     depth_fault: str = ""  # why there is no usable depth estimate, "" when there is one
+    mission_depth: bool = False  # the mission loaded is a 3-D one (some waypoint has depth)
 
 
 class ModeContext(Protocol):
@@ -109,6 +110,8 @@ class Auto(Mode):
             return "no mission loaded"
         if not status.nav_valid:
             return "no valid position and heading estimate"
+        if status.mission_depth and status.depth_fault:
+            return f"a 3-D mission needs the depth sensor: {status.depth_fault}"
         return ""
 
 

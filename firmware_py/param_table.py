@@ -383,6 +383,11 @@ DEPTH = (
     P("DPT_PITCH_MAX", F, 30.0, "deg", 1.0, 90.0, "Depth hold: pitch command limit"),
     P("DPT_KPITCH", F, 1.0, "rad/rad", 0.0, 100.0, "Depth hold: flipper angle per pitch error"),
     P("DPT_FLIP_MAX", F, 30.0, "deg", 1.0, 90.0, "Depth hold: flipper (dive plane) limit"),
+    # ALOS3D's vertical half (firmware_py/guidance/vertical.py) on a 3-D mission: the MSS
+    # REMUS example's structure (equal look-ahead in both planes, γ 0.001, M_θ 20°)
+    P("DPT_DELTA_L", F, 1.75, "L", 0.25, 20.0, "3-D mission: vertical look-ahead Δ_v"),
+    P("DPT_GAMMA", F, 0.001, "rad/m/s", 0.0, 10.0, "3-D mission: ALOS3D adaptation gain γ_v"),
+    P("DPT_ALPHA_MAX", F, 20.0, "deg", 0.0, 60.0, "3-D mission: ALOS3D estimate bound M_θ"),
 )
 
 # How long the look-ahead is (firmware_py/guidance/lookahead.py): fixed (the paper), adaptive

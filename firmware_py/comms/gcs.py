@@ -129,6 +129,7 @@ class GcsEndpoint:
             set_current=set_current,
             storage=storage,
             fence=lambda: fence_items(controller.config.fence, home()),
+            depth_fence=lambda: controller.config.depth.fence,
         )
         params = ParamServer(
             controller.params, send=send, say=say, path=params_path, sysid=sysid,

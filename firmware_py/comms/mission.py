@@ -15,7 +15,14 @@ What is accepted (docs/mavlink.md, "Missions"):
 * frames GLOBAL_INT (5), GLOBAL_RELATIVE_ALT_INT (6), the legacy GLOBAL (0) and
   GLOBAL_RELATIVE_ALT (3) — with degrees × 1e7 in MISSION_ITEM_INT (MAVProxy sends these) or
   degrees in the float MISSION_ITEM — and LOCAL_NED (1: metres × 1e4 in MISSION_ITEM_INT, metres
-  in MISSION_ITEM, about home). Altitude is not controlled (3-DOF vehicle) and only checked.
+  in MISSION_ITEM, about home).
+* depth as ArduSub takes it: a negative altitude in GLOBAL_RELATIVE_ALT(_INT) is a depth
+  below the surface (the relative frames' zero is home's altitude, the water's surface);
+  zero or positive is the surface. A depth the depth fence refuses (below FENCE_DPT_MAX —
+  the pool's floor — or between the surface and FENCE_DPT_MIN) refuses the mission with
+  MAV_MISSION_INVALID_PARAM7 and the reason. The other frames' altitude is not a depth and
+  only checked: the absolute frames' AMSL altitude, which tools fill with 0 or their own
+  home, would mean hundreds of metres.
 * param2 is the acceptance radius [m] (NaN or 0: the WP_RADIUS default); params 1, 3, 4 are
   not used.
 * consecutive waypoints closer than ``WaypointPath.MIN_SEGMENT_M`` are merged (a home item 0
@@ -34,6 +41,7 @@ import numpy as np
 
 from firmware_py.comms.codec import MavMessage, mavlink
 from firmware_py.comms.geo import E7, MAX_RANGE_M, Home, from_e7, global_to_ned
+from firmware_py.depth import DepthFence
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.persist import write_atomic
 
@@ -210,9 +218,26 @@ class MissionPlan:
         return next(i for i, s in enumerate(self.waypoint_seq) if s >= seq)
 
 
-def build_plan(items: tuple[MissionItem, ...], home: Home) -> MissionPlan | ItemError:
-    """Validate a complete mission and derive its path; nothing is kept on failure."""
+RELATIVE_ALT_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
+
+
+def item_depth(item: MissionItem, fence: DepthFence | None) -> float | ItemError:
+    """The item's depth [m] (+ down, 0 = surface; module docstring), or why it is refused."""
+    if item.frame not in RELATIVE_ALT_FRAMES or not item.z < 0.0:
+        return 0.0
+    depth = -item.z
+    if fence is not None and (reason := fence.refusal(depth)):
+        return ItemError(mavlink.MAV_MISSION_INVALID_PARAM7, f"item {item.seq}: {reason}")
+    return depth
+
+
+def build_plan(
+    items: tuple[MissionItem, ...], home: Home, depth_fence: DepthFence | None = None
+) -> MissionPlan | ItemError:
+    """Validate a complete mission and derive its path; nothing is kept on failure. With
+    ``depth_fence`` its depths are checked against it."""
     points: list[tuple[float, float]] = []
+    depths: list[float] = []
     acceptance: list[float] = []
     waypoint_seq: list[int] = []
     for expected, item in enumerate(items):
@@ -223,12 +248,17 @@ def build_plan(items: tuple[MissionItem, ...], home: Home) -> MissionPlan | Item
         ned = item_ned(item, home)
         if isinstance(ned, ItemError):
             return ned
+        depth = item_depth(item, depth_fence)
+        if isinstance(depth, ItemError):
+            return depth
         radius = item.param2 if item.param2 > 0.0 else math.nan
         if points and math.dist(points[-1], ned) < WaypointPath.MIN_SEGMENT_M:
             waypoint_seq[-1] = item.seq  # the same place twice: one waypoint
             acceptance[-1] = radius
+            depths[-1] = depth
             continue
         points.append(ned)
+        depths.append(depth)
         acceptance.append(radius)
         waypoint_seq.append(item.seq)
     if len(points) < 2:
@@ -236,7 +266,7 @@ def build_plan(items: tuple[MissionItem, ...], home: Home) -> MissionPlan | Item
             mavlink.MAV_MISSION_INVALID,
             f"a mission needs at least two distinct waypoints, got {len(points)}",
         )
-    path = WaypointPath(np.array(points), np.array(acceptance))
+    path = WaypointPath(np.array(points), np.array(acceptance), np.array(depths))
     return MissionPlan(items, path, tuple(waypoint_seq))
 
 

@@ -60,6 +60,7 @@ from firmware_py.comms.mission import (
     load_mission,
     mission_to_json,
 )
+from firmware_py.depth import DepthFence
 from firmware_py.guidance.path import WaypointPath
 from firmware_py.persist import ImmediateStorage, Storage
 from firmware_py.tick_types import Severity
@@ -145,6 +146,7 @@ class MissionServer:
         set_current: SetCurrent | None = None,
         storage: Storage | None = None,
         fence: FenceItems | None = None,
+        depth_fence: Callable[[], DepthFence] | None = None,
     ) -> None:
         if not 0 < capacity <= UINT16_MAX:
             raise ValueError(f"capacity must be 1…{UINT16_MAX}, got {capacity}")
@@ -160,6 +162,7 @@ class MissionServer:
         self.max_retries = max_retries
         self._set_current = set_current
         self._fence = fence
+        self._depth_fence = depth_fence  # the vehicle's depth fence, checked at upload
         self.plan: MissionPlan | None = None
         self.counters = MissionCounters()
         self._upload: _Upload | None = None
@@ -191,7 +194,8 @@ class MissionServer:
             return str(exc)
         if not items:
             return ""
-        plan = build_plan(items, self._home())
+        fence = self._depth_fence() if self._depth_fence is not None else None
+        plan = build_plan(items, self._home(), fence)
         if isinstance(plan, ItemError):
             return f"saved mission not loaded: {plan.reason}"
         self.plan = plan
@@ -349,7 +353,8 @@ class MissionServer:
         if upload.expected < upload.count:
             self._request(upload, now_s)
             return
-        plan = build_plan(tuple(upload.items), self._home())
+        fence = self._depth_fence() if self._depth_fence is not None else None
+        plan = build_plan(tuple(upload.items), self._home(), fence)
         if isinstance(plan, ItemError):
             self._fail(upload, plan.result, plan.reason)
             return

@@ -83,5 +83,11 @@ class DepthController:
             bound = cfg.pitch_max_rad / cfg.ki_rad_per_m_s
             self.integral_m_s = _sat(self.integral_m_s + error * dt_s, bound)
         self.pitch_command_rad = pitch_cmd
+        return self.pitch_step(pitch_cmd, pitch_rad, cfg)
+
+    def pitch_step(self, pitch_cmd: float, pitch_rad: float, cfg: DepthControlConfig) -> float:
+        """The inner loop alone: δ = sat(K_θ (θ_d − θ), δ_max), on θ = 0 when unknown (a
+        3-D mission's pitch reference comes from ALOS3D, not from the depth loop)."""
         pitch = pitch_rad if math.isfinite(pitch_rad) else 0.0
-        return _sat(cfg.k_pitch * (pitch_cmd - pitch), cfg.flipper_max_rad)
+        command = _sat(pitch_cmd, cfg.pitch_max_rad)
+        return _sat(cfg.k_pitch * (command - pitch), cfg.flipper_max_rad)

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from firmware_py.angles import wrap_pi
 from firmware_py.depth.control import DepthControlConfig, DepthController
 from firmware_py.depth.filter import DepthEstimate, DepthFilter, DepthFilterConfig
+from firmware_py.guidance.path import WaypointPath
+from firmware_py.guidance.vertical import VerticalConfig, alos3d_vertical
 from firmware_py.messages import NavState, SensorFrame
 
 
@@ -59,6 +61,7 @@ class DepthConfig:
     filter: DepthFilterConfig = field(default_factory=DepthFilterConfig)
     control: DepthControlConfig = field(default_factory=DepthControlConfig)
     fence: DepthFence = field(default_factory=DepthFence)
+    vertical: VerticalConfig = field(default_factory=lambda: VerticalConfig(1.33, 0.001, 0.35))
 
 
 @dataclass(frozen=True)
@@ -85,6 +88,7 @@ class DepthStage:
         self.pressure_hpa = self.temperature_c = math.nan
         self._flipper_rad = 0.0
         self._controlling = False
+        self.alpha_hat_rad = 0.0  # ALOS3D's vertical estimate α̂ on a 3-D mission
         self.last: DepthReport | None = None
 
     def estimate(self, frame: SensorFrame, dt_s: float, cfg: DepthConfig) -> DepthEstimate:
@@ -113,6 +117,36 @@ class DepthStage:
     def stop(self) -> None:
         self.target_m = self.heading_rad = math.nan
         self.controller.reset()
+        self.alpha_hat_rad = 0.0
+
+    def follow(
+        self,
+        path: WaypointPath,
+        segment: int,
+        nav: NavState,
+        dt_s: float,
+        cfg: DepthConfig,
+    ) -> float:
+        """A 3-D mission: the dive planes' angle from ALOS3D's pitch reference on the active
+        segment (its vertical half; the horizontal is LOS/ALOS's), the path's depth there
+        as the target reported; 0 (trim) without a position and depth estimate."""
+        estimate = self.filter.estimate()
+        self._controlling = True
+        if not (nav.valid and estimate.valid):
+            self._flipper_rad = 0.0
+            return 0.0
+        k = min(max(segment, 0), path.n_segments - 1)
+        (x0, y0), (x1, y1) = path.points[k], path.points[k + 1]
+        p_k = (float(x0), float(y0), float(path.depth_m[k]))
+        p_k1 = (float(x1), float(y1), float(path.depth_m[k + 1]))
+        position = (nav.x_m, nav.y_m, estimate.depth_m)
+        self.alpha_hat_rad, out = alos3d_vertical(
+            p_k, p_k1, position, self.alpha_hat_rad, dt_s, cfg.vertical
+        )
+        self.target_m = out.path_depth_m
+        self.controller.pitch_command_rad = out.pitch_rad
+        self._flipper_rad = self.controller.pitch_step(out.pitch_rad, self.pitch_rad, cfg.control)
+        return self._flipper_rad
 
     def command(self, depth_m: float, cfg: DepthConfig) -> str:
         """A commanded depth [m] (+ down); "" when taken, else why not."""

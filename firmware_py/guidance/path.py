@@ -91,6 +91,8 @@ class WaypointPath:
 
     points: FloatArray
     acceptance_m: FloatArray = field(default_factory=lambda: np.empty(0))
+    # each waypoint's depth [m] (+ down; 0 = the surface): a 3-D mission; empty: at the surface
+    depth_m: FloatArray = field(default_factory=lambda: np.empty(0))
     course_rad: FloatArray = field(init=False)  # eq. (7): π_p of each segment [rad]
     length_m: FloatArray = field(init=False)  # length of each segment [m]
 
@@ -114,13 +116,24 @@ class WaypointPath:
             acceptance = np.full(points.shape[0], np.nan)
         if acceptance.shape != (points.shape[0],):
             raise ValueError("acceptance_m needs one radius per waypoint")
+        depth = np.array(self.depth_m, dtype=np.float64, copy=True)
+        if depth.size == 0:
+            depth = np.zeros(points.shape[0])
+        if depth.shape != (points.shape[0],) or not np.all(np.isfinite(depth) & (depth >= 0.0)):
+            raise ValueError("depth_m needs one finite depth ≥ 0 per waypoint")
         courses = np.arctan2(deltas[:, 1], deltas[:, 0])
-        for array in (points, acceptance, courses, lengths):
+        for array in (points, acceptance, courses, lengths, depth):
             array.setflags(write=False)
         object.__setattr__(self, "points", points)
         object.__setattr__(self, "acceptance_m", acceptance)
+        object.__setattr__(self, "depth_m", depth)
         object.__setattr__(self, "course_rad", courses)
         object.__setattr__(self, "length_m", lengths)
+
+    @property
+    def has_depth(self) -> bool:
+        """A 3-D mission: some waypoint is below the surface."""
+        return bool(np.any(self.depth_m > 0.0))
 
     @property
     def n_waypoints(self) -> int:

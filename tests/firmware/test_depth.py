@@ -273,3 +273,23 @@ def test_the_depth_hold_parameters_are_in_the_table() -> None:
     for name in ("DPT_NOISE", "DPT_GATE", "DPT_REJ_TIME", "DPT_KP", "FENCE_DPT_MAX"):
         assert name in store
     assert store["FENCE_DPT_MAX"] < 0.45  # inside the paper's pool
+
+
+def test_a_3d_mission_flies_the_dive_planes_by_alos3d_and_needs_the_sensor() -> None:
+    path = WaypointPath(np.array([[5.0, 1.0], [10.0, 1.0], [15.0, 1.0]]), depth_m=[0.1, 0.35, 0.1])
+    pool = Pool()
+    pool.frames(0.5, pressure=math.nan)
+    pool.ctrl.set_mission(path)
+    assert pool.ctrl.arm() == ""
+    assert "depth sensor" in pool.ctrl.start_mission()  # no reading: refused
+    pool.depth_m = 0.1
+    pool.frames(0.2)
+    assert pool.ctrl.start_mission() == ""
+    pool.frames(0.2)
+    last = pool.ctrl.last
+    assert last is not None and last.depth is not None
+    # at 0.1 m at the start of the dive: ALOS3D pitches down, the flippers lead edge down
+    assert last.depth.target_m == pytest.approx(0.1, abs=1e-3)
+    assert last.depth.pitch_command_rad == pytest.approx(-math.atan2(0.25, 5.0), abs=0.01)
+    assert pool.fins()[0] < 0.0 and pool.fins()[0] == pool.fins()[1]
+    # a flat mission in AUTO keeps the fins at trim (test_the_fins_stay_at_trim_outside…)
