@@ -5,6 +5,9 @@ LOCAL_POSITION_NED / GLOBAL_POSITION_INT (position, speed), ATTITUDE (heading),
 NAMED_VALUE_FLOAT (guidance state XTE, CRS_D, HDG_ERR, BETA and loop statistics LOOP_P99,
 OVERRUNS, FRM_DROP, LONG_LOOP — robodolphin's names, see firmware_py/app/telemetry.py),
 MISSION_CURRENT (progress), SYS_STATUS (load) and the sequence numbers (link quality).
+Depth as ArduSub reports it (issue 25): GLOBAL_POSITION_INT's ``relative_alt``, negative below
+the surface, shown as a depth (+ down); VFR_HUD's ``climb``; ATTITUDE's roll and pitch;
+SCALED_PRESSURE2, the external pressure sensor.
 Fields the vehicle does not send are shown as "—".
 """
 
@@ -41,6 +44,11 @@ class Snapshot:
     lost: int
     repeated: int
     last_text: str | None
+    depth_m: float | None = None  # −relative_alt [m]: + below the surface
+    climb_mps: float | None = None  # VFR_HUD climb [m/s], + up
+    roll_deg: float | None = None
+    pitch_deg: float | None = None
+    pressure_hpa: float | None = None  # SCALED_PRESSURE2 press_abs
 
     @property
     def complete(self) -> bool:
@@ -62,6 +70,9 @@ def take_snapshot(client: VehicleClient, home: Home | None, now_s: float) -> Sna
     hdg = client.heading_rad()
     cur = client.latest("MISSION_CURRENT")
     sys_status = client.latest("SYS_STATUS")
+    hud = client.latest("VFR_HUD")
+    att = client.latest("ATTITUDE")
+    pressure = client.latest("SCALED_PRESSURE2")
     speed = None
     if lpn is not None:
         speed = math.hypot(float(lpn.vx), float(lpn.vy))
@@ -97,6 +108,11 @@ def take_snapshot(client: VehicleClient, home: Home | None, now_s: float) -> Sna
         lost=client.link.lost,
         repeated=client.link.repeated,
         last_text=client.statustexts[-1].text if client.statustexts else None,
+        depth_m=-gpi.relative_alt / 1000.0 if gpi is not None else None,
+        climb_mps=float(hud.climb) if hud is not None else None,
+        roll_deg=math.degrees(float(att.roll)) if att is not None else None,
+        pitch_deg=math.degrees(float(att.pitch)) if att is not None else None,
+        pressure_hpa=float(pressure.press_abs) if pressure is not None else None,
     )
 
 
@@ -127,6 +143,9 @@ def format_snapshot(s: Snapshot, title: str = "") -> str:
         f"position  north {_num(s.north_m, '.2f', ' m')}  east {_num(s.east_m, '.2f', ' m')}"
         + latlon,
         f"heading   {_num(s.heading_deg, '.1f', '°')}   speed {_num(s.speed_mps, '.2f', ' m/s')}",
+        f"depth     {_num(s.depth_m, '.2f', ' m')}   climb {_num(s.climb_mps, '+.2f', ' m/s')}"
+        f"   roll {_num(s.roll_deg, '+.1f', '°')}   pitch {_num(s.pitch_deg, '+.1f', '°')}"
+        f"   pressure {_num(s.pressure_hpa, '.1f', ' hPa')}",
         f"guidance  XTE {_num(n.get('XTE'), '+.3f', ' m')}"
         f"   course {_num(n.get('CRS_D'), '.1f', '°')}"
         f"   heading error {_num(n.get('HDG_ERR'), '+.1f', '°')}"

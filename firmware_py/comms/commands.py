@@ -34,15 +34,16 @@ Repeated commands are harmless: a COMMAND_LONG sent again with a higher ``confir
 that sender, within ``REPEAT_WINDOW_S``, gets the same ACK (and reply) again and is not
 executed a second time. COMMAND_INT has no ``confirmation`` and is always executed.
 
-custom_mode (HEARTBEAT and DO_SET_MODE param2) is the ``ModeId`` value: STANDBY 0, AUTO 3,
-FAILSAFE 9 (never requestable), HOLD 16. DO_SET_MODE also understands, because stock ground
+custom_mode (HEARTBEAT and DO_SET_MODE param2) is the ``ModeId`` value: STANDBY 0,
+DEPTH_HOLD 2, AUTO 3, FAILSAFE 9 (never requestable), HOLD 16. DO_SET_MODE also understands, because stock ground
 stations send them to a generic-autopilot submarine:
 
 * PX4's encoding (MAVSDK sends it for any autopilot that is not ArduPilot):
   param2 = PX4_CUSTOM_MAIN_MODE_AUTO (4) with param3 = PX4_CUSTOM_SUB_MODE_AUTO_MISSION (4) →
   AUTO (MAVSDK ``start_mission``), with param3 = AUTO_LOITER (3) → HOLD (``pause_mission``);
 * ArduSub's mode numbers (pymavlink/MAVProxy map mode names by MAV_TYPE_SUBMARINE):
-  3 "AUTO" → AUTO and 16 "POSHOLD" → HOLD, so that MAVProxy's ``mode auto`` works.
+  3 "AUTO" → AUTO, 16 "POSHOLD" → HOLD and 2 "ALT_HOLD" → DEPTH_HOLD, so that MAVProxy's
+  ``mode auto`` and ``mode alt_hold`` work.
 """
 
 from __future__ import annotations
@@ -80,7 +81,9 @@ from firmware_py.tick_types import Severity
 
 # -- custom_mode ---------------------------------------------------------------------------
 CUSTOM_MODE: dict[ModeId, int] = {mode: int(mode) for mode in ModeId}
-REQUESTABLE = frozenset({ModeId.STANDBY, ModeId.HOLD, ModeId.AUTO, ModeId.SYSID})
+REQUESTABLE = frozenset(
+    {ModeId.STANDBY, ModeId.HOLD, ModeId.AUTO, ModeId.DEPTH_HOLD, ModeId.SYSID}
+)
 PX4_MAIN_MODE_AUTO = 4  # px4_custom_mode.h: PX4_CUSTOM_MAIN_MODE_AUTO
 PX4_SUB_MODE_AUTO_LOITER = 3  # PX4_CUSTOM_SUB_MODE_AUTO_LOITER
 PX4_SUB_MODE_AUTO_MISSION = 4  # PX4_CUSTOM_SUB_MODE_AUTO_MISSION

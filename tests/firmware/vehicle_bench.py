@@ -53,6 +53,8 @@ class VehicleBench:
         self.gcs_rx.robust_parsing = True
         self.servo_rx: Any = new_mavlink(255, 190)
         self.t_us = 0
+        self.pressure_hpa = 1013.0  # HIL_SENSOR's abs_pressure (its bit is set)
+        self.accel = (0.0, 0.0, -9.8)  # and the accelerometer's specific force [m/s²]
         self.received: list[Any] = []  # everything the vehicle sent the GCS, parsed
         self.raw: list[bytes] = []  # and as it was sent
 
@@ -67,9 +69,9 @@ class VehicleBench:
             t_us, 3, to_e7(lat), to_e7(lon), 488000, 10, 65535, 65535, 0, 0, 0, 65535, 10
         )
         sensor = self.plant_tx.hil_sensor_encode(
-            t_us, 0.0, 0.0, -9.8, 0.0, 0.0, 0.0,
+            t_us, *self.accel, 0.0, 0.0, 0.0,
             MAG_GAUSS * math.cos(psi_rad), -MAG_GAUSS * math.sin(psi_rad), 0.4,
-            1013.0, 0.0, 0.0, 20.0, 0x1FFF,
+            self.pressure_hpa, 0.0, 0.0, 20.0, 0x1FFF,
         )  # fmt: skip
         return bytes(gps.pack(self.plant_tx)) + bytes(sensor.pack(self.plant_tx))
 

@@ -4,6 +4,7 @@ plot, the parameter documentation and the monitor's text."""
 from __future__ import annotations
 
 import json
+import math
 import socket
 from pathlib import Path
 
@@ -157,3 +158,21 @@ def test_monitor_snapshot_text() -> None:
     assert "lost (0.0 %)" in text
     late = format_snapshot(take_snapshot(client, None, clock.t + 10.0))
     assert "(LOST)" in late
+    assert "depth     —   climb —" in text  # nothing of the depth streams yet
+
+
+def test_monitor_shows_depth_as_ardusub_reports_it() -> None:
+    # Given the vehicle 0.25 m down (relative_alt −250 mm), rising, pitched up, its Bar30
+    link, client, _ = session()
+    for msg in (
+        mavlink.MAVLink_global_position_int_message(0, 0, 0, 487_750, -250, 0, 0, -5, 0),
+        mavlink.MAVLink_vfr_hud_message(0.2, 0.2, 90, 0, -0.25, 0.05),
+        mavlink.MAVLink_attitude_message(0, 0.0, math.radians(5.0), 0.0, 0.0, 0.0, 0.0),
+        mavlink.MAVLink_scaled_pressure2_message(0, 1037.7, 0.0, 2000, 0),
+    ):
+        link.inbox.append(link.gcs.parse(link.vehicle.pack(msg)))
+    client.pump(0.5)
+    text = format_snapshot(take_snapshot(client, None, 0.5))
+    # then the monitor shows a depth (+ down), the climb, pitch and the pressure
+    assert "depth     0.25 m   climb +0.05 m/s   roll +0.0°   pitch +5.0°" in text
+    assert "pressure 1037.7 hPa" in text

@@ -151,7 +151,7 @@ def test_do_set_mode_understands_stock_ground_stations(
         (0, 3, 0),  # no custom-mode flag
         (CUSTOM, 7, 0),  # no such mode
         (CUSTOM, 4, 5),  # PX4 auto/RTL
-        (CUSTOM, 2, 0),  # ArduSub ALT_HOLD: no such mode here
+        (CUSTOM, 19, 0),  # ArduSub MANUAL: no such mode here
         (CUSTOM, 3, 1),  # a sub mode we do not have
         (CUSTOM, math.nan, 0),
         (math.inf, 3, 0),
