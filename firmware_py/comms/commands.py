@@ -35,8 +35,8 @@ that sender, within ``REPEAT_WINDOW_S``, gets the same ACK (and reply) again and
 executed a second time. COMMAND_INT has no ``confirmation`` and is always executed.
 
 custom_mode (HEARTBEAT and DO_SET_MODE param2) is the ``ModeId`` value: STANDBY 0,
-DEPTH_HOLD 2, AUTO 3, FAILSAFE 9 (never requestable), HOLD 16. DO_SET_MODE also understands, because stock ground
-stations send them to a generic-autopilot submarine:
+DEPTH_HOLD 2, AUTO 3, FAILSAFE 9 (never requestable), HOLD 16. DO_SET_MODE also
+understands, because stock ground stations send them to a generic-autopilot submarine:
 
 * PX4's encoding (MAVSDK sends it for any autopilot that is not ArduPilot):
   param2 = PX4_CUSTOM_MAIN_MODE_AUTO (4) with param3 = PX4_CUSTOM_SUB_MODE_AUTO_MISSION (4) →
