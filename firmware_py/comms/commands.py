@@ -81,9 +81,7 @@ from firmware_py.tick_types import Severity
 
 # -- custom_mode ---------------------------------------------------------------------------
 CUSTOM_MODE: dict[ModeId, int] = {mode: int(mode) for mode in ModeId}
-REQUESTABLE = frozenset(
-    {ModeId.STANDBY, ModeId.HOLD, ModeId.AUTO, ModeId.DEPTH_HOLD, ModeId.SYSID}
-)
+REQUESTABLE = frozenset({ModeId.STANDBY, ModeId.HOLD, ModeId.AUTO, ModeId.DEPTH_HOLD, ModeId.SYSID})
 PX4_MAIN_MODE_AUTO = 4  # px4_custom_mode.h: PX4_CUSTOM_MAIN_MODE_AUTO
 PX4_SUB_MODE_AUTO_LOITER = 3  # PX4_CUSTOM_SUB_MODE_AUTO_LOITER
 PX4_SUB_MODE_AUTO_MISSION = 4  # PX4_CUSTOM_SUB_MODE_AUTO_MISSION
