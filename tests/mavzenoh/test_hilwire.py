@@ -185,13 +185,24 @@ def test_the_plant_encoder_sends_pymavlinks_bytes() -> None:
     sent = enc.sensors(sample)
     gps = ref.hil_gps_encode(1_200_000, 3, *_latlon(1.5, -0.7), 488000, 10, 65535, 65535,
                              0, 0, 0, 65535, 10)  # fmt: skip
+    # the accelerometer every frame (bits 0–2, issue 25); no pressure reading: bits 9–12 clear
     sensor = ref.hil_sensor_encode(1_240_000, 0.0, 0.0, -9.80665, 0.0, 0.0, 0.0123, 0.29,
-                                   -0.02, 0.361, 1013.25, 0.0, 0.0, 20.0, 0b111111000)  # fmt: skip
+                                   -0.02, 0.361, 1013.25, 0.0, 0.0, 20.0, 0b111111111)  # fmt: skip
     want = bytes(gps.pack(ref))
     ref.seq += 1
     want += bytes(sensor.pack(ref))
     ref.seq += 1
     assert sent == want
+    # a pressure reading: abs_pressure, pressure_alt = −depth and temperature, with their bits
+    from sitl_plant.sensors import PressureReading
+
+    reading = PressureReading(1042.6, 0.3, 20.0)
+    sent = enc.sensors(SensorSample(1_260_000, (0.0, 0.0, 0.0), (0.29, -0.02, 0.361), None,
+                                    (0.1, -0.2, -9.7), reading))  # fmt: skip
+    sensor = ref.hil_sensor_encode(1_260_000, 0.1, -0.2, -9.7, 0.0, 0.0, 0.0, 0.29, -0.02,
+                                   0.361, 1042.6, 0.0, -0.3, 20.0, 0b1101111111111)  # fmt: skip
+    assert sent == bytes(sensor.pack(ref))
+    ref.seq += 1
     truth = TruthState(1_240_000, 1.24, 1.5, -0.7, 0.3, 0.2, 0.01, -0.05, (0.0,) * 9, 0)
     quaternion = [math.cos(0.15), 0.0, 0.0, math.sin(0.15)]
     vn = 0.2 * math.cos(0.3) - 0.01 * math.sin(0.3)
