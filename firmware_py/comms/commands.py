@@ -34,15 +34,16 @@ Repeated commands are harmless: a COMMAND_LONG sent again with a higher ``confir
 that sender, within ``REPEAT_WINDOW_S``, gets the same ACK (and reply) again and is not
 executed a second time. COMMAND_INT has no ``confirmation`` and is always executed.
 
-custom_mode (HEARTBEAT and DO_SET_MODE param2) is the ``ModeId`` value: STANDBY 0, AUTO 3,
-FAILSAFE 9 (never requestable), HOLD 16. DO_SET_MODE also understands, because stock ground
-stations send them to a generic-autopilot submarine:
+custom_mode (HEARTBEAT and DO_SET_MODE param2) is the ``ModeId`` value: STANDBY 0,
+DEPTH_HOLD 2, AUTO 3, FAILSAFE 9 (never requestable), HOLD 16. DO_SET_MODE also
+understands, because stock ground stations send them to a generic-autopilot submarine:
 
 * PX4's encoding (MAVSDK sends it for any autopilot that is not ArduPilot):
   param2 = PX4_CUSTOM_MAIN_MODE_AUTO (4) with param3 = PX4_CUSTOM_SUB_MODE_AUTO_MISSION (4) →
   AUTO (MAVSDK ``start_mission``), with param3 = AUTO_LOITER (3) → HOLD (``pause_mission``);
 * ArduSub's mode numbers (pymavlink/MAVProxy map mode names by MAV_TYPE_SUBMARINE):
-  3 "AUTO" → AUTO and 16 "POSHOLD" → HOLD, so that MAVProxy's ``mode auto`` works.
+  3 "AUTO" → AUTO, 16 "POSHOLD" → HOLD and 2 "ALT_HOLD" → DEPTH_HOLD, so that MAVProxy's
+  ``mode auto`` and ``mode alt_hold`` work.
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ from firmware_py.tick_types import Severity
 
 # -- custom_mode ---------------------------------------------------------------------------
 CUSTOM_MODE: dict[ModeId, int] = {mode: int(mode) for mode in ModeId}
-REQUESTABLE = frozenset({ModeId.STANDBY, ModeId.HOLD, ModeId.AUTO, ModeId.SYSID})
+REQUESTABLE = frozenset({ModeId.STANDBY, ModeId.HOLD, ModeId.AUTO, ModeId.DEPTH_HOLD, ModeId.SYSID})
 PX4_MAIN_MODE_AUTO = 4  # px4_custom_mode.h: PX4_CUSTOM_MAIN_MODE_AUTO
 PX4_SUB_MODE_AUTO_LOITER = 3  # PX4_CUSTOM_SUB_MODE_AUTO_LOITER
 PX4_SUB_MODE_AUTO_MISSION = 4  # PX4_CUSTOM_SUB_MODE_AUTO_MISSION
@@ -208,6 +209,8 @@ class Vehicle(Protocol):
 
     def start_mission(self, first_waypoint: int = 0, last_waypoint: int | None = None) -> str: ...
 
+    def command_depth(self, depth_m: float) -> str: ...
+
 
 @dataclass(frozen=True)
 class Command:
@@ -266,6 +269,12 @@ class _Answered:
     at_s: float
 
 
+_DEPTH_TARGET_FRAMES = (
+    mavlink.MAV_FRAME_GLOBAL_INT,
+    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
+
+
 class CommandHandler:
     """Answers every command addressed to us with exactly one COMMAND_ACK.
 
@@ -305,6 +314,9 @@ class CommandHandler:
         if kind == "SET_MODE":
             self._on_set_mode_message(msg)
             return True
+        if kind == "SET_POSITION_TARGET_GLOBAL_INT":
+            self._on_position_target(msg)
+            return True
         if kind not in ("COMMAND_LONG", "COMMAND_INT"):
             return False
         if not addressed_to(msg, self.sysid, self.compid):
@@ -342,6 +354,27 @@ class CommandHandler:
         for reply in replies:
             self._send(reply)
         return True
+
+    def _on_position_target(self, msg: MavMessage) -> None:
+        """A target depth as ArduSub takes one in ALT_HOLD (our DEPTH_HOLD): the ``alt`` of
+        SET_POSITION_TARGET_GLOBAL_INT, negative below the surface, in MAV_FRAME_GLOBAL_INT
+        (as ArduSub's companion examples send it) or MAV_FRAME_GLOBAL_RELATIVE_ALT_INT; only
+        the altitude is used, and a target whose type_mask ignores z changes nothing. The
+        message has no acknowledgement: a refusal is a STATUSTEXT."""
+        if not addressed_to(msg, self.sysid, self.compid):
+            self.counters.ignored += 1
+            return
+        if int(msg.type_mask) & mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE:
+            return
+        frame = int(msg.coordinate_frame)
+        if frame not in _DEPTH_TARGET_FRAMES:
+            self._say(Severity.WARNING, f"depth target refused: frame {frame} not supported")
+            return
+        reason = self._vehicle.command_depth(-float(msg.alt))
+        if reason:
+            self._say(Severity.WARNING, f"depth target refused: {reason}")
+        else:
+            self._say(Severity.INFO, f"holding depth {-float(msg.alt):.2f} m")
 
     def _on_set_mode_message(self, msg: MavMessage) -> None:
         """SET_MODE (no ACK exists): a DO_SET_MODE without the command protocol."""
