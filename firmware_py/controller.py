@@ -356,17 +356,17 @@ class Controller:
             return 0.0
         return min((time_usec - last) * 1e-6, MAX_TICK_DT_S)
 
-    def tick(self, frame: SensorFrame, now_usec: int | None = None) -> ServoFrame:
-        """One control step for ``frame``. The step's time comes from the frame (lockstep) or,
-        in real time, from the firmware's own timer ``now_usec`` [µs], so that a frame used
-        twice (latest-sample semantics) still advances the gait by the loop period.
+    def tick(self, frame: SensorFrame) -> ServoFrame:
+        """One control step for ``frame``, on its clock: the step integrates the time since
+        the last frame ticked (none for the same frame again, a stale real-time tick) — the
+        time that passed on the vehicle, whenever the tick runs.
 
         The stages, in order, each a method below: estimation → the failsafes decided before
         steering → the mode's behaviour → steering (guidance and mapping, eq. 7–12, 14–15) →
         gait (CPG eq. 13 and servo mapping) → the fence, which needs the course just steered.
         """
         cfg = self.config
-        dt = self._dt(frame.time_usec if now_usec is None else now_usec)
+        dt = self._dt(frame.time_usec)
         nav = self._estimate(frame, dt)
         self._failsafe_checks(nav, cfg)
         behaviour = self._behaviour(nav)

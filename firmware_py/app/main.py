@@ -9,7 +9,8 @@ Talks MAVLink 2 to ground stations over UDP (every ``--gcs`` output gets the sam
 by default 14550 for a live view or a stock GCS and 14551 for ``dolphin-gcs`` commands, as
 ArduPilot's SITL does) and to the plant over Zenoh (docs/interface.md,
 mavzenoh/keys.py). In lockstep (default) the control loop runs once per sensor frame on the
-frame's clock; in real time it runs on its own fixed-rate timer with the latest frame. The
+frame's clock; in real time at SCHED_LOOP_HZ of the frames' clock, on the newest frame
+(``run_realtime``), the plant stepping on the wall clock without waiting. The
 link loop (ground station, telemetry) runs at 50 Hz of wall clock in both. Parameters and
 the mission persist in the state directory. SIGINT/SIGTERM stop it cleanly; --stats-json
 writes the loop and frame counters on the way out. With --signing-key (a file of 32 bytes,
@@ -51,6 +52,9 @@ from vehicles.options import add_vehicle_option, vehicle_from_args
 # pass — and under a flood the bounded queues drop it (the kernel's UDP buffer, the Zenoh ring).
 SENSOR_INPUT_BUDGET_S = 0.003
 GCS_DATAGRAMS_PER_PASS = 32
+# Real time: without a due sensor frame for this many loop periods of wall clock, the loop
+# ticks on the last frame anyway (a stale tick), so that a stalled stream still gets answers.
+STALL_PERIODS = 2
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -88,7 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="run once per sensor frame on the plant's clock (default)",
     )
     timing.add_argument(
-        "--realtime", action="store_true", help="run on our own fixed-rate wall-clock timer"
+        "--realtime",
+        action="store_true",
+        help="the plant steps on the wall clock without waiting; run on its newest frames, "
+        "at SCHED_LOOP_HZ of their clock",
     )
     parser.set_defaults(realtime=False)
     parser.add_argument(
@@ -351,19 +358,27 @@ def run_lockstep(
 def run_realtime(
     vehicle: Vehicle, zlink: FrameLink, stop: threading.Event, speedup: float, inputs: InputWait
 ) -> None:
-    period = 1.0 / vehicle.loop_hz / speedup  # SCHED_LOOP_HZ, read once at start
+    """The control loop paced by the sensor frames and run on their clock, as an autopilot's
+    main loop waits for its IMU sample and ArduPilot's SITL takes its clock from the
+    simulator's packets: a frame that is due (``Vehicle.realtime_tick_due``) is ticked as
+    soon as it arrives, with the newest frame when several wait (the firmware was late: the
+    older ones are counted skipped). A wall-clock timer of the firmware's own would tick at
+    its own phase — up to a period after the frame, a period of the vehicle's time at any
+    speed-up — and integrate time the plant may not have simulated (docs/reliability.md,
+    issue 28 item 3). Frames that stop coming (the stream stalls or is lost) do not stop the
+    loop: after ``STALL_PERIODS`` loop periods of wall clock without a due frame it ticks
+    on the last one, no time passing on the vehicle, so that the failsafes still answer."""
+    period = 1.0 / vehicle.loop_hz / speedup  # SCHED_LOOP_HZ, read once at start [wall s]
     link_period = 1.0 / LINK_HZ
-    start = next_tick = time.monotonic()
-    # The link loop (telemetry, up to a few ms on a busy machine) runs half a period out of
-    # phase with the control loop, so that it never delays a tick that is due right after it.
-    next_link = start + 0.5 * min(period, link_period)
+    start = next_link = time.monotonic()
+    stall_at = start + STALL_PERIODS * period
     while not stop.is_set():
-        gcs_waiting = inputs.wait(min(next_tick, next_link) - time.monotonic())
+        gcs_waiting = inputs.wait(min(stall_at, next_link) - time.monotonic())
         drain_sensors(zlink, vehicle.on_sensor_payload_realtime)
         now = time.monotonic()
-        if now >= next_tick:
+        if vehicle.realtime_tick_due() or now >= stall_at:
             vehicle.tick_realtime(round((now - start) * speedup * 1e6))
-            next_tick = next_deadline(next_tick, period, now)
+            stall_at = now + STALL_PERIODS * period
         if gcs_waiting:
             vehicle.service_gcs_input(now)
         if now >= next_link:

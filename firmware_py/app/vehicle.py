@@ -1,8 +1,10 @@
 """The vehicle: the controller with its protocols, its links' codecs and two schedulers.
 
-* The **control scheduler** runs on the sensor clock — in lockstep the ``time_usec`` of
-  each sensor frame, in real time the firmware's own timer. Its first task is the control
-  tick, which answers the frame with SERVO_OUTPUT_RAW before anything else happens.
+* The **control scheduler** ticks sensor frames, each on its own clock (``time_usec``) — in
+  lockstep every frame, on that clock; in real time the newest frame once it is due at
+  SCHED_LOOP_HZ of that clock (``realtime_tick_due``), its statistics on the firmware's
+  wall clock × the speed-up. Its first task is the control tick, which answers the frame
+  with SERVO_OUTPUT_RAW before anything else happens.
 * The **link scheduler** runs on the wall clock at 50 Hz: ground-station input, protocol
   timeouts, telemetry, and the watchdogs of the sensor stream and the ground station (the
   failsafes that need a wall clock: FS_GCS_TMO; FS_SENSOR_TMO in real time). In lockstep
@@ -167,7 +169,7 @@ class Vehicle:
         self.flight_log = FlightLog(options.flight_log) if options.flight_log else None
         self._frame: SensorFrame | None = None  # the frame the next control tick uses
         self._frame_fresh = False
-        self._realtime_now_usec: int | None = None
+        self._next_tick_usec: int | None = None  # real time: the sensor time the next tick is due
         self._last_answer = b""
         self._wall_s = 0.0
         self.gcs_bad_packets = 0
@@ -261,12 +263,13 @@ class Vehicle:
             self.controller.on_sensor_back()
 
     def on_sensor_payload_realtime(self, payload: bytes) -> None:
-        """Real time: keep only the newest frame for the next timer tick."""
+        """Real time: keep only the newest frame for the next tick."""
         self._lockstep = False
         for frame in self._decode_sensors(payload):
             kind = self.frames.classify(frame.time_usec)
             if kind is FrameKind.RESET:
                 self.controller.on_sensor_reset()
+                self._next_tick_usec = None
             if kind in (FrameKind.NEW, FrameKind.RESET):
                 if self._frame_fresh:
                     self.frames.counters.skipped += 1
@@ -304,13 +307,30 @@ class Vehicle:
                 f"real time x{speedup:g} not kept: {long_}/{ran} loops late",
             )
 
+    def realtime_tick_due(self) -> bool:
+        """Real time: a frame not ticked yet whose time has reached the next tick's."""
+        frame, due = self._frame, self._next_tick_usec
+        return frame is not None and self._frame_fresh and (due is None or frame.time_usec >= due)
+
     def tick_realtime(self, now_usec: int) -> None:
-        """Real time: one control loop on the firmware's own timer, with the latest frame."""
-        if self._frame is None:
+        """Real time: one control loop with the newest frame, on its clock — the time that
+        passes in the tick (the estimator's prediction, the CPG, guidance) is the time the
+        frames say passed on the vehicle, however late the tick runs. The next tick is due
+        a loop period later on that clock (from this frame if the firmware fell behind: no
+        backlog is caught up). A frame already ticked is ticked again with no time passing
+        (a stale tick: counted, and the failsafes still answer). ``now_usec`` is the
+        firmware's wall clock × the speed-up [µs]: the loop's period statistics, and so the
+        pace warnings, are on it — whether the vehicle's loop kept the speed-up."""
+        frame = self._frame
+        if frame is None:
             return  # nothing to steer on yet
-        if not self._frame_fresh:
+        if self._frame_fresh:
+            due, period = self._next_tick_usec, self.frames.period_us
+            if due is None or due + period <= frame.time_usec:
+                due = frame.time_usec
+            self._next_tick_usec = due + period
+        else:
             self.frames.counters.stale_ticks += 1
-        self._realtime_now_usec = now_usec
         self.control.run_loop(now_usec)
 
     def _control_task(self, now_usec: int) -> None:
@@ -318,7 +338,7 @@ class Vehicle:
         if frame is None:
             return
         self._frame_fresh = False
-        answer = self.controller.tick(frame, self._realtime_now_usec)
+        answer = self.controller.tick(frame)
         self.frames.counters.ticks += 1
         self._last_answer = self.servo_encoder.encode(answer)
         self._send_servo(self._last_answer)

@@ -108,7 +108,7 @@ def test_fs_sensor_resume_continues_the_interrupted_mission() -> None:
 
 
 def test_in_real_time_stale_frames_give_neutral_servos_and_no_estimator_failsafe() -> None:
-    # The real-time loop ticks on its own timer with the last frame; with the stream gone
+    # The real-time loop ticks on the last frame when no new one comes; with the stream gone
     # the EKF would diverge on repeated frames, so it is reset and not fed until frames return.
     bench = VehicleBench(EST_TYPE=1)
     vehicle = bench.vehicle
