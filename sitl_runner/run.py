@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -362,10 +363,12 @@ class Ending:
         return Ending(str(fw.get("mode", "")), events, int(fw.get("fence_clearances", 0)))
 
 
-def run_inprocess(spec: RunSpec) -> RunResult:
+def run_inprocess(spec: RunSpec, make_sim: Callable[..., InProcessSim] = InProcessSim) -> RunResult:
+    """``spec`` flown in-process; ``make_sim`` builds the simulation (an ``InProcessSim``
+    whose plant applies the answers otherwise, bench/servo_latency.py)."""
     t0 = time.perf_counter()
     policy = load_policy(spec.policy_file) if spec.policy_file is not None else None
-    sim = InProcessSim(spec.scenario(), spec.firmware_params(), policy=policy)
+    sim = make_sim(spec.scenario(), spec.firmware_params(), policy=policy)
     sim.exchange()  # frame 0: the firmware sees the vehicle before the mission is made
     client = VehicleClient(InMemoryTransport(sim))
     mission = fly_mission(spec, client)
