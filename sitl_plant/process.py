@@ -16,9 +16,15 @@ Answers are stamped with the frame time modulo 2³² µs (SERVO_OUTPUT_RAW.time_
 uint32): every comparison goes through ``hil.answered_time_usec``, which holds across the
 wrap every 71.6 simulated minutes.
 
-Real time (``--realtime``): the plant steps on the wall clock (period / speed-up), always
-with the latest answer it has (latest-sample semantics), and counts answers that came late
-or not at all.
+Real time (``--realtime``): the plant steps on the wall clock (period / speed-up) with the
+latest answer it has (latest-sample semantics), and counts answers that came late or not at
+all. The servo path's latency is bounded (``answer_wait_s``): when a period ends and the
+plant holds no answer to its frame or the one before, it keeps receiving until one comes
+or the firmware has been silent for ``answer_wait_s`` of wall clock, and the pace slips
+instead of the vehicle flying on stale commands (as Gazebo's ArduPilot plugin and PX4's
+SITL keep the physics in step with the controller and let the real-time factor fall). A
+firmware silent for longer (paused, killed) gets no wait: the plant steps on the wall
+clock as before. ``answer_wait_s = 0`` is the plain wall clock, never waiting.
 
 Everything the run saw is counted in ``FrameCounters`` and written as JSON on exit. The
 command line that runs these loops as `dolphin-plant run` is sitl_plant/run_command.py.
@@ -62,6 +68,13 @@ COPIES_TRACKED = 16  # lockstep: recent frames whose copies and answers are coun
 # up (the machine is too busy for it); the plant says so on exit and in its stats.
 KEPT_UP_FRACTION = 0.9
 
+# Real time: how long the plant waits for a late answer, from the firmware's last one [s of
+# wall clock]. It covers a loaded machine's late answers (at x4 under load 5-10 their age
+# reached 236 ms of vehicle time, 59 ms of wall, before the plant waited; docs/reliability.md,
+# issue 28 item 3) and stays far below FS_SENSOR_TMO (2 s of wall), the firmware's
+# stream-lost failsafe, which a plant waiting for an answer that never comes must not trip.
+ANSWER_WAIT_S = 0.25
+
 
 @dataclass
 class FrameCounters:
@@ -71,7 +84,7 @@ class FrameCounters:
     startup_resends: int = 0  # the same before the firmware's first answer
     answers: int = 0  # answers to the frame being stepped, applied
     answers_late: int = 0  # answers to an older frame (lockstep: a duplicate; real time:
-    # the frame before, still applied when nothing newer has come — one frame of latency)
+    # a frame before, still applied when nothing newer has come — frames of latency)
     answers_repeated: int = 0  # real time: the frame applied already, answered again (the
     # firmware's timer ticked twice before the next frame reached it)
     answers_stale: int = 0  # real time: answers older than the one applied already, not
@@ -115,6 +128,12 @@ class RunReport:
     # (``rtf`` counts from the process's clock start), and whether it held the speed-up
     pace: float = math.nan
     kept_up: bool = True
+    # real time: steps that waited past their period for the answer to their frame or the
+    # one before (``answer_wait_s``), those whose wait ran out, and the wall time waited
+    answer_waits: int = 0
+    answer_waits_expired: int = 0
+    answer_wait_s: float = 0.0
+    answer_wait_max_s: float = 0.0
     error: str = ""
     final_truth: dict[str, float] = field(default_factory=dict)
     clock_start_s: float = 0.0  # where the simulation clock started (--clock-start)
@@ -188,6 +207,29 @@ class RunOptions:
     # for the hold at t = 0 (--start-paused) to be released
     speedup: float = 1.0  # real time: simulated seconds per wall second
     truth_every: int = 1  # publish HIL_STATE_QUATERNION every n-th step
+    # real time: past a period's end, wait for the answer to the frame or the one before
+    # while the firmware has been silent less than this [s of wall]; 0 = never wait (the
+    # plain wall clock, the behaviour before issue 28 item 3)
+    answer_wait_s: float = ANSWER_WAIT_S
+
+
+@dataclass
+class Waits:
+    """Real time: the waits for late answers (``_wait_for_answer``)."""
+
+    count: int = 0
+    expired: int = 0  # the firmware stayed silent for the bound
+    total_s: float = 0.0
+    max_s: float = 0.0
+
+
+@dataclass
+class HeldAnswer:
+    """Real time: the answer the plant steps with."""
+
+    pwm: np.ndarray
+    frame_usec: int = -1  # the frame it answers (unwrapped); -1 before the first answer
+    came_s: float = -math.inf  # wall clock when it came
 
 
 class PlantRunner:
@@ -417,17 +459,20 @@ class PlantRunner:
         connecting), neither answered nor missed. ``pace`` in the report is the simulated
         time per wall second reached, ``kept_up`` whether it held the asked speed-up
         (``KEPT_UP_FRACTION``). The clock does not wait for the first answer: the firmware
-        needs fresh frames from its first tick on, or its estimator starts on a stale one."""
+        needs fresh frames from its first tick on, or its estimator starts on a stale one.
+        After it, a period that ends with no answer to its frame or the one before waits
+        for one (``_wait_for_answer``); the step after a wait starts the pace again from
+        then, it does not catch up."""
         period_s = self.plant.config.control_period_s / self.options.speedup
         start = self.clock()
         next_step = start
-        pwm = np.zeros(
-            self.plant.config.n_joints
-        )  # 0 µs: every servo holds until the firmware speaks
+        # 0 µs: every servo holds until the firmware speaks
+        held = HeldAnswer(np.zeros(self.plant.config.n_joints))
         steps = overruns = 0
         periods = RecentSamples()
         last_start: float | None = None
-        last_applied_usec = -1  # frame time [µs] of the answer applied last (unwrapped)
+        previous_usec = -1  # the frame published the step before
+        waits = Waits()
         while not self._done():
             now = self.clock()
             if now - next_step > period_s:
@@ -442,30 +487,18 @@ class PlantRunner:
             fresh = False  # an answer newer than the one applied last came this period
             while (remaining := next_step - self.clock()) > 0:
                 item = self.link.recv(remaining)
-                if item is None:
-                    continue
-                for answer in self._answers(item[1]):
-                    stamp = answered_time_usec(answer.time_usec, sample.time_usec)
-                    if stamp > sample.time_usec:
-                        self.counters.answers_unexpected += 1
-                    elif stamp > last_applied_usec:
-                        fresh = True
-                        last_applied_usec = stamp
-                        pwm = answer.pwm_us  # latest sample wins
-                        if answers_frame(answer.time_usec, sample.time_usec):
-                            self.counters.answers += 1
-                        else:
-                            self.counters.answers_late += 1  # for the frame before
-                    elif stamp == last_applied_usec:
-                        self.counters.answers_repeated += 1  # its timer ticked again first
-                    else:
-                        self.counters.answers_stale += 1  # older than what we hold
-            if last_applied_usec < 0:
+                if item is not None:
+                    fresh |= self._take_answers(item[1], sample.time_usec, held)
+            if 0 <= held.frame_usec < previous_usec and self._answering(held):
+                fresh |= self._wait_for_answer(sample.time_usec, previous_usec, held, waits)
+                next_step = self.clock()  # the pace slips: no catching up after a wait
+            if held.frame_usec < 0:
                 self.counters.startup_steps += 1
             elif not fresh:
                 self.counters.missed += 1
-            self._step(pwm)
+            self._step(held.pwm)
             steps += 1
+            previous_usec = sample.time_usec
         wall_s = self.clock() - start
         pace = (self.plant.state.t_s - self._start_s) / wall_s if wall_s > 0 else math.nan
         return self._report(
@@ -476,4 +509,57 @@ class PlantRunner:
             overruns=overruns,
             pace=pace,
             kept_up=pace >= KEPT_UP_FRACTION * self.options.speedup,
+            answer_waits=waits.count,
+            answer_waits_expired=waits.expired,
+            answer_wait_s=waits.total_s,
+            answer_wait_max_s=waits.max_s,
         )
+
+    def _take_answers(self, payload: bytes, frame_usec: int, held: HeldAnswer) -> bool:
+        """Real time: apply the newest answer in ``payload`` (the frame being stepped is
+        ``frame_usec``); whether one newer than ``held`` came."""
+        fresh = False
+        for answer in self._answers(payload):
+            stamp = answered_time_usec(answer.time_usec, frame_usec)
+            if stamp > frame_usec:
+                self.counters.answers_unexpected += 1
+            elif stamp > held.frame_usec:
+                fresh = True
+                held.frame_usec, held.pwm = stamp, answer.pwm_us  # latest sample wins
+                held.came_s = self.clock()
+                if stamp == frame_usec:
+                    self.counters.answers += 1
+                else:
+                    self.counters.answers_late += 1  # for a frame before
+            elif stamp == held.frame_usec:
+                self.counters.answers_repeated += 1  # its timer ticked again first
+            else:
+                self.counters.answers_stale += 1  # older than what we hold
+        return fresh
+
+    def _answering(self, held: HeldAnswer) -> bool:
+        """Real time: has the firmware answered within ``answer_wait_s`` (never with 0)?"""
+        return self.clock() - held.came_s < self.options.answer_wait_s and not self.stop()
+
+    def _wait_for_answer(
+        self, frame_usec: int, previous_usec: int, held: HeldAnswer, waits: Waits
+    ) -> bool:
+        """Real time, past the period's end: the answer held is older than the frame
+        before ``frame_usec``. Receive until an answer to that frame or a newer one comes,
+        or the firmware has been silent ``answer_wait_s`` (from its last answer, so one
+        paused or killed costs one wait and then none: the plant steps on the wall clock
+        and the stalls are detected as before); whether an answer newer than ``held``
+        came."""
+        until = held.came_s + self.options.answer_wait_s
+        began = self.clock()
+        fresh = False
+        while held.frame_usec < previous_usec and (remaining := until - self.clock()) > 0:
+            item = self.link.recv(remaining)
+            if item is not None:
+                fresh |= self._take_answers(item[1], frame_usec, held)
+        waited = self.clock() - began
+        waits.count += 1
+        waits.expired += held.frame_usec < previous_usec
+        waits.total_s += waited
+        waits.max_s = max(waits.max_s, waited)
+        return fresh

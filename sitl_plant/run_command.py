@@ -24,7 +24,7 @@ from mavzenoh.cli import add_zenoh_arguments, endpoints_from_args
 from sitl_plant.hil import HilEncoder, Home
 from sitl_plant.plant import Plant
 from sitl_plant.plant import step as plant_step
-from sitl_plant.process import PlantRunner, RunOptions, TruthLog
+from sitl_plant.process import ANSWER_WAIT_S, PlantRunner, RunOptions, TruthLog
 from sitl_plant.rigid_body import PLANT_MODELS
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from vehicles.options import add_vehicle_option, vehicle_from_args
@@ -45,6 +45,17 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(realtime=False)
     parser.add_argument(
         "--speedup", type=float, default=1.0, help="real time: simulated seconds per wall second"
+    )
+    parser.add_argument(
+        "--answer-wait-ms",
+        type=float,
+        default=ANSWER_WAIT_S * 1e3,
+        metavar="MS",
+        help="real time: when a period ends with no answer to its frame or the one before, "
+        "wait for one while the firmware has been silent less than this [ms of wall clock] "
+        "(the pace slips, counted in the stats, instead of the vehicle flying on stale "
+        "commands on a busy machine); a paused or killed firmware costs one wait, then the "
+        "plant steps on the wall clock; 0 = never wait, the plain wall clock of before",
     )
     parser.add_argument(
         "--duration", type=float, default=0.0, help="stop after this simulated time [s]; 0 = never"
@@ -170,6 +181,8 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         endpoints = endpoints_from_args(args, "listen", args.allow_remote)
         if not (math.isfinite(args.speedup) and args.speedup > 0):
             raise ValueError("--speedup must be a positive number")
+        if not (math.isfinite(args.answer_wait_ms) and args.answer_wait_ms >= 0):
+            raise ValueError("--answer-wait-ms must be a number of milliseconds >= 0")
     except (ValueError, TypeError) as exc:
         parser.error(str(exc))
     stop = threading.Event()
@@ -199,6 +212,7 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         peer_timeout_s=args.peer_timeout,
         startup_timeout_s=args.startup_timeout,
         speedup=args.speedup,
+        answer_wait_s=args.answer_wait_ms * 1e-3,
     )
     truth_log = TruthLog(args.truth_log)
     mode = f"real time ×{args.speedup:g}" if args.realtime else "lockstep"
@@ -237,7 +251,9 @@ def run_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     if not report.kept_up and not report.error:
         print(
             f"dolphin-plant: warning: real time ×{args.speedup:g} not kept: ×{report.pace:.2f} "
-            f"reached, {report.overruns} of {report.steps} steps started late — the machine "
+            f"reached, {report.overruns} of {report.steps} steps started late, "
+            f"{report.answer_waits} waited {report.answer_wait_s:.2f} s for the firmware's "
+            "answers — the machine "
             "is too busy for this speed-up (lower --speedup, or run in lockstep)",
             file=sys.stderr,
             flush=True,

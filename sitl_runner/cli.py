@@ -36,6 +36,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sitl_plant.process import ANSWER_WAIT_S
 from sitl_plant.scenario import Scenario, parse_pair, parse_window
 from sitl_runner.cli_options import run_args, scenario_args, spec_from_args
 from sitl_runner.cli_studies import add_study_parsers, cmd_experiment, cmd_tune
@@ -65,6 +66,16 @@ def _fleet_args(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
+def _answer_wait_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--answer-wait-ms", type=float, metavar="MS",
+        help="real time: the plant waits for a late answer from the firmware while it has "
+        f"been silent less than this [ms of wall clock] (dolphin-plant's default "
+        f"{ANSWER_WAIT_S * 1e3:g}): on a busy machine the pace slips instead of the vehicle "
+        "flying on stale commands; 0 = never wait, the plain wall clock of before",
+    )  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dolphin-sitl",
@@ -89,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="lockstep instead of real time (as fast as possible)",
     )
+    _answer_wait_arg(launch)
     launch.add_argument(
         "--instance", type=int, default=0, metavar="N",
         help="vehicle N of several (ArduPilot's -I): sysid 1+N, GCS ports 14550+10N and "
@@ -131,6 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the processes in real time at this speed-up instead of lockstep (a busy "
         "machine may not keep it: the vehicle then says so, and the result shows the pace)",
     )  # fmt: skip
+    _answer_wait_arg(run)
     _fleet_args(run)
 
     sweep = sub.add_parser(
@@ -179,6 +192,11 @@ def print_result(r: RunResult) -> None:
         f"(×{r.rtf:.1f}); overruns {r.overruns}, frames dropped {r.frames_dropped}, "
         f"wall contacts {r.wall_contacts}"
     )
+    if r.transport.startswith("zenoh-realtime"):
+        print(
+            f"  real time: the plant's pace ×{r.plant_pace:.2f}; it waited for late answers "
+            f"{r.answer_waits}× ({r.answer_wait_s:.2f} s of wall clock)"
+        )
 
 
 def _fleet_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -193,7 +211,13 @@ def cmd_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     spec = spec_from_args(args, parser)
     if args.speedup is not None and (args.inprocess or not args.speedup > 0.0):
         parser.error("--speedup takes a positive number, and the processes (not --inprocess)")
-    options = {**_fleet_options(args), "speedup": args.speedup}
+    if args.answer_wait_ms is not None and not (
+        math.isfinite(args.answer_wait_ms) and args.answer_wait_ms >= 0 and args.speedup
+    ):
+        parser.error("--answer-wait-ms takes a number of milliseconds >= 0, with --speedup")
+    options = {
+        **_fleet_options(args), "speedup": args.speedup, "answer_wait_ms": args.answer_wait_ms
+    }  # fmt: skip
     if args.inprocess:
         result = run_inprocess(spec)
     elif args.run_dir is not None:
@@ -274,6 +298,10 @@ def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         parser.error(str(exc))
     if not (math.isfinite(args.speedup) and args.speedup > 0):
         parser.error("--speedup must be a positive number")
+    if args.answer_wait_ms is not None and not (
+        math.isfinite(args.answer_wait_ms) and args.answer_wait_ms >= 0
+    ):
+        parser.error("--answer-wait-ms takes a number of milliseconds >= 0")
     try:
         default = instance(args.instance)
     except ValueError as exc:
@@ -285,6 +313,7 @@ def cmd_launch(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int
         gcs_urls=tuple(args.gcs) if args.gcs else default.gcs_urls,
         realtime=not args.lockstep,
         speedup=args.speedup,
+        answer_wait_ms=args.answer_wait_ms,
         scenario=scenario,
         **_fleet_options(args),
     )

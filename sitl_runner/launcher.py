@@ -49,6 +49,8 @@ class SitlConfig:
     gcs_urls: tuple[str, ...] = DEFAULT_GCS  # the firmware's ground-station outputs
     realtime: bool = False
     speedup: float = 1.0
+    answer_wait_ms: float | None = None  # real time: dolphin-plant --answer-wait-ms; None: its
+    # default
     scenario: Scenario = field(default_factory=Scenario)
     fw_params: Mapping[str, float] = field(default_factory=dict)
     duration_s: float = 0.0  # plant stops after this simulated time; 0 = until stopped
@@ -118,6 +120,8 @@ class SitlConfig:
         ]  # fmt: skip
         if self.realtime:
             cmd += ["--realtime", "--speedup", repr(self.speedup)]
+            if self.answer_wait_ms is not None:
+                cmd += ["--answer-wait-ms", repr(self.answer_wait_ms)]
         elif self.start_paused:
             cmd.append("--start-paused")
         return cmd

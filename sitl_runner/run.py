@@ -26,7 +26,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -211,6 +211,11 @@ class RunResult:
     final_mode: str = ""
     failsafes: tuple[Failsafe, ...] = ()
     fence_clearances: int = 0
+    # real time: the plant's pace (simulated s per wall s from the firmware's first answer)
+    # and its waits for late answers (dolphin-plant --answer-wait-ms), count and wall time
+    plant_pace: float = math.nan
+    answer_waits: int = 0
+    answer_wait_s: float = 0.0
 
     def why_not_completed(self) -> str:
         """ "" for a completed run; else what stopped it, as the summary prints it."""
@@ -409,11 +414,13 @@ def run_processes(
     zenoh_acl: bool = False,
     signing_key: Path | None = None,
     speedup: float | None = None,
+    answer_wait_ms: float | None = None,
 ) -> RunResult:
     """dolphin-plant and dolphin-fw in lockstep over Zenoh (or, with ``speedup``, in real
     time at that speed-up); returns when the last waypoint is reached or the simulated
     timeout has passed. ``zenoh_router``: both processes meet at that router;
-    ``signing_key``: the firmware signs and the ground station too."""
+    ``signing_key``: the firmware signs and the ground station too; ``answer_wait_ms``:
+    the plant's bound on waiting for a late answer in real time (None: its default)."""
     t0 = time.perf_counter()
     gcs_port = free_udp_port()
     config = SitlConfig(
@@ -425,6 +432,7 @@ def run_processes(
         duration_s=spec.timeout_s,
         realtime=speedup is not None,
         speedup=speedup if speedup is not None else 1.0,
+        answer_wait_ms=answer_wait_ms,
         start_paused=speedup is None,  # lockstep holds t = 0 until the mission is up
         zenoh_router=zenoh_router,
         zenoh_acl=zenoh_acl,
@@ -461,7 +469,7 @@ def run_processes(
             mission, flight["time_usec"].astype(np.int64), flight["segment"].astype(np.int64)
         )
     transport = "zenoh-lockstep" if speedup is None else f"zenoh-realtime-x{speedup:g}"
-    return _result(
+    result = _result(
         spec, transport, mission.path_xy,
         truth[:, 0].astype(np.int64), truth[:, 1:3],
         flight["time_usec"][valid].astype(np.int64),
@@ -471,4 +479,10 @@ def run_processes(
         int(fw["control_loop"]["overruns"]),
         int(plant["frames_dropped"]) + int(fw["frames_dropped"]), int(plant["wall_contacts"]),
         Ending.from_stats(fw),
+    )  # fmt: skip
+    if speedup is None:
+        return result
+    return replace(
+        result, plant_pace=float(plant["pace"]), answer_waits=int(plant["answer_waits"]),
+        answer_wait_s=float(plant["answer_wait_s"]),
     )  # fmt: skip

@@ -254,3 +254,68 @@ def test_realtime_counts_the_steps_before_the_firmwares_first_answer_as_start_up
     assert report.steps == 50 and c.startup_steps == 25
     assert c.answers == 25 and c.missed == c.answers_late == c.answers_stale == 0
     assert report.kept_up and report.pace == pytest.approx(1.0, rel=0.01)
+
+
+# -- real time: waiting for a late answer (issue 28, item 3) -------------------------------
+def late_at(*frames_us: int, delay_s: float = 0.065) -> Rule:
+    """Prompt answers, but those to ``frames_us`` come ``delay_s`` after receipt (more than
+    three 20 ms periods); the firmware answers in order, so the next frame's waits too."""
+
+    def rule(t_us: int, copy: int) -> list[tuple[float, int]]:
+        return [(delay_s, t_us)] if t_us in frames_us else prompt(t_us, copy)
+
+    return rule
+
+
+def test_realtime_waits_for_a_late_answer_and_applies_it_one_frame_late_at_most() -> None:
+    # Issue 28, item 3: on a busy machine the plant stepped on with an answer two or more
+    # frames old, and the delay destabilised the steering loop. The frame at 300 ms is
+    # answered at 365 ms of wall: the step for 320 ms (its period ends at 340 ms) waits for
+    # it and steps with it, one frame late, instead of with 280 ms's answer (340 ms has its
+    # own again); the pace slips by the 25 ms waited and does not catch up (no overrun).
+    report, runner = run(late_at(300_000), realtime=True, answer_wait_s=0.25)
+    assert report.answer_waits == 1 and report.answer_waits_expired == 0
+    assert report.answer_wait_s == pytest.approx(0.025, abs=1e-9)
+    assert runner.applied[15:18] == [pulse_for(280_000), pulse_for(300_000), pulse_for(340_000)]
+    ages = [k - (p - 1100) for k, p in enumerate(runner.applied)]  # in frames
+    assert max(ages) == 1
+    c = report.counters
+    assert c.missed == 1 and c.answers_stale == 0 and report.overruns == 0
+    assert report.wall_s == pytest.approx(1.025, abs=1e-9) and report.kept_up
+
+
+def test_realtime_steps_on_after_one_wait_for_a_silent_firmware_and_waits_again_once_back() -> None:
+    # A firmware paused or killed must still be seen stalled (the vehicle coasts, the
+    # failsafes on the firmware's side answer): the plant waits once, until the firmware
+    # has been silent 250 ms of wall, and then steps on the wall clock, every step missed;
+    # once it answers again, a late answer is waited for again.
+    def silent_from_400_to_1000_ms(t_us: int, copy: int) -> list[tuple[float, int]]:
+        if 400_000 <= t_us < 1_000_000:
+            return []
+        return late_at(1_400_000)(t_us, copy)
+
+    report, runner = run(silent_from_400_to_1000_ms, duration_s=2.0, realtime=True)
+    assert report.steps == 100 and report.error == ""
+    assert report.answer_waits == 2 and report.answer_waits_expired == 1
+    # the wait from the end of 420 ms's period (440 ms) to 250 ms after the last answer
+    # (380 ms's, at 381 ms), then 25 ms for 1400 ms's
+    assert report.answer_wait_s == pytest.approx(0.191 + 0.025, abs=1e-9)
+    assert report.answer_wait_max_s == pytest.approx(0.191, abs=1e-9)
+    c = report.counters
+    assert c.missed == 30 + 1  # 400…980 ms, and 1400 ms's own step
+    assert runner.applied[20:50] == [pulse_for(380_000)] * 30  # held while silent
+    assert report.wall_s == pytest.approx(2.0 + 0.191 + 0.025, abs=1e-9)
+
+
+def test_realtime_answer_wait_0_is_the_plain_wall_clock() -> None:
+    # --answer-wait-ms 0: the loop of before, never waiting (this run's steps, counters and
+    # wall clock are the ones the loop before issue 28 item 3 gave). The late answer to
+    # 300 ms holds back those after it (the firmware answers in order): 300, 320 and 340 ms
+    # step with 280 ms's answer, up to three frames old, and 300 ms's is never applied.
+    report, runner = run(late_at(300_000), realtime=True, answer_wait_s=0.0)
+    assert report.answer_waits == 0 and report.answer_wait_s == 0.0
+    assert runner.applied[15:19] == [pulse_for(280_000)] * 3 + [pulse_for(360_000)]
+    assert pulse_for(300_000) not in runner.applied
+    c = report.counters
+    assert c.missed == 3 and c.answers_late == 3 and c.answers == 47
+    assert report.wall_s == pytest.approx(1.0, abs=1e-9) and report.overruns == 0
