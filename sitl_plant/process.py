@@ -19,8 +19,8 @@ wrap every 71.6 simulated minutes.
 Real time (``--realtime``): the plant steps on the wall clock (period / speed-up) with the
 latest answer it has (latest-sample semantics), and counts answers that came late or not at
 all. The servo path's latency is bounded (``answer_wait_s``): when a period ends and the
-plant holds no answer to its frame or the one before, it keeps receiving until one comes
-or the firmware has been silent for ``answer_wait_s`` of wall clock, and the pace slips
+plant holds no answer to its frame, it keeps receiving until that answer comes or the
+firmware has been silent for ``answer_wait_s`` of wall clock, and the pace slips
 instead of the vehicle flying on stale commands (as Gazebo's ArduPilot plugin and PX4's
 SITL keep the physics in step with the controller and let the real-time factor fall). A
 firmware silent for longer (paused, killed) gets no wait: the plant steps on the wall
@@ -128,8 +128,8 @@ class RunReport:
     # (``rtf`` counts from the process's clock start), and whether it held the speed-up
     pace: float = math.nan
     kept_up: bool = True
-    # real time: steps that waited past their period for the answer to their frame or the
-    # one before (``answer_wait_s``), those whose wait ran out, and the wall time waited
+    # real time: steps that waited past their period for the answer to their frame
+    # (``answer_wait_s``), those whose wait ran out, and the wall time waited
     answer_waits: int = 0
     answer_waits_expired: int = 0
     answer_wait_s: float = 0.0
@@ -207,9 +207,9 @@ class RunOptions:
     # for the hold at t = 0 (--start-paused) to be released
     speedup: float = 1.0  # real time: simulated seconds per wall second
     truth_every: int = 1  # publish HIL_STATE_QUATERNION every n-th step
-    # real time: past a period's end, wait for the answer to the frame or the one before
-    # while the firmware has been silent less than this [s of wall]; 0 = never wait (the
-    # plain wall clock, the behaviour before issue 28 item 3)
+    # real time: past a period's end, wait for the answer to the frame while the firmware
+    # has been silent less than this [s of wall]; 0 = never wait (the plain wall clock, the
+    # behaviour before issue 28 item 3)
     answer_wait_s: float = ANSWER_WAIT_S
 
 
@@ -460,9 +460,9 @@ class PlantRunner:
         time per wall second reached, ``kept_up`` whether it held the asked speed-up
         (``KEPT_UP_FRACTION``). The clock does not wait for the first answer: the firmware
         needs fresh frames from its first tick on, or its estimator starts on a stale one.
-        After it, a period that ends with no answer to its frame or the one before waits
-        for one (``_wait_for_answer``); the step after a wait starts the pace again from
-        then, it does not catch up."""
+        After it, a period that ends with no answer to its frame waits for it
+        (``_wait_for_answer``); the step after a wait starts the pace again from then, it
+        does not catch up."""
         period_s = self.plant.config.control_period_s / self.options.speedup
         start = self.clock()
         next_step = start
@@ -471,7 +471,6 @@ class PlantRunner:
         steps = overruns = 0
         periods = RecentSamples()
         last_start: float | None = None
-        previous_usec = -1  # the frame published the step before
         waits = Waits()
         while not self._done():
             now = self.clock()
@@ -489,8 +488,8 @@ class PlantRunner:
                 item = self.link.recv(remaining)
                 if item is not None:
                     fresh |= self._take_answers(item[1], sample.time_usec, held)
-            if 0 <= held.frame_usec < previous_usec and self._answering(held):
-                fresh |= self._wait_for_answer(sample.time_usec, previous_usec, held, waits)
+            if 0 <= held.frame_usec < sample.time_usec and self._answering(held):
+                fresh |= self._wait_for_answer(sample.time_usec, held, waits)
                 next_step = self.clock()  # the pace slips: no catching up after a wait
             if held.frame_usec < 0:
                 self.counters.startup_steps += 1
@@ -498,7 +497,6 @@ class PlantRunner:
                 self.counters.missed += 1
             self._step(held.pwm)
             steps += 1
-            previous_usec = sample.time_usec
         wall_s = self.clock() - start
         pace = (self.plant.state.t_s - self._start_s) / wall_s if wall_s > 0 else math.nan
         return self._report(
@@ -541,25 +539,22 @@ class PlantRunner:
         """Real time: has the firmware answered within ``answer_wait_s`` (never with 0)?"""
         return self.clock() - held.came_s < self.options.answer_wait_s and not self.stop()
 
-    def _wait_for_answer(
-        self, frame_usec: int, previous_usec: int, held: HeldAnswer, waits: Waits
-    ) -> bool:
-        """Real time, past the period's end: the answer held is older than the frame
-        before ``frame_usec``. Receive until an answer to that frame or a newer one comes,
-        or the firmware has been silent ``answer_wait_s`` (from its last answer, so one
-        paused or killed costs one wait and then none: the plant steps on the wall clock
-        and the stalls are detected as before); whether an answer newer than ``held``
-        came."""
+    def _wait_for_answer(self, frame_usec: int, held: HeldAnswer, waits: Waits) -> bool:
+        """Real time, past the period's end: the answer held is older than ``frame_usec``,
+        the frame being stepped. Receive until its answer comes, or the firmware has been
+        silent ``answer_wait_s`` (from its last answer, so one paused or killed costs one
+        wait and then none: the plant steps on the wall clock and the stalls are detected
+        as before); whether an answer newer than ``held`` came."""
         until = held.came_s + self.options.answer_wait_s
         began = self.clock()
         fresh = False
-        while held.frame_usec < previous_usec and (remaining := until - self.clock()) > 0:
+        while held.frame_usec < frame_usec and (remaining := until - self.clock()) > 0:
             item = self.link.recv(remaining)
             if item is not None:
                 fresh |= self._take_answers(item[1], frame_usec, held)
         waited = self.clock() - began
         waits.count += 1
-        waits.expired += held.frame_usec < previous_usec
+        waits.expired += held.frame_usec < frame_usec
         waits.total_s += waited
         waits.max_s = max(waits.max_s, waited)
         return fresh

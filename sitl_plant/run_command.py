@@ -51,8 +51,8 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=ANSWER_WAIT_S * 1e3,
         metavar="MS",
-        help="real time: when a period ends with no answer to its frame or the one before, "
-        "wait for one while the firmware has been silent less than this [ms of wall clock] "
+        help="real time: when a period ends with no answer to its frame, wait for it while "
+        "the firmware has been silent less than this [ms of wall clock] "
         "(the pace slips, counted in the stats, instead of the vehicle flying on stale "
         "commands on a busy machine); a paused or killed firmware costs one wait, then the "
         "plant steps on the wall clock; 0 = never wait, the plain wall clock of before",

@@ -225,7 +225,8 @@ def test_realtime_applies_the_latest_answer_and_counts_late_ones() -> None:
             return [(0.035, t_us)]  # arrives after the answer to the next frame: too old
         return prompt(t_us, copy)
 
-    report, runner = run(slow_then_overtaken, realtime=True)
+    # the plain wall clock (--answer-wait-ms 0); with the wait, below, the step waits
+    report, runner = run(slow_then_overtaken, realtime=True, answer_wait_s=0.0)
     c = report.counters
     assert c.answers_late == 1 and c.answers_stale == 0 and c.missed == 1 and c.dropped == 1
     assert pulse_for(300_000) not in runner.applied
@@ -267,21 +268,20 @@ def late_at(*frames_us: int, delay_s: float = 0.065) -> Rule:
     return rule
 
 
-def test_realtime_waits_for_a_late_answer_and_applies_it_one_frame_late_at_most() -> None:
-    # Issue 28, item 3: on a busy machine the plant stepped on with an answer two or more
-    # frames old, and the delay destabilised the steering loop. The frame at 300 ms is
-    # answered at 365 ms of wall: the step for 320 ms (its period ends at 340 ms) waits for
-    # it and steps with it, one frame late, instead of with 280 ms's answer (340 ms has its
-    # own again); the pace slips by the 25 ms waited and does not catch up (no overrun).
+def test_realtime_waits_for_a_late_answer_and_applies_it_to_its_own_frame() -> None:
+    # Issue 28, item 3: on a busy machine the plant stepped on with answers frames old, and
+    # the delay destabilised the steering loop. The frame at 300 ms is answered at 365 ms
+    # of wall: its step (the period ends at 320 ms) waits 45 ms for it and steps with it;
+    # the pace slips by the wait and does not catch up (no overrun), and every step has
+    # its own frame's answer, as in lockstep.
     report, runner = run(late_at(300_000), realtime=True, answer_wait_s=0.25)
     assert report.answer_waits == 1 and report.answer_waits_expired == 0
-    assert report.answer_wait_s == pytest.approx(0.025, abs=1e-9)
-    assert runner.applied[15:18] == [pulse_for(280_000), pulse_for(300_000), pulse_for(340_000)]
-    ages = [k - (p - 1100) for k, p in enumerate(runner.applied)]  # in frames
-    assert max(ages) == 1
+    assert report.answer_wait_s == pytest.approx(0.045, abs=1e-9)
+    assert runner.applied == [pulse_for(k * PERIOD_US) for k in range(50)]
     c = report.counters
-    assert c.missed == 1 and c.answers_stale == 0 and report.overruns == 0
-    assert report.wall_s == pytest.approx(1.025, abs=1e-9) and report.kept_up
+    assert c.answers == 50 and c.missed == c.answers_late == c.answers_stale == 0
+    assert report.overruns == 0 and report.wall_s == pytest.approx(1.045, abs=1e-9)
+    assert report.kept_up  # 1.0 s in 1.045 s
 
 
 def test_realtime_steps_on_after_one_wait_for_a_silent_firmware_and_waits_again_once_back() -> None:
@@ -297,14 +297,14 @@ def test_realtime_steps_on_after_one_wait_for_a_silent_firmware_and_waits_again_
     report, runner = run(silent_from_400_to_1000_ms, duration_s=2.0, realtime=True)
     assert report.steps == 100 and report.error == ""
     assert report.answer_waits == 2 and report.answer_waits_expired == 1
-    # the wait from the end of 420 ms's period (440 ms) to 250 ms after the last answer
-    # (380 ms's, at 381 ms), then 25 ms for 1400 ms's
-    assert report.answer_wait_s == pytest.approx(0.191 + 0.025, abs=1e-9)
-    assert report.answer_wait_max_s == pytest.approx(0.191, abs=1e-9)
-    c = report.counters
-    assert c.missed == 30 + 1  # 400…980 ms, and 1400 ms's own step
+    # from the end of 400 ms's period (420 ms) to 250 ms after the last answer (380 ms's,
+    # at 381 ms), then 45 ms for 1400 ms's
+    assert report.answer_wait_max_s == pytest.approx(0.211, abs=1e-9)
+    assert report.answer_wait_s == pytest.approx(0.211 + 0.045, abs=1e-9)
+    assert report.counters.missed == 30  # 400…980 ms
     assert runner.applied[20:50] == [pulse_for(380_000)] * 30  # held while silent
-    assert report.wall_s == pytest.approx(2.0 + 0.191 + 0.025, abs=1e-9)
+    assert runner.applied[50:] == [pulse_for(k * PERIOD_US) for k in range(50, 100)]
+    assert report.wall_s == pytest.approx(2.0 + 0.211 + 0.045, abs=1e-9)
 
 
 def test_realtime_answer_wait_0_is_the_plain_wall_clock() -> None:
