@@ -117,8 +117,9 @@ def test_realtime_mission_with_a_speedup_reports_loop_statistics(sitl) -> None:
     # mission flying. Its budget is simulated time (the plant stops itself after
     # REALTIME_BUDGET_S); whether the speed-up was kept is measured — the plant's pace, the
     # firmware's late periods — and said, by the vehicle and by the test, never assumed.
-    # Flying the mission to its end is the lockstep test's job: on a machine that cannot
-    # hold ×4 the vehicle flies on a clock it cannot keep, and says so.
+    # Flying the mission to its end is the lockstep test's job. On a machine that cannot
+    # hold ×4 the plant waits for late answers (issue 28 item 3), so the vehicle flies on
+    # each frame's own answer and reaches its waypoints, kept or not.
     procs, gcs = sitl.start("realtime", realtime=True, speedup=4.0, duration_s=REALTIME_BUDGET_S)
     start_paper_mission(gcs)
     reached: list[int] = []
@@ -141,13 +142,13 @@ def test_realtime_mission_with_a_speedup_reports_loop_statistics(sitl) -> None:
     warned = [m for m in gcs.seen if m.get_type() == "STATUSTEXT" and "not kept" in m.text]
     assert fw["pace_warnings"] - 1 <= len(warned) <= fw["pace_warnings"]
     kept = plant["kept_up"] and fw["pace_warnings"] == 0
-    if kept:  # on time, the vehicle flies its mission: waypoints reached, in order
-        assert reached and reached == sorted(set(reached)), reached
+    assert reached and reached == sorted(set(reached)), reached  # in order, none twice
     # statistics, not a speed assertion: the machine is shared
     print(
         f"real time ×4 {'kept' if kept else 'NOT KEPT (the machine is too busy)'}: plant "
         f"pace ×{plant['pace']:.2f}, period p99 {plant['period_us_p99']:.0f} µs, overruns "
-        f"{plant['overruns']}, missed answers {plant['counters']['missed']}; firmware "
+        f"{plant['overruns']}, missed answers {plant['counters']['missed']}, waits for an "
+        f"answer {plant['answer_waits']} ({plant['answer_wait_s']:.2f} s); firmware "
         f"period p50/p99 {loop['period_us_p50']:.0f}/{loop['period_us_p99']:.0f} µs, long "
         f"loops {loop['long_loops']} of {loop['loops']}, stale ticks "
         f"{fw['frames']['stale_ticks']}, {fw['pace_warnings']} pace warnings; items reached "
