@@ -262,13 +262,20 @@ class SitlProcesses:
         return self.plant is not None and self.plant.poll() is not None
 
     def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> dict[str, int | None]:
-        """SIGINT both (plant first, so it stops asking), wait, kill what remains."""
+        """SIGINT both (plant first, so it stops asking), wait, kill what remains.
+
+        Both are signalled before either is waited for: a plant that takes seconds to exit
+        on a busy machine would otherwise leave the firmware running without frames for
+        longer than FS_SENSOR_TMO, and its stats would end in a SENSOR failsafe that the
+        run never had (tests/integration/test_byte_flood.py under load)."""
         codes: dict[str, int | None] = {}
-        for name, proc in (("dolphin-plant", self.plant), ("dolphin-fw", self.firmware)):
+        procs = (("dolphin-plant", self.plant), ("dolphin-fw", self.firmware))
+        for _, proc in procs:
+            if proc is not None and proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for name, proc in procs:
             if proc is None:
                 continue
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
             deadline = time.monotonic() + timeout_s
             try:
                 proc.wait(max(0.0, deadline - time.monotonic()))
