@@ -37,12 +37,13 @@ q renormalised after each substep. [F, T] is the hydrodynamic wrench plus the re
   along the head's z: they are dive planes;
 * weight and buoyancy, the free surface and the floor: restoring.py.
 
-The reactive forces stay inside M(θ) and b, as in the planar model. Per control period the
-joint-only terms (M, b, the force points' maps; `joint_terms`) are numpy around the
-compiled stage functions (servos, link kinematics), and the substeps run compiled
-(six_dof_kernel.py: `integrate`, the same equations as `derivative` here, which is kept as
-the readable reference the kernel is tested against). It shares no state layout or loop
-with the planar `plant.advance`, which stays as it was.
+The reactive forces stay inside M(θ) and b, as in the planar model. `step` runs a control
+period as one compiled call (six_dof_kernel.advance: the servos, the joint-only terms of
+every RK4 stage, the substeps), its constants behind one handle as the planar step's. This
+module is the readable specification: `joint_terms` (M, b, the force points' maps) and
+`derivative` in numpy, and `reference_step`, the period integrated with them, which the
+compiled step is tested against (tests/plant/test_six_dof.py). It shares no state layout or
+loop with the planar `plant.advance`, which stays as it was.
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sitl_plant.compiled import ModelRef, make_ref
 from sitl_plant.forces import hull_friction_coefficient, link_forces_l
 from sitl_plant.kinematics import hull_points_b, joint_frames, link_kinematics
 from sitl_plant.plant import PlantConfig, PlantModel, max_substep_s, plant_model, servo_rk4_stages
@@ -64,7 +66,14 @@ from sitl_plant.restoring import (
     slice_geometry,
 )
 from sitl_plant.servos import pwm_to_command, validate_pwm
-from sitl_plant.six_dof_kernel import JointArrays, KernelModel, integrate
+from sitl_plant.six_dof_kernel import (
+    JointArrays,
+    KernelModel,
+    StepModel,
+    advance,
+    contact,
+    segment_bounds,
+)
 from sitl_plant.six_dof_state import SixDofState, euler_zyx_rad, quaternion_of_euler, rotation_n_b
 from sitl_plant.state import PlantState, wrap_pi
 
@@ -111,6 +120,8 @@ class SixDofModel(NamedTuple):
     bounds: tuple[float, float, float, float, float] | None  # walls and floor; None: open
     max_substep_us: float
     kernel: KernelModel  # the compiled substeps' constants (six_dof_kernel.py)
+    step_model: StepModel  # the compiled step's constants (six_dof_kernel.py) …
+    ref: ModelRef  # … and its handle on them
 
 
 _MODELS: dict[int, tuple[PlantConfig, SixDofModel]] = {}
@@ -133,12 +144,32 @@ def six_dof_model(config: PlantConfig) -> SixDofModel:
     restoring = build_restoring_model(
         config.geometry, chain, world.rho_kg_m3, rb.gravity_mps2, rb.ballast_below_m
     )
+    kernel = KernelModel(
+        restoring,
+        base.hm,
+        np.array((*world.current_n_mps, 0.0)),
+        np.array([0.5 * f.chord_m for f in foils]),
+        world.walls,
+        np.array((world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m, world.depth_m)),
+        segment_bounds(restoring),
+    )
+    foil_frame = np.array([f.frame for f in foils], dtype=np.intp)
+    step_model = StepModel(
+        base.servo,
+        base.km,
+        kernel,
+        inertia,
+        np.asarray(chain.frame_point),
+        foil_frame,
+        np.asarray(base.km.foil_span_axis),
+        max_substep_s(config) * 1e6,
+    )
     model = SixDofModel(
         base=base,
         inertia=inertia,
         rigid=rigid,
         frame_point=np.asarray(chain.frame_point),
-        foil_frame=np.array([f.frame for f in foils], dtype=np.intp),
+        foil_frame=foil_frame,
         foil_span_axis=np.asarray(base.km.foil_span_axis),
         foil_half_chord_m=np.array([0.5 * f.chord_m for f in foils]),
         n_segments=n_seg,
@@ -148,14 +179,9 @@ def six_dof_model(config: PlantConfig) -> SixDofModel:
         if world.walls
         else None,
         max_substep_us=max_substep_s(config) * 1e6,
-        kernel=KernelModel(
-            restoring,
-            base.hm,
-            np.array((*world.current_n_mps, 0.0)),
-            np.array([0.5 * f.chord_m for f in foils]),
-            world.walls,
-            np.array((world.x_min_m, world.x_max_m, world.y_min_m, world.y_max_m, world.depth_m)),
-        ),
+        kernel=kernel,
+        step_model=step_model,
+        ref=make_ref(step_model),
     )
     _MODELS[id(config)] = (config, model)
     return model
@@ -331,20 +357,69 @@ def lift_planar(state: PlantState, config: PlantConfig) -> SixDofState:
     )
 
 
-def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig) -> SixDofState:
-    """`plant.step` for the 6-DOF model: the same servos and stages, RK4 with the same
-    substeps, the walls and floor after each. A planar state is lifted (`lift_planar`)."""
+def _checked(
+    state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
+) -> tuple[SixDofModel, np.ndarray, SixDofState, int]:
+    """The model, the valid pulses, the state as a 6-DOF one and the period [µs]."""
     if not math.isfinite(dt_s) or dt_s < 0.0:
         raise ValueError(f"dt_s must be finite and ≥ 0, got {dt_s}")
     m = six_dof_model(config)
     n = config.n_joints
     pwm = validate_pwm(pwm_us, n)
     s6 = state if isinstance(state, SixDofState) else lift_planar(state, config)
-    dt_us = round(dt_s * 1e6)
-    if dt_us == 0:
-        return s6
     if s6.theta_rad.shape[0] != n or s6.foil_states.shape[0] != 4 * config.n_foils:
         raise ValueError("the state does not match the vehicle (start from config.initial_state())")
+    return m, pwm, s6, round(dt_s * 1e6)
+
+
+def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig) -> SixDofState:
+    """`plant.step` for the 6-DOF model: the same servos and stages, RK4 with the same
+    substeps, the walls and floor after each, as one compiled call (six_dof_kernel.advance).
+    A planar state is lifted (`lift_planar`)."""
+    m, pwm, s6, dt_us = _checked(state, pwm_us, dt_s, config)
+    if dt_us == 0:
+        return s6
+    y, contacts, in_contact = advance(
+        m.ref,
+        s6.theta_rad,
+        s6.theta_dot_radps,
+        s6.position_n,
+        s6.attitude_q,
+        s6.nu6,
+        s6.foil_states,
+        s6.wall_contacts,
+        s6.in_contact,
+        pwm,
+        dt_us,
+    )
+    y.setflags(write=False)  # the new state's arrays are read-only views of it
+    n, n_foil_values = config.n_joints, s6.foil_states.shape[0]
+    o = 2 * n + 6 + n_foil_values
+    return SixDofState.of_step(
+        time_usec=s6.time_usec + dt_us,
+        eta=y[2 * n : 2 * n + 3],
+        nu=y[2 * n + 3 : 2 * n + 6],
+        theta_rad=y[:n],
+        wall_contacts=contacts,
+        in_contact=in_contact,
+        theta_dot_radps=y[n : 2 * n],
+        foil_states=y[2 * n + 6 : o],
+        position_n=y[o : o + 3],
+        attitude_q=y[o + 3 : o + 7],
+        nu6=y[o + 7 : o + 13],
+    )
+
+
+def reference_step(
+    state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
+) -> SixDofState:
+    """`step` as the numpy specification computes it: `joint_terms` for every RK4 stage,
+    RK4 on `derivative`, q renormalised after each substep; only the walls and floor are
+    the compiled `six_dof_kernel.contact` (tests compare `step` with this)."""
+    m, pwm, s6, dt_us = _checked(state, pwm_us, dt_s, config)
+    if dt_us == 0:
+        return s6
+    n = config.n_joints
     cmd = pwm_to_command(pwm, m.base.servo)
     n_sub = max(1, math.ceil(dt_us / m.max_substep_us - 1e-9))
     h = dt_us * 1e-6 / n_sub
@@ -355,14 +430,24 @@ def step(state: PlantState, pwm_us: np.ndarray, dt_s: float, config: PlantConfig
         servo_states[4 * i : 4 * i + 4] = xs
     servo_states[-1] = x_servo
     t = joint_terms(servo_states[:, :n], servo_states[:, n:], m)
-
+    arrays = kernel_arrays(t)
     x = np.empty(FOILS + s6.foil_states.shape[0])
     x[POS], x[QUAT] = s6.position_n, s6.attitude_q
     x[MOM] = t.m[0] @ (s6.nu6 - current_b6(s6.attitude_q, m)) + t.b[0]
     x[FOILS:] = s6.foil_states
-    x, contacts, in_contact = integrate(
-        x, n_sub, h, kernel_arrays(t), m.kernel, s6.wall_contacts, s6.in_contact
-    )
+    contacts, in_contact = s6.wall_contacts, s6.in_contact
+    for i in range(n_sub):
+        c = 4 * i
+        k1 = derivative(x, t, c, m)
+        k2 = derivative(x + 0.5 * h * k1, t, c + 1, m)
+        k3 = derivative(x + 0.5 * h * k2, t, c + 2, m)
+        k4 = derivative(x + h * k3, t, c + 3, m)
+        x = x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        x[QUAT] /= math.sqrt(float(np.dot(x[QUAT], x[QUAT])))
+        if config.world.walls:
+            touching = bool(contact(x, arrays, c + 4, m.kernel))
+            contacts += int(touching and not in_contact)
+            in_contact = touching
     q = x[QUAT]
     nu6 = t.m_inv[-1] @ (x[MOM] - t.b[-1]) + current_b6(q, m)
     yaw = wrap_pi(euler_zyx_rad(q)[2])
@@ -402,6 +487,7 @@ __all__ = [
     "lift_planar",
     "lowered_inertia",
     "neutral_trim",
+    "reference_step",
     "six_dof_model",
     "step",
 ]

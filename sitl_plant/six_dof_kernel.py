@@ -1,8 +1,17 @@
-"""The 6-DOF plant's substeps, compiled (compiled.py): what six_dof.py's numpy reference
-(`six_dof.derivative`, `restoring.restoring_wrench`, `six_dof.contact`) computes, as
+"""The 6-DOF plant's step, compiled (compiled.py): what six_dof.py's numpy reference
+(`six_dof.joint_terms`, `six_dof.derivative`, `restoring.restoring_wrench`) computes, as
 scalar loops — the same equations, term by term (tests/plant/test_six_dof.py compares them
-to rounding). `integrate` runs a control period's RK4 substeps with the walls and floor
-after each; six_dof.step calls it once a period.
+to rounding). `advance` is a whole control period, as plant.advance is the planar one's:
+the servos' RK4 stages, the joint-only terms of every stage (`joint_arrays`), then the
+body's RK4 substeps with the walls and floor after each (`integrate`); six_dof.step calls it
+once a period with the model behind one `ModelRef`.
+
+One shortcut the reference does not take, exact in floating point: a hull segment whose
+every slice is under water (or above it) by more than its section's reach is summed in
+closed form — its whole volume at its centre of volume (or nothing) — instead of slice by
+slice (`restoring`: the bound is checked in the slices' own rounding, so the shortcut is
+taken only where each slice's wet fraction would be exactly 1 or 0; what differs is only
+the order of the sum).
 """
 
 from __future__ import annotations
@@ -12,9 +21,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from sitl_plant.compiled import jit, jit_inline
+from sitl_plant.compiled import ModelRef, jit, jit_inline
 from sitl_plant.forces import HydroModel, hull_friction_coefficient, link_forces_l
+from sitl_plant.kinematics import KinematicModel, hull_points_b, joint_frames, link_kinematics
+from sitl_plant.plant import servo_rk4_stages
 from sitl_plant.restoring import RestoringModel
+from sitl_plant.servos import ServoModel, pwm_to_command
+from sitl_plant.state import wrap_pi
 
 
 class JointArrays(NamedTuple):
@@ -34,8 +47,38 @@ class JointArrays(NamedTuple):
     outline_b: np.ndarray  # (S, n, 3)
 
 
+class SegmentBounds(NamedTuple):
+    """Per hull segment (= hull body k): what `restoring` needs to sum it in closed form."""
+
+    slice_start: np.ndarray  # (S + 1,) its slices are slice_start[k] … slice_start[k + 1] − 1
+    volume_x_m4: np.ndarray  # (S,) Σ dV_i x_i: its volume's first moment along its axis
+    x_min_m: np.ndarray  # (S,) its slices' smallest x_i …
+    x_max_m: np.ndarray  # (S,) … and largest
+    half_width_max_m: np.ndarray  # (S,) its slices' largest half-width …
+    half_height_max_m: np.ndarray  # (S,) … and half-height
+
+
+def segment_bounds(rm: RestoringModel) -> SegmentBounds:
+    """The closed-form constants of `rm`'s segments (its slices are stored segment by
+    segment, restoring.build_restoring_model)."""
+    n_seg = rm.segment_volume_m3.shape[0]
+    frame = rm.slice_frame
+    if np.any(np.diff(frame) < 0):
+        raise ValueError("the buoyancy slices must be stored segment by segment")
+    start = np.searchsorted(frame, np.arange(n_seg + 1)).astype(np.intp)
+    parts = [slice(int(start[k]), int(start[k + 1])) for k in range(n_seg)]
+    return SegmentBounds(
+        slice_start=start,
+        volume_x_m4=np.array([rm.slice_volume_m3[p] @ rm.slice_x_m[p] for p in parts]),
+        x_min_m=np.array([rm.slice_x_m[p].min() for p in parts]),
+        x_max_m=np.array([rm.slice_x_m[p].max() for p in parts]),
+        half_width_max_m=np.array([rm.slice_half_width_m[p].max() for p in parts]),
+        half_height_max_m=np.array([rm.slice_half_height_m[p].max() for p in parts]),
+    )
+
+
 class KernelModel(NamedTuple):
-    """The constants the kernel takes."""
+    """The constants the substeps take."""
 
     rm: RestoringModel
     hm: HydroModel
@@ -43,6 +86,20 @@ class KernelModel(NamedTuple):
     foil_half_chord_m: np.ndarray  # (F,)
     walls: bool
     bounds: np.ndarray  # (5,) x_min, x_max, y_min, y_max, floor [m]
+    segments: SegmentBounds
+
+
+class StepModel(NamedTuple):
+    """The constants of the whole compiled step (`advance`), behind one `ModelRef`."""
+
+    servo: ServoModel
+    km: KinematicModel
+    kernel: KernelModel
+    inertia: np.ndarray  # (K, 6, 6) each body's rigid + added inertia (six_dof.SixDofModel)
+    frame_point: np.ndarray  # (K,) each body's reference point
+    foil_frame: np.ndarray  # (F,) the frame each foil rides on
+    foil_span_axis: np.ndarray  # (F,) that frame's span column
+    max_substep_us: float
 
 
 @jit_inline
@@ -71,9 +128,16 @@ def _cross_into(a: np.ndarray, b: np.ndarray, out: np.ndarray, sign: float) -> N
 
 @jit
 def restoring(
-    depth_m: float, down: np.ndarray, jt: JointArrays, s: int, rm: RestoringModel
+    depth_m: float,
+    down: np.ndarray,
+    jt: JointArrays,
+    s: int,
+    rm: RestoringModel,
+    sb: SegmentBounds,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Weight and buoyancy about the body origin (6,) and the segments' wet fractions (S,)."""
+    """Weight and buoyancy about the body origin (6,) and the segments' wet fractions (S,):
+    a segment wholly under water or out of it in closed form (the module's docstring), one
+    the surface cuts slice by slice."""
     g = rm.gravity_mps2
     arm = np.zeros(3)
     total = 0.0
@@ -84,43 +148,54 @@ def restoring(
             arm[a] += w_k * jt.cg_b[s, k, a]
     n_seg = rm.segment_volume_m3.shape[0]
     wet_seg = np.zeros(n_seg)
-    # per hull body: its reference point's depth and its axes' vertical components (a
-    # slice's depth is z_o + x e_x·d, its section's vertical reach from e_y·d and e_z·d)
-    z_ref = np.empty(n_seg)
-    ex_d = np.empty(n_seg)
-    ey_d = np.empty(n_seg)
-    ez_d = np.empty(n_seg)
-    for k in range(n_seg):
-        f, o = jt.body_frames[s, k], jt.body_p_b[s, k]
-        z_ref[k] = depth_m + o[0] * down[0] + o[1] * down[1] + o[2] * down[2]
-        ex_d[k] = f[0, 0] * down[0] + f[1, 0] * down[1] + f[2, 0] * down[2]
-        ey_d[k] = f[0, 1] * down[0] + f[1, 1] * down[1] + f[2, 1] * down[2]
-        ez_d[k] = f[0, 2] * down[0] + f[1, 2] * down[1] + f[2, 2] * down[2]
     rho_g = rm.rho_kg_m3 * g
-    for i in range(rm.slice_volume_m3.shape[0]):
-        k = rm.slice_frame[i]
-        x_i = rm.slice_x_m[i]
-        z = z_ref[k] + x_i * ex_d[k]
-        hw, hh = rm.slice_half_width_m[i] * ey_d[k], rm.slice_half_height_m[i] * ez_d[k]
-        half = math.sqrt(hw * hw + hh * hh)
-        zeta = min(1.0, max(-1.0, z / max(half, 1e-9)))
-        if zeta >= 1.0:
-            f_wet = 1.0
-        elif zeta <= -1.0:
-            continue
-        else:
-            f_wet = (
-                0.5 * math.pi + math.asin(zeta) + zeta * math.sqrt(1.0 - zeta * zeta)
-            ) / math.pi
-        dv = rm.slice_volume_m3[i] * f_wet
-        lift = rho_g * dv
-        total -= lift
+    for k in range(n_seg):
+        # the hull body's reference point's depth and its axes' vertical components (a
+        # slice's depth is z_o + x e_x·d, its section's vertical reach from e_y·d and e_z·d)
         fr, o = jt.body_frames[s, k], jt.body_p_b[s, k]
-        for a in range(3):
-            arm[a] -= lift * (o[a] + x_i * fr[a, 0])
-        wet_seg[k] += dv
-    for k in range(wet_seg.shape[0]):
-        wet_seg[k] /= rm.segment_volume_m3[k]
+        z_ref = depth_m + o[0] * down[0] + o[1] * down[1] + o[2] * down[2]
+        ex_d = fr[0, 0] * down[0] + fr[1, 0] * down[1] + fr[2, 0] * down[2]
+        ey_d = fr[0, 1] * down[0] + fr[1, 1] * down[1] + fr[2, 1] * down[2]
+        ez_d = fr[0, 2] * down[0] + fr[1, 2] * down[1] + fr[2, 2] * down[2]
+        # every slice's depth is between the end slices' and its reach below the largest
+        # section's, each as the slice loop rounds it (rounding is monotonic): past that
+        # reach every ζ_i rounds to ≥ 1 (all wet) or ≤ −1 (all dry), exactly
+        z_a = z_ref + sb.x_min_m[k] * ex_d
+        z_b = z_ref + sb.x_max_m[k] * ex_d
+        hw, hh = sb.half_width_max_m[k] * ey_d, sb.half_height_max_m[k] * ez_d
+        reach = max(math.sqrt(hw * hw + hh * hh), 1e-9)
+        if min(z_a, z_b) >= reach:  # under water: its volume at its centre of volume
+            lift = rho_g * rm.segment_volume_m3[k]
+            moment_x = rho_g * sb.volume_x_m4[k]
+            total -= lift
+            for a in range(3):
+                arm[a] -= lift * o[a] + moment_x * fr[a, 0]
+            wet_seg[k] = 1.0
+            continue
+        if max(z_a, z_b) <= -reach:  # out of the water
+            continue
+        wet_volume = 0.0
+        for i in range(sb.slice_start[k], sb.slice_start[k + 1]):
+            x_i = rm.slice_x_m[i]
+            z = z_ref + x_i * ex_d
+            hw, hh = rm.slice_half_width_m[i] * ey_d, rm.slice_half_height_m[i] * ez_d
+            half = math.sqrt(hw * hw + hh * hh)
+            zeta = min(1.0, max(-1.0, z / max(half, 1e-9)))
+            if zeta >= 1.0:
+                f_wet = 1.0
+            elif zeta <= -1.0:
+                continue
+            else:
+                f_wet = (
+                    0.5 * math.pi + math.asin(zeta) + zeta * math.sqrt(1.0 - zeta * zeta)
+                ) / math.pi
+            dv = rm.slice_volume_m3[i] * f_wet
+            lift = rho_g * dv
+            total -= lift
+            for a in range(3):
+                arm[a] -= lift * (o[a] + x_i * fr[a, 0])
+            wet_volume += dv
+        wet_seg[k] = wet_volume / rm.segment_volume_m3[k]
     out = np.zeros(6)
     for a in range(3):
         out[a] = total * down[a]
@@ -143,7 +218,7 @@ def derivative(x: np.ndarray, jt: JointArrays, s: int, km: KernelModel) -> np.nd
     for i in range(6):
         for j in range(6):
             nu[i] += jt.m_inv[s, i, j] * rel[j]
-    wrench, wet_seg = restoring(x[2], down, jt, s, km.rm)
+    wrench, wet_seg = restoring(x[2], down, jt, s, km.rm, km.segments)
     n_pts = jt.p_b.shape[1]
     v_l = np.empty(3 * n_pts)
     for pt in range(n_pts):
@@ -279,3 +354,178 @@ def integrate(
                 contacts += 1
             in_contact = touching
     return x, contacts, in_contact
+
+
+@jit_inline
+def inverse_spd(a: np.ndarray) -> np.ndarray:
+    """a⁻¹ of a symmetric positive definite matrix by Gauss–Jordan elimination (no pivoting
+    needed: the pivots of an SPD matrix are positive)."""
+    n = a.shape[0]
+    w = a.copy()
+    inv = np.eye(n)
+    for c in range(n):
+        pivot = w[c, c]
+        for j in range(n):
+            w[c, j] /= pivot
+            inv[c, j] /= pivot
+        for r in range(n):
+            if r != c:
+                f = w[r, c]
+                if f != 0.0:
+                    for j in range(n):
+                        w[r, j] -= f * w[c, j]
+                        inv[r, j] -= f * inv[c, j]
+    return inv
+
+
+@jit
+def joint_arrays(theta: np.ndarray, theta_dot: np.ndarray, sm: StepModel) -> JointArrays:
+    """six_dof.joint_terms compiled: M(θ), M⁻¹, b(θ, θ̇), the force points' maps, the
+    bodies' frames and centres of gravity and the outline of every configuration (S, n)."""
+    km = sm.km
+    kin = link_kinematics(theta, theta_dot, km)
+    frames = joint_frames(theta, km).frames  # (S, K, 3, 3)
+    n_cfg, n_pts = kin.p_b.shape[0], kin.p_b.shape[1]
+    n_body = sm.frame_point.shape[0]
+    n_foil = sm.foil_frame.shape[0]
+    cg_local = sm.kernel.rm.cg_local
+    mm = np.zeros((n_cfg, 6, 6))
+    m_inv = np.empty((n_cfg, 6, 6))
+    b = np.zeros((n_cfg, 6))
+    g_p = np.empty((n_cfg, n_pts, 3, 6))
+    span_b = np.empty((n_cfg, n_foil, 3))
+    span_rate = np.empty((n_cfg, n_foil))
+    body_p = np.empty((n_cfg, n_body, 3))
+    body_frames = np.empty((n_cfg, n_body, 3, 3))
+    cg = np.empty((n_cfg, n_body, 3))
+    n_out = hull_points_b(kin, 0, km).shape[0]
+    outline = np.empty((n_cfg, n_out, 3))
+    g = np.zeros((6, 6))
+    v_joint = np.empty(6)
+    ig = np.empty((6, 6))
+    for s in range(n_cfg):
+        for pt in range(n_pts):  # G_p = [R_pᵀ, −R_pᵀ [p]×]; row a of −R_pᵀ [p]× is p × r_a
+            r, p = kin.r_b[s, pt], kin.p_b[s, pt]
+            for a in range(3):
+                for c in range(3):
+                    g_p[s, pt, a, c] = r[c, a]
+                g_p[s, pt, a, 3] = p[1] * r[2, a] - p[2] * r[1, a]
+                g_p[s, pt, a, 4] = p[2] * r[0, a] - p[0] * r[2, a]
+                g_p[s, pt, a, 5] = p[0] * r[1, a] - p[1] * r[0, a]
+        for k in range(n_body):  # G_k = [[R_kᵀ, −R_kᵀ [p_k]×], [0, frame_kᵀ]]
+            pt = sm.frame_point[k]
+            f = frames[s, k]
+            for a in range(3):
+                for c in range(6):
+                    g[a, c] = g_p[s, pt, a, c]
+                    g[3 + a, c] = 0.0
+                for c in range(3):
+                    g[3 + a, 3 + c] = f[c, a]
+                v_joint[a] = kin.v_joint_l[s, 3 * pt + a]
+                v_joint[3 + a] = kin.omega_joint_l[s, k, a]
+                body_p[s, k, a] = kin.p_b[s, pt, a]
+                cg[s, k, a] = kin.p_b[s, pt, a] + (
+                    f[a, 0] * cg_local[k, 0] + f[a, 1] * cg_local[k, 1] + f[a, 2] * cg_local[k, 2]
+                )
+            body_frames[s, k] = f
+            inertia = sm.inertia[k]
+            for i in range(6):  # I_k G_k
+                for c in range(6):
+                    acc = 0.0
+                    for j in range(6):
+                        acc += inertia[i, j] * g[j, c]
+                    ig[i, c] = acc
+            for i in range(6):  # M += G_kᵀ I_k G_k, b += G_kᵀ I_k V_k^joint
+                for c in range(6):
+                    acc = 0.0
+                    for j in range(6):
+                        acc += g[j, i] * ig[j, c]
+                    mm[s, i, c] += acc
+                acc = 0.0
+                for j in range(6):
+                    acc += ig[j, i] * v_joint[j]
+                b[s, i] += acc
+        m_inv[s] = inverse_spd(mm[s])
+        for fo in range(n_foil):
+            frame, axis = sm.foil_frame[fo], sm.foil_span_axis[fo]
+            for a in range(3):
+                span_b[s, fo, a] = frames[s, frame, a, axis]
+            span_rate[s, fo] = kin.omega_joint_l[s, frame, axis]
+        outline[s] = hull_points_b(kin, s, km)
+    return JointArrays(
+        mm, m_inv, b, g_p, kin.v_joint_l, kin.p_b, span_b, span_rate, body_p, body_frames, cg,
+        outline,
+    )  # fmt: skip
+
+
+@jit
+def advance(
+    ref: ModelRef,
+    theta_rad: np.ndarray,
+    theta_dot_radps: np.ndarray,
+    position_n: np.ndarray,
+    attitude_q: np.ndarray,
+    nu6: np.ndarray,
+    foil_states: np.ndarray,
+    wall_contacts: int,
+    in_contact: bool,
+    pwm_us: np.ndarray,
+    dt_us: int,
+) -> tuple[np.ndarray, int, bool]:
+    """One control period of dt_us > 0 µs with the (valid) pulses held, the model behind
+    its handle (compiled.py), as plant.advance: the servos over the period (their RK4
+    stages recorded), the joint terms of every stage as one batch, the body's substeps.
+    Returns the new state as one vector [θ (n), θ̇ (n), x_n, y_n, ψ, u, v, r, foil states
+    (4F), position (3), q (4), ν (6)], the contacts so far and whether it touches now."""
+    sm = ref.model
+    cmd = pwm_to_command(pwm_us, sm.servo)
+    n_sub = max(1, math.ceil(dt_us / sm.max_substep_us - 1e-9))
+    h = dt_us * 1e-6 / n_sub
+    n = theta_rad.shape[0]
+    x_servo = np.empty(2 * n)
+    x_servo[:n] = theta_rad
+    x_servo[n:] = theta_dot_radps
+    servo_states = np.empty((4 * n_sub + 1, 2 * n))
+    servo_args = (cmd, sm.servo)
+    for i in range(n_sub):
+        x_servo, xs, _ = servo_rk4_stages(x_servo, servo_args, h)
+        servo_states[4 * i : 4 * i + 4] = xs
+    servo_states[-1] = x_servo
+    jt = joint_arrays(
+        np.ascontiguousarray(servo_states[:, :n]), np.ascontiguousarray(servo_states[:, n:]), sm
+    )
+    km = sm.kernel
+    n_foil_values = foil_states.shape[0]
+    x = np.empty(13 + n_foil_values)
+    x[:3] = position_n
+    x[3:7] = attitude_q
+    cur = current_twist(attitude_q, km.current_n_mps)
+    for i in range(6):
+        acc = jt.b[0, i]
+        for j in range(6):
+            acc += jt.m[0, i, j] * (nu6[j] - cur[j])
+        x[7 + i] = acc
+    x[13:] = foil_states
+    x, wall_contacts, in_contact = integrate(x, n_sub, h, jt, km, wall_contacts, in_contact)
+    q = x[3:7]
+    cur = current_twist(q, km.current_n_mps)
+    last = 4 * n_sub
+    y = np.empty(2 * n + 6 + n_foil_values + 13)
+    y[: 2 * n] = x_servo
+    o = 2 * n + 6 + n_foil_values  # position, q, then ν
+    y[o : o + 7] = x[:7]
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += jt.m_inv[last, i, j] * (x[7 + j] - jt.b[last, j])
+        y[o + 7 + i] = acc + cur[i]
+    w, qx, qy, qz = q[0], q[1], q[2], q[3]  # the zyx yaw (six_dof_state.euler_zyx_rad)
+    yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    y[2 * n] = x[0]
+    y[2 * n + 1] = x[1]
+    y[2 * n + 2] = wrap_pi(yaw)
+    y[2 * n + 3] = y[o + 7]
+    y[2 * n + 4] = y[o + 8]
+    y[2 * n + 5] = y[o + 12]
+    y[2 * n + 6 : o] = x[13:]
+    return y, wall_contacts, in_contact

@@ -91,6 +91,31 @@ class SixDofState(PlantState):
         object.__setattr__(self, "nu6", _frozen(self.nu6, (6,)))
 
     @classmethod
+    def of_step(
+        cls,
+        time_usec: int,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        theta_rad: np.ndarray,
+        wall_contacts: int,
+        in_contact: bool,
+        theta_dot_radps: np.ndarray,
+        foil_states: np.ndarray,
+        position_n: np.ndarray = _NO_POSITION,
+        attitude_q: np.ndarray = _NO_POSITION,
+        nu6: np.ndarray = _NO_POSITION,
+    ) -> SixDofState:
+        """The state six_dof.step returns, without `__post_init__`'s checks (as
+        `PlantState.of_step`): read-only float64 views of the compiled step's one vector,
+        q a unit quaternion (renormalised after every substep)."""
+        state = super().of_step(
+            time_usec, eta, nu, theta_rad, wall_contacts, in_contact, theta_dot_radps, foil_states
+        )
+        state.__dict__.update(position_n=position_n, attitude_q=attitude_q, nu6=nu6)
+        assert isinstance(state, SixDofState)
+        return state
+
+    @classmethod
     def at(
         cls,
         position_n: tuple[float, float, float],

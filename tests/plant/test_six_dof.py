@@ -9,7 +9,7 @@ import pytest
 
 from sitl_plant import PlantConfig, PlantState, step
 from sitl_plant import six_dof_kernel as kernel
-from sitl_plant.gait import Gait, nominal_pwm_us
+from sitl_plant.gait import Gait, gait_pwm_us, nominal_pwm_us
 from sitl_plant.inertia import chain_momentum_terms
 from sitl_plant.kinematics import link_kinematics
 from sitl_plant.restoring import restoring_wrench, submerged_fraction
@@ -20,6 +20,7 @@ from sitl_plant.six_dof import (
     joint_terms,
     kernel_arrays,
     neutral_trim,
+    reference_step,
     six_dof_model,
 )
 from sitl_plant.six_dof_state import SixDofState, euler_zyx_rad, quaternion_of_euler
@@ -66,13 +67,14 @@ def test_the_straight_body_s_mass_matrix_has_its_mass_and_its_heave_added_mass()
 
 def test_the_compiled_derivative_is_the_numpy_reference_s() -> None:
     """six_dof_kernel.derivative against six_dof.derivative: random bends and rates, random
-    attitudes and momenta, deep, at the surface and above it, in a current."""
+    attitudes and momenta, wholly under water (the kernel's closed-form segments), deep,
+    at the surface, above it and wholly out of it, in a current."""
     cfg = replace(SIX, world=replace(SIX.world, current_n_mps=(0.05, -0.03)))
     m = six_dof_model(cfg)
     t = joint_terms(RNG.uniform(-0.8, 0.8, (4, 9)), RNG.uniform(-2.0, 2.0, (4, 9)), m)
     arrays = kernel_arrays(t)
     for s in range(4):
-        for depth in (0.3, 0.03, -0.02):
+        for depth in (1.0, 0.3, 0.03, -0.02, -1.0):
             q = RNG.normal(size=4)
             x = np.concatenate(
                 ((1.0, 1.0, depth), q / np.linalg.norm(q), RNG.normal(size=6), RNG.normal(size=12))
@@ -84,6 +86,53 @@ def test_the_compiled_derivative_is_the_numpy_reference_s() -> None:
                 rtol=0.0,
                 atol=1e-13 * np.max(np.abs(reference)),
             )
+
+
+def test_the_compiled_joint_terms_are_the_numpy_reference_s() -> None:
+    """six_dof_kernel.joint_arrays (inside the compiled step) against six_dof.joint_terms:
+    every array, at random bends and rates, to rounding."""
+    m = six_dof_model(SIX)
+    theta, theta_dot = RNG.uniform(-0.8, 0.8, (5, 9)), RNG.uniform(-2.0, 2.0, (5, 9))
+    reference = kernel_arrays(joint_terms(theta, theta_dot, m))
+    compiled = kernel.joint_arrays(theta, theta_dot, m.step_model)
+    for name, want, got in zip(reference._fields, reference, compiled, strict=True):
+        scale = max(1.0, float(np.max(np.abs(want))))
+        np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-13 * scale, err_msg=name)
+
+
+@pytest.mark.parametrize("where", ["floating", "deep", "on the floor"])
+def test_the_compiled_step_is_the_numpy_reference_step(where: str) -> None:
+    """six_dof.step (one compiled call) against six_dof.reference_step (numpy joint terms
+    and derivative) over a second of the turning gait: floating at the surface (the slices
+    cut by it), trimmed neutral under water (the closed-form segments), sinking onto the
+    floor (its contact)."""
+    if where == "floating":
+        cfg, state = SIX, CONFIG.initial_state(u_mps=0.1)
+    elif where == "deep":
+        cfg, state = neutral_trim(SIX, BALLAST_M), SixDofState.at((1.0, 1.0, 0.2))
+    else:
+        cfg = replace(SIX, geometry=replace(SIX.geometry, mass_kg=12.0))
+        state = SixDofState.at((1.0, 1.0, 0.33), nu6=(0.1, 0.0, 0.3, 0.0, 0.0, 0.0))
+    gait = Gait(yaw_offset_deg=15.0)
+    compiled: PlantState = state
+    reference: PlantState = state
+    for k in range(50):
+        pwm = gait_pwm_us(gait, 0.02 * k)
+        compiled = step(compiled, pwm, 0.02, cfg)
+        reference = reference_step(reference, pwm, 0.02, cfg)
+    assert isinstance(compiled, SixDofState) and isinstance(reference, SixDofState)
+    for name in ("position_n", "attitude_q", "nu6", "foil_states", "theta_rad", "eta", "nu"):
+        np.testing.assert_allclose(
+            getattr(compiled, name), getattr(reference, name), rtol=0.0, atol=1e-10, err_msg=name
+        )
+    assert (compiled.wall_contacts, compiled.in_contact) == (
+        reference.wall_contacts,
+        reference.in_contact,
+    )
+    if where == "on the floor":
+        assert compiled.wall_contacts >= 1  # the beating body touches it again and again
+    elif where == "deep":
+        assert 0.15 < compiled.depth_m < 0.25
 
 
 def test_quaternion_and_euler_round_trip() -> None:
