@@ -18,6 +18,9 @@ null with ``<key>_reason`` when one of its inputs was not measured:
                              process ready — firmware, plant, sweep worker
     peer_step_ratio          written by the speed section (bench/peer.py): our plant step ÷
                              PythonVehicleSimulator's REMUS 100 step, one process
+    six_dof_over_planar_step written by the speed section (bench/plant_step.py, issue 25):
+                             the 6-DOF step under water ÷ the planar full step, the
+                             dolphin's gait in alternating blocks; at the surface beside it
 
 ``RATIO_ROWS`` is what docs/benchmarks.md's ratio table shows: each ratio, its goal (issue 29)
 and the absolute figures it comes from.
@@ -68,6 +71,17 @@ RATIO_ROWS: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
             "gym_vec_worker_busy",
             "gym_vec_barrier",
             "gym_vec_yardstick",
+        ),
+    ),
+    (
+        "six_dof_over_planar_step",
+        "6-DOF plant step under water ÷ planar full step, the dolphin (issue 25)",
+        "≤ 2",
+        (
+            "plant_step_6dof_us",
+            "plant_step_planar_us",
+            "six_dof_surface_over_planar_step",
+            "plant_step_6dof_surface_us",
         ),
     ),
     (

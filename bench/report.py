@@ -67,6 +67,13 @@ def markdown(r: dict[str, Any]) -> str:
             ),
         ),
         (
+            "the 6-DOF plant step, dolphin's gait, p50: under water / at the surface / planar",
+            lambda: (
+                f"{v('plant_step_6dof_us')} / {v('plant_step_6dof_surface_us')} / "
+                f"{v('plant_step_planar_us')} µs"
+            ),
+        ),
+        (
             "the REMUS 100 step of PythonVehicleSimulator beside ours, one process",
             lambda: f"{v('peer_step_us_p50', 1)} µs against {v('peer_plant_step_us_p50', 1)} µs",
         ),

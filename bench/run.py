@@ -16,8 +16,10 @@ fail. Sections, in order:
                                                                            (bench/speed.py);
               process_ready_s and its parts: firmware, plant, sweep worker (bench/startup.py);
               plant_step_gait_us_p50_<vehicle>: the dolphin's, the fish's, the eel's plant
-              step on its open-loop gait (bench/plant_step.py); peer_step_ratio: our plant
-              step ÷ PythonVehicleSimulator's REMUS 100 step, one process   (bench/peer.py)
+              step on its open-loop gait, plant_step_6dof_us, six_dof_over_planar_step: the
+              6-DOF step beside the planar one (bench/plant_step.py); peer_step_ratio: our
+              plant step ÷ PythonVehicleSimulator's REMUS 100 step, one process
+                                                                           (bench/peer.py)
     realtime  rt_period_dev_us_* idle and with the other core loaded, and the largest
               steady real-time speed-up                                  (bench/realtime.py)
     sweep     sweep12_wall_s serial and on all cores; runs per minute for 12, 48, 192 runs
@@ -113,6 +115,7 @@ def main(argv: list[str] | None = None) -> int:
             speed.costs(args.repeat),
             startup.measure(args.repeat),
             plant_step.vehicle_costs(args.repeat),
+            plant_step.six_dof_costs(args.repeat),
             peer.measure(),
         ),
         "realtime": lambda: run_realtime(args, results),

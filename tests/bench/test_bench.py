@@ -92,6 +92,16 @@ def test_the_ratios_come_from_the_figures_and_say_which_input_is_missing() -> No
     assert "rtf_lockstep_zenoh_loop" in r["lockstep_over_inprocess_reason"]
 
 
+def test_the_ratio_table_shows_the_six_dof_step_beside_the_planar_one() -> None:
+    results = {"six_dof_over_planar_step": 2.14, "plant_step_6dof_us": 215.2,
+               "plant_step_planar_us": 100.4, "six_dof_surface_over_planar_step": 10.39,
+               "plant_step_6dof_surface_us": 994.3, "repeat": 1}  # fmt: skip
+    table = markdown(results)
+    assert "(`six_dof_over_planar_step`) | 2.14 | ≤ 2 |" in table
+    assert "plant_step_6dof_us 215, plant_step_planar_us 100" in table
+    assert "| 215 / 994 / 100 µs |" in table
+
+
 def test_a_partial_run_replaces_the_old_ratios() -> None:
     results = {"rtf_inprocess": 40.0, "rtf_lockstep_zenoh_loop": 20.0,
                "lockstep_over_inprocess": 0.1, "lockstep_over_inprocess_reason": "old",
