@@ -73,7 +73,6 @@ from sitl_plant.six_dof_kernel import (
     advance,
     contact,
     segment_bounds,
-    sparse_rows,
 )
 from sitl_plant.six_dof_state import SixDofState, euler_zyx_rad, quaternion_of_euler, rotation_n_b
 from sitl_plant.state import PlantState, wrap_pi
@@ -160,7 +159,6 @@ def six_dof_model(config: PlantConfig) -> SixDofModel:
         base.km,
         kernel,
         inertia,
-        *sparse_rows(inertia),
         np.asarray(chain.frame_point),
         foil_frame,
         np.asarray(base.km.foil_span_axis),

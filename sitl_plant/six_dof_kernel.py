@@ -89,21 +89,6 @@ class KernelModel(NamedTuple):
     segments: SegmentBounds
 
 
-def sparse_rows(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(count, columns, values) of the non-zero entries of each row of (K, 6, 6) matrices,
-    columns in order: a product summed over them is the dense one to the bit (the zeros
-    would add ±0 in between)."""
-    nnz = (inertia != 0.0).sum(axis=2).astype(np.intp)
-    col = np.zeros(inertia.shape, dtype=np.intp)
-    val = np.zeros(inertia.shape)
-    for k in range(inertia.shape[0]):
-        for i in range(6):
-            (cols,) = np.nonzero(inertia[k, i])
-            col[k, i, : cols.shape[0]] = cols
-            val[k, i, : cols.shape[0]] = inertia[k, i, cols]
-    return nnz, col, val
-
-
 class StepModel(NamedTuple):
     """The constants of the whole compiled step (`advance`), behind one `ModelRef`."""
 
@@ -111,10 +96,6 @@ class StepModel(NamedTuple):
     km: KinematicModel
     kernel: KernelModel
     inertia: np.ndarray  # (K, 6, 6) each body's rigid + added inertia (six_dof.SixDofModel)
-    # … its rows' non-zero entries (`sparse_rows`): a body's 6×6 has 4–16 of 36
-    inertia_nnz: np.ndarray  # (K, 6) how many in row i
-    inertia_col: np.ndarray  # (K, 6, 6) their columns, in order
-    inertia_val: np.ndarray  # (K, 6, 6) their values
     frame_point: np.ndarray  # (K,) each body's reference point
     foil_frame: np.ndarray  # (F,) the frame each foil rides on
     foil_span_axis: np.ndarray  # (F,) that frame's span column
@@ -397,41 +378,6 @@ def inverse_spd(a: np.ndarray) -> np.ndarray:
     return inv
 
 
-@jit_inline
-def add_congruence(
-    sm: StepModel,
-    k: int,
-    g: np.ndarray,
-    v_joint: np.ndarray,
-    m_upper: np.ndarray,
-    b: np.ndarray,
-    ig: np.ndarray,
-) -> None:
-    """M += Gᵀ I G (its upper triangle) and b += Gᵀ I V^joint of body k, G's lower-left
-    3×3 block being zero (G_k's rows of ω are frame_kᵀ ω only): the 6×6 products over I's
-    non-zero entries (`sparse_rows`) and G's, without the triangle that symmetry gives
-    (scratch: ig)."""
-    for i in range(6):  # I G, and I V^joint in ig's column 6
-        for c in range(6):
-            ig[i, c] = 0.0
-        ig[i, 6] = 0.0
-        for n in range(sm.inertia_nnz[k, i]):
-            j, value = sm.inertia_col[k, i, n], sm.inertia_val[k, i, n]
-            for c in range(6):
-                ig[i, c] += value * g[j, c]
-            ig[i, 6] += value * v_joint[j]
-    for i in range(6):
-        top = 3 if i < 3 else 6  # column i of G is zero below row 3 for i < 3
-        for c in range(i, 7):
-            acc = 0.0
-            for j in range(top):
-                acc += g[j, i] * ig[j, c]
-            if c < 6:
-                m_upper[i, c] += acc
-            else:
-                b[i] += acc
-
-
 @jit
 def joint_arrays(theta: np.ndarray, theta_dot: np.ndarray, sm: StepModel) -> JointArrays:
     """six_dof.joint_terms compiled: M(θ), M⁻¹, b(θ, θ̇), the force points' maps, the
@@ -456,7 +402,7 @@ def joint_arrays(theta: np.ndarray, theta_dot: np.ndarray, sm: StepModel) -> Joi
     outline = np.empty((n_cfg, n_out, 3))
     g = np.zeros((6, 6))
     v_joint = np.empty(6)
-    ig = np.empty((6, 7))
+    ig = np.empty((6, 6))
     for s in range(n_cfg):
         for pt in range(n_pts):  # G_p = [R_pᵀ, −R_pᵀ [p]×]; row a of −R_pᵀ [p]× is p × r_a
             r, p = kin.r_b[s, pt], kin.p_b[s, pt]
@@ -482,10 +428,23 @@ def joint_arrays(theta: np.ndarray, theta_dot: np.ndarray, sm: StepModel) -> Joi
                     f[a, 0] * cg_local[k, 0] + f[a, 1] * cg_local[k, 1] + f[a, 2] * cg_local[k, 2]
                 )
             body_frames[s, k] = f
-            add_congruence(sm, k, g, v_joint, mm[s], b[s], ig)
-        for i in range(6):  # M is symmetric: its lower triangle is its upper one
-            for c in range(i):
-                mm[s, i, c] = mm[s, c, i]
+            inertia = sm.inertia[k]
+            for i in range(6):  # I_k G_k
+                for c in range(6):
+                    acc = 0.0
+                    for j in range(6):
+                        acc += inertia[i, j] * g[j, c]
+                    ig[i, c] = acc
+            for i in range(6):  # M += G_kᵀ I_k G_k, b += G_kᵀ I_k V_k^joint
+                for c in range(6):
+                    acc = 0.0
+                    for j in range(6):
+                        acc += g[j, i] * ig[j, c]
+                    mm[s, i, c] += acc
+                acc = 0.0
+                for j in range(6):
+                    acc += ig[j, i] * v_joint[j]
+                b[s, i] += acc
         m_inv[s] = inverse_spd(mm[s])
         for fo in range(n_foil):
             frame, axis = sm.foil_frame[fo], sm.foil_span_axis[fo]
