@@ -4,10 +4,13 @@ In: ``HIL_GPS`` (held until the next sensor frame; its speed and course over gro
 given, become the fix's velocity) and ``HIL_SENSOR``, which becomes one ``SensorFrame``.
 Out: ``SERVO_OUTPUT_RAW`` stamped with the ``time_usec`` of the frame it answers. The
 compass heading is computed here from the magnetometer vector, ψ = atan2(−m_y, m_x): the
-robot swims level, so no tilt compensation is needed, and the plant's field has no
-declination. Roll and pitch come from the accelerometer's gravity vector (``attitude_from_accel``)
-and the external pressure sensor's reading from ``abs_pressure`` when its ``fields_updated``
-bit is set (NaN otherwise; the depth filter checks its range, firmware_py/depth/).
+paper's robot swims level, so no tilt compensation is needed, and the plant's field has no
+declination. A body that rolls and pitches (the 6-DOF plant) sets EKF_TILT = 1: the field is
+levelled with the accelerometer's roll and pitch first (`tilt_compensated_heading`) and the
+yaw rate the EKF fuses is the Euler rate ψ̇ of the 3-axis gyro (`euler_yaw_rate`). Roll
+and pitch come from the accelerometer's gravity vector (``attitude_from_accel``) and the
+external pressure sensor's reading from ``abs_pressure`` when its ``fields_updated`` bit is
+set (NaN otherwise; the depth filter checks its range, firmware_py/depth/).
 """
 
 from __future__ import annotations
@@ -38,6 +41,39 @@ def compass_heading(mag_x: float, mag_y: float) -> float:
     return math.atan2(-mag_y, mag_x)
 
 
+def tilt_compensated_heading(
+    mag: tuple[float, float, float], roll_rad: float, pitch_rad: float
+) -> float:
+    """Heading [rad] of a rolled and pitched body from its magnetometer, the field levelled
+    with the accelerometer's roll φ and pitch θ (zyx Euler angles): m_h = R_y(θ) R_x(φ) m_b,
+    ψ = atan2(−m_hy, m_hx), i.e. m_hx = m_x cos θ + (m_y sin φ + m_z cos φ) sin θ,
+    m_hy = m_y cos φ − m_z sin φ (Caruso, "Applications of magnetic sensors for low cost
+    compass systems", Honeywell, IEEE PLANS 2000, eq. 2; ArduPilot's Compass::calculate_heading
+    does the same with its DCM). φ = θ = 0: `compass_heading`'s number exactly."""
+    mx, my, mz = mag
+    if roll_rad == 0.0 and pitch_rad == 0.0:
+        return compass_heading(mx, my)
+    if not (math.isfinite(roll_rad) and math.isfinite(pitch_rad) and math.isfinite(mz)):
+        return math.nan
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    ct, st = math.cos(pitch_rad), math.sin(pitch_rad)
+    return compass_heading(mx * ct + (my * sr + mz * cr) * st, my * cr - mz * sr)
+
+
+def euler_yaw_rate(gyro: tuple[float, float, float], roll_rad: float, pitch_rad: float) -> float:
+    """ψ̇ [rad/s] from a 3-axis gyro's body rates (p, q, r) and the roll φ and pitch θ:
+    ψ̇ = (q sin φ + r cos φ) / cos θ (Fossen 2021, eq. 2.29, the third row of T(Θ)): what
+    the compass's heading changes by, which the body's r is not once it rolls in a turn.
+    φ = θ = 0: r exactly."""
+    _p, q, r = gyro  # p (roll rate) does not turn the heading
+    if roll_rad == 0.0 and pitch_rad == 0.0:
+        return r
+    c_th = math.cos(pitch_rad)
+    if not (math.isfinite(roll_rad) and math.isfinite(pitch_rad)) or c_th <= 0.0:
+        return math.nan
+    return (q * math.sin(roll_rad) + r * math.cos(roll_rad)) / c_th
+
+
 def attitude_from_accel(ax: float, ay: float, az: float) -> tuple[float, float]:
     """Roll φ and pitch θ [rad] of a body at rest from its accelerometer's specific force
     f_b = [g sin θ, −g cos θ sin φ, −g cos θ cos φ]: φ = atan2(−f_y, −f_z),
@@ -65,8 +101,13 @@ def gps_velocity(vel_cmps: int, cog_cdeg: int) -> tuple[float, float]:
 class HilDecoder:
     """Turns the plant's payloads into sensor frames; counts what it cannot use."""
 
-    def __init__(self, to_ned: LatLonToNed, sysid: int | None = None) -> None:
+    def __init__(
+        self, to_ned: LatLonToNed, sysid: int | None = None, tilt_compensated: bool = False
+    ) -> None:
         self._to_ned = to_ned
+        # EKF_TILT = 1: heading and yaw rate of a tilting body (the accelerometer's roll and
+        # pitch, the 3-axis gyro); 0: the level compass and gyro z (the paper's surface swimmer)
+        self.tilt_compensated = tilt_compensated
         self._sysid = sysid  # only frames of this system (the plant speaks as the vehicle)
         self._mav: Any = mavlink.MAVLink(None)
         self._mav.robust_parsing = True
@@ -104,11 +145,17 @@ class HilDecoder:
                     )
                 pressure = float(msg.abs_pressure) if fields & ABS_PRESSURE_BIT else math.nan
                 temp = float(msg.temperature) if fields & TEMPERATURE_BIT else math.nan
+                mag = (float(msg.xmag), float(msg.ymag), float(msg.zmag))
+                gyro_z, heading = float(msg.zgyro), compass_heading(mag[0], mag[1])
+                if self.tilt_compensated:
+                    gyro = (float(msg.xgyro), float(msg.ygyro), gyro_z)
+                    gyro_z = euler_yaw_rate(gyro, roll, pitch)
+                    heading = tilt_compensated_heading(mag, roll, pitch)
                 frames.append(
                     SensorFrame(
                         time_usec=int(msg.time_usec),
-                        gyro_z_radps=float(msg.zgyro),
-                        heading_rad=compass_heading(float(msg.xmag), float(msg.ymag)),
+                        gyro_z_radps=gyro_z,
+                        heading_rad=heading,
                         fix=self._pending_fix,
                         pressure_hpa=pressure,
                         pressure_temp_c=temp,

@@ -271,6 +271,16 @@ EKF = (
         "EKF: yaw acceleration noise density (process noise)",
     ),
     P("EKF_Q_GBIAS", F, 0.001, "deg/s/sqrt(s)", 0.0, 1.0, "EKF: gyro bias random walk density"),
+    P(
+        "EKF_TILT",
+        INT,
+        0,
+        "",
+        0,
+        1,
+        "EKF: 0 = level compass and gyro z (the paper's surface swimmer), 1 = compass "
+        "tilt-compensated and yaw rate from 3 gyro axes with the accelerometer's roll, pitch",
+    ),
     P("EKF_GATE", F, 4.0, "sigma", 1.0, 100.0, "EKF: innovation gate (scalar-equivalent σ)"),
     P(
         "EKF_REJ_TIME",

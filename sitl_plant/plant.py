@@ -52,7 +52,7 @@ from sitl_plant.rigid_body import (
     eta_dot,
     momentum_dot,
 )
-from sitl_plant.sensors import SensorConfig, SensorModel, SensorSample
+from sitl_plant.sensors import DepthTruth, SensorConfig, SensorModel, SensorSample
 from sitl_plant.servos import (
     ServoCommand,
     ServoConfig,
@@ -582,9 +582,17 @@ class Plant:
             self._truth = (state, TruthState.from_state(state, self.config.geometry.antenna_x_b_m))
         return self._truth[1]
 
+    def depth(self) -> DepthTruth:
+        """What the pressure sensor and the IMU read now: a 6-DOF state's depth at the
+        pressure port (beside the GPS antenna and compass on the head's axis: the head's
+        electronics) and its attitude; a planar state's the surface, level."""
+        from sitl_plant.six_dof_state import depth_truth  # here: it builds on this module
+
+        return depth_truth(self.state, self.config.geometry.antenna_x_b_m)
+
     def sample(self) -> SensorSample:
         """The sensor frame for the current simulation time (call once per time)."""
-        return self.sensors.sample(self.truth())
+        return self.sensors.sample(self.truth(), depth=self.depth())
 
     def step(self, pwm_us: np.ndarray) -> SensorSample:
         """Hold `pwm_us` for one control period, then return the new frame."""

@@ -150,7 +150,10 @@ class RecentSamples:
 class TruthLog:
     """Full-precision ground truth, one CSV row per control period."""
 
-    HEADER = ("time_usec", "x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps", "wall_contacts")
+    HEADER = (
+        "time_usec", "x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps", "wall_contacts",
+        "depth_m",  # at the pressure port (Plant.depth); 0 for the planar models
+    )  # fmt: skip
 
     def __init__(self, path: Path | None) -> None:
         self._file: IO[str] | None = None
@@ -160,11 +163,11 @@ class TruthLog:
             self._writer = csv.writer(self._file)
             self._writer.writerow(self.HEADER)
 
-    def write(self, t: TruthState) -> None:
+    def write(self, t: TruthState, depth_m: float = 0.0) -> None:
         if self._writer is not None:
             self._writer.writerow(
                 (t.time_usec, repr(t.x_m), repr(t.y_m), repr(t.psi_rad), repr(t.u_mps),
-                 repr(t.v_mps), repr(t.r_radps), t.wall_contacts)
+                 repr(t.v_mps), repr(t.r_radps), t.wall_contacts, repr(depth_m))
             )  # fmt: skip
 
     def close(self) -> None:
@@ -174,7 +177,7 @@ class TruthLog:
 
 
 def read_truth_log(path: Path) -> np.ndarray:
-    """Rows of (time_usec, x, y, psi, u, v, r, wall_contacts) as float64."""
+    """Rows of (time_usec, x, y, psi, u, v, r, wall_contacts, depth) as float64."""
     return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
 
 
@@ -226,12 +229,12 @@ class PlantRunner:
 
     # -- shared pieces --------------------------------------------------------------------
     def _publish(self, payload: bytes, step: int) -> None:
-        truth = self.plant.truth()
-        self.truth_log.write(truth)
+        truth, depth = self.plant.truth(), self.plant.depth()
+        self.truth_log.write(truth, depth.depth_m)
         self.link.send(self.keys[0], payload)
         self.counters.frames_sent += 1
         if step % self.options.truth_every == 0:
-            self.link.send(self.keys[1], self.encoder.truth(truth))
+            self.link.send(self.keys[1], self.encoder.truth(truth, depth))
 
     def _sent_copy(self, frame_usec: int) -> None:
         """Lockstep: one more copy of ``frame_usec`` is out; frames that leave the window

@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import vehicles
 from sitl_plant.plant import PlantConfig
-from sitl_plant.rigid_body import PLANT_MODELS
+from sitl_plant.rigid_body import PLANT_MODELS, SIX_DOF
 from sitl_plant.sensors import SensorConfig
 from sitl_plant.state import PlantState
 
@@ -80,7 +80,8 @@ class Scenario:
         if self.ideal_sensors:
             sensors = ideal(sensors, base.control_period_s)
         world = replace(base.world, walls=not self.open_water, current_n_mps=self.current_n_mps)
-        return replace(base, sensors=sensors, world=world).with_model(self.plant_model)
+        config = replace(base, sensors=sensors, world=world).with_model(self.plant_model)
+        return six_dof_trim(config, vehicles.load(self.vehicle).trim)
 
     def initial_state(self) -> PlantState:
         """At rest with the antenna at (x_m, y_m): the body origin is behind it."""
@@ -123,6 +124,20 @@ def _vehicle_plant(vehicle: str) -> PlantConfig:
     if vehicle == vehicles.DEFAULT:
         return PlantConfig()
     return PlantConfig.from_vehicle(vehicles.load(vehicle))
+
+
+def six_dof_trim(config: PlantConfig, trim: vehicles.Trim | None) -> PlantConfig:
+    """The 6-DOF plant ballasted as the vehicle file's [trim] says: its mass ρ V (1 − margin)
+    of the water its hull displaces, every link's centre of gravity ``ballast_below_m`` below
+    its centre of buoyancy. A planar model, or a file without [trim], is returned as it is
+    (the paper's 6 kg dolphin floats: the surface swimmer the planar models are)."""
+    if config.rigid_body.model != SIX_DOF or trim is None:
+        return config
+    from sitl_plant import six_dof  # here: six_dof builds on the plant
+
+    neutral = six_dof.neutral_trim(config, trim.ballast_below_m)
+    mass = neutral.geometry.mass_kg * (1.0 - trim.buoyancy_margin)
+    return replace(neutral, geometry=replace(neutral.geometry, mass_kg=mass))
 
 
 def ideal(sensors: SensorConfig, control_period_s: float) -> SensorConfig:

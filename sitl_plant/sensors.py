@@ -10,7 +10,9 @@ changes only the affected fixes.
 Models (per control tick, i.e. each `sample` call):
 
     gyro   ω_z = r + b_g + n_g,          b_g ~ N(0, σ_bg²) at power-up, + optional random walk
-    mag    m_b = R_z(ψ)ᵀ m_n + b_m + n_m,  m_n = [H, 0, Z] (no declination, see below)
+           ω_x, ω_y = p + n, q + n (6-DOF only, no bias; a planar body reads 0, 0)
+    mag    m_b = R(φ, θ, ψ)ᵀ m_n + b_m + n_m,  m_n = [H, 0, Z] (no declination, see below);
+           level (φ = θ = 0, the planar models) R = R_z(ψ): the same numbers as before
     GPS    at t = k / f_gps: [x, y] + n_p (σ_p), or an outlier burst (σ_out), or a dropout;
            with ``gps_velocity`` also the antenna's velocity over ground, exact
 
@@ -65,6 +67,7 @@ STANDARD_GRAVITY_MPS2 = 9.80665
 FRESH_WATER_RHO_KGPM3 = 998.2  # at 20 °C, 0.1 MPa (IAPWS-95)
 STANDARD_ATMOSPHERE_HPA = 1013.25
 PRESSURE_STREAM = 1  # spawn key of the pressure sensor's and accelerometer's generator
+GYRO_XY_STREAM = 2  # spawn key of the gyro's x and y axes (a tilting body's; issue 25)
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,8 @@ class DepthTruth:
     roll_rad: float = 0.0  # φ [rad], + starboard side down
     pitch_rad: float = 0.0  # θ [rad], + nose up
     w_mps: float = 0.0  # vertical speed over ground [m/s], + down (NED)
+    p_radps: float = 0.0  # body roll rate about x [rad/s] (the 6-DOF plant's ν₄)
+    q_radps: float = 0.0  # body pitch rate about y [rad/s] (ν₅)
 
 
 SURFACE = DepthTruth()
@@ -189,6 +194,10 @@ class SensorModel:
         )
         self.pressure_period_usec = round(1e6 / cfg.pressure_rate_hz)
         self.next_pressure_usec = 0
+        # the gyro's x, y axes: a third stream, drawn only off the level surface
+        self.gyro_xy_rng = np.random.default_rng(
+            np.random.SeedSequence(seed, spawn_key=(GYRO_XY_STREAM,))
+        )
 
     def sample(
         self, truth: TruthState, time_usec: int | None = None, depth: DepthTruth = SURFACE
@@ -214,10 +223,17 @@ class SensorModel:
         s = math.sin(truth.psi_rad)
         b = self.mag_bias_gauss
         sig = cfg.mag_sigma_gauss
+        level = (c * h_n + s * h_e, -s * h_n + c * h_e, h_d)  # R_z(ψ)ᵀ m_n
+        gyro_x = gyro_y = 0.0  # a planar body has no roll or pitch axis
+        if depth != SURFACE:  # a 6-DOF body: m_b = R_x(φ)ᵀ R_y(θ)ᵀ R_z(ψ)ᵀ m_n, gyro p, q
+            level = _tilted(level, depth.roll_rad, depth.pitch_rad)
+            xy = self.gyro_xy_rng.standard_normal(2)
+            gyro_x = depth.p_radps + cfg.gyro_sigma_radps * float(xy[0])
+            gyro_y = depth.q_radps + cfg.gyro_sigma_radps * float(xy[1])
         mag = (
-            c * h_n + s * h_e + float(b[0]) + sig * float(noise[1]),
-            -s * h_n + c * h_e + float(b[1]) + sig * float(noise[2]),
-            h_d + float(b[2]) + sig * float(noise[3]),
+            level[0] + float(b[0]) + sig * float(noise[1]),
+            level[1] + float(b[1]) + sig * float(noise[2]),
+            level[2] + float(b[2]) + sig * float(noise[3]),
         )
 
         gps = None
@@ -225,7 +241,7 @@ class SensorModel:
             gps = self._gps_fix(truth, t)
             self.next_gps_usec = (t // self.gps_period_usec + 1) * self.gps_period_usec
         accel, pressure = self._depth_sensors(depth, t)
-        return SensorSample(t, (0.0, 0.0, gyro_z), mag, gps, accel, pressure)
+        return SensorSample(t, (gyro_x, gyro_y, gyro_z), mag, gps, accel, pressure)
 
     def _depth_sensors(
         self, depth: DepthTruth, t: int
@@ -286,6 +302,18 @@ class SensorModel:
             vn,
             ve,
         )
+
+
+def _tilted(
+    v_level: tuple[float, float, float], roll_rad: float, pitch_rad: float
+) -> tuple[float, float, float]:
+    """A vector in the yawed, level frame seen from the body pitched by θ, then rolled by φ
+    (zyx Euler angles): R_x(φ)ᵀ R_y(θ)ᵀ v (Fossen 2021, eq. 2.18)."""
+    x, y, z = v_level
+    ct, st = math.cos(pitch_rad), math.sin(pitch_rad)
+    x, z = ct * x - st * z, st * x + ct * z
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    return x, cr * y + sr * z, -sr * y + cr * z
 
 
 def _in_windows(t_s: float, windows: tuple[tuple[float, float], ...]) -> bool:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sitl_plant.sensors import SURFACE, DepthTruth
 from sitl_plant.state import PlantState, wrap_pi
 
 
@@ -141,8 +142,30 @@ class SixDofState(PlantState):
         return float(self.velocity_n_mps[2])
 
 
+def depth_truth(state: PlantState, port_x_b_m: float) -> DepthTruth:
+    """What the pressure sensor and the IMU read of ``state``: a `SixDofState`'s depth and
+    vertical speed at the pressure port, r_b = (port_x_b_m, 0, 0) on the head's axis, and its
+    attitude and body rates; a planar state swims at the surface, level (`SURFACE`)."""
+    if not isinstance(state, SixDofState):
+        return SURFACE
+    rot = state.rotation_n_b()
+    r_b = np.array((port_x_b_m, 0.0, 0.0))
+    nu6 = state.nu6
+    v_port_n = rot @ (nu6[:3] + np.cross(nu6[3:], r_b))  # v + ω × r, to NED
+    roll, pitch, _ = state.roll_pitch_yaw_rad()
+    return DepthTruth(
+        depth_m=float(state.position_n[2] + (rot @ r_b)[2]),
+        roll_rad=roll,
+        pitch_rad=pitch,
+        w_mps=float(v_port_n[2]),
+        p_radps=float(nu6[3]),
+        q_radps=float(nu6[4]),
+    )
+
+
 __all__ = [
     "SixDofState",
+    "depth_truth",
     "euler_zyx_rad",
     "quaternion_of_euler",
     "rotation_n_b",

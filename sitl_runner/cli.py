@@ -173,6 +173,11 @@ def print_result(r: RunResult) -> None:
         f"  tracking error (true position): RMSE {r.rmse_m:.4f} m, MAE {r.mae_m:.4f} m, "
         f"max {r.max_error_m:.3f} m over {r.samples} ticks"
     )
+    if math.isfinite(r.depth_rmse_m):  # depth was controlled (DEPTH_HOLD, a 3-D mission)
+        print(
+            f"  depth error (true, at the pressure port): RMSE {r.depth_rmse_m:.4f} m, "
+            f"max {r.depth_max_error_m:.3f} m"
+        )
     print(f"  estimate vs truth: RMSE {r.est_rmse_m:.4f} m")
     print(
         f"  mission {r.mission_s:.1f} s; {r.sim_s:.1f} s simulated in {r.wall_s:.1f} s "

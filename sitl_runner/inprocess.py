@@ -70,6 +70,8 @@ class InProcessSim:
         self.truth: list[tuple[int, float, float, float]] = []  # (t_us, x, y, psi) per frame
         self.estimate: list[tuple[int, float, float]] = []  # (t_us, x̂, ŷ) per tick
         self.segment: list[tuple[int, int]] = []  # (t_us, active segment) while following
+        # (t_us, true depth at the pressure port, the firmware's target depth or NaN) per tick
+        self.depth: list[tuple[int, float, float]] = []
         self._pwm: np.ndarray | None = None
         self._payload = b""  # the current frame's bytes, offered again while the plant waits
         self._offered_s = 0.0  # link clock when it was last offered
@@ -111,6 +113,8 @@ class InProcessSim:
             self.estimate.append((report.time_usec, report.nav.x_m, report.nav.y_m))
             if report.guidance is not None:
                 self.segment.append((report.time_usec, report.guidance.segment))
+            target = report.depth.target_m if report.depth is not None else math.nan
+            self.depth.append((report.time_usec, self.plant.depth().depth_m, target))
 
     def advance(self) -> None:
         """Step the plant one control period with the last answer, then exchange again."""
@@ -130,6 +134,7 @@ class InProcessSim:
         est = np.array(self.estimate) if self.estimate else np.empty((0, 3))
         est = est[np.isfinite(est[:, 1])] if len(est) else est
         segment = np.array(self.segment, dtype=np.int64).reshape(-1, 2)
+        depth = np.array(self.depth, dtype=np.float64).reshape(-1, 3)
         return {
             "segment_t_usec": segment[:, 0],
             "segment": segment[:, 1],
@@ -137,6 +142,9 @@ class InProcessSim:
             "truth_xy": truth[:, 1:3],
             "est_t_usec": est[:, 0].astype(np.int64),
             "est_xy": est[:, 1:3],
+            "depth_t_usec": depth[:, 0].astype(np.int64),
+            "depth_m": depth[:, 1],  # true, at the pressure port
+            "depth_target_m": depth[:, 2],  # the firmware's; NaN while depth is not controlled
         }
 
 

@@ -43,6 +43,7 @@ from groundstation.client import VehicleClient
 from groundstation.link import UdpTransport, read_signing_key
 from groundstation.metrics import distance_to_polyline, tracking_figures
 from groundstation.mission import Waypoint, mission_xy, read_wpl, sine_mission
+from sitl_plant.rigid_body import SIX_DOF
 from sitl_plant.scenario import Scenario, Window
 from sitl_runner.inprocess import InMemoryTransport, InProcessSim
 from sitl_runner.launcher import SitlConfig, SitlProcesses, free_udp_port
@@ -129,6 +130,8 @@ class RunSpec:
             "MAP_AMP_MODE": float(AMP_MODES.index(self.amp_mode)),
             # a policy given is a policy flown (LOS_DELTA_MODE 2), unless params say otherwise
             **({"LOS_DELTA_MODE": 2.0} if self.policy_file is not None else {}),
+            # a body that rolls and pitches needs a tilt-compensated compass (firmware_py/hil)
+            **({"EKF_TILT": 1.0} if self.plant_model == SIX_DOF else {}),
             **dict(self.params),
         }
 
@@ -211,6 +214,11 @@ class RunResult:
     final_mode: str = ""
     failsafes: tuple[Failsafe, ...] = ()
     fence_clearances: int = 0
+    # true depth at the pressure port vs the firmware's target (the held depth, or a 3-D
+    # mission's path depth where the vehicle is) over the mission's ticks with a target;
+    # NaN when depth was never controlled (every planar run)
+    depth_rmse_m: float = math.nan
+    depth_max_error_m: float = math.nan
 
     def why_not_completed(self) -> str:
         """ "" for a completed run; else what stopped it, as the summary prints it."""
@@ -297,6 +305,22 @@ def split_by_first_period(
     return rmse[0], rmse[1]
 
 
+def depth_figures(
+    t_usec: npt.NDArray[np.int64],
+    depth_m: FloatArray,
+    target_m: FloatArray,
+    start_usec: int,
+    end_usec: int,
+) -> tuple[float, float]:
+    """(RMSE, max |error|) [m] of the true depth against the target over [start, end], on
+    the ticks that have a target; NaN, NaN when none has."""
+    keep = (t_usec >= start_usec) & (t_usec <= end_usec) & np.isfinite(target_m)
+    if not keep.any():
+        return math.nan, math.nan
+    error = depth_m[keep] - target_m[keep]
+    return float(np.sqrt(np.mean(error**2))), float(np.max(np.abs(error)))
+
+
 def _result(
     spec: RunSpec,
     transport: str,
@@ -313,12 +337,16 @@ def _result(
     frames_dropped: int,
     wall_contacts: int,
     ending: Ending,
+    depth: tuple[npt.NDArray[np.int64], FloatArray, FloatArray] | None = None,
 ) -> RunResult:
     start = started_usec if started_usec is not None else int(truth_t[0])
     figures = tracking_figures(path_xy, truth_t, truth_xy, start, completed_usec, est_t, est_xy)
     end = completed_usec if completed_usec is not None else int(truth_t[-1])
     window = (truth_t >= start) & (truth_t <= end)
     first, rest = split_by_first_period(path_xy, truth_xy[window], spec.periods)
+    depth_rmse = depth_max = math.nan
+    if depth is not None:
+        depth_rmse, depth_max = depth_figures(*depth, start, end)
     return RunResult(
         spec=spec,
         transport=transport,
@@ -342,6 +370,8 @@ def _result(
         final_mode=ending.mode,
         failsafes=ending.failsafes,
         fence_clearances=ending.fence_clearances,
+        depth_rmse_m=depth_rmse,
+        depth_max_error_m=depth_max,
     )
 
 
@@ -391,6 +421,7 @@ def run_inprocess(spec: RunSpec, make_sim: Callable[..., InProcessSim] = InProce
         sim.sim_s, wall_s, sim.vehicle.control.report().overruns,
         sim.vehicle.frames.dropped, sim.plant.state.wall_contacts,
         Ending.from_stats(sim.vehicle.stats()),
+        (arrays["depth_t_usec"], arrays["depth_m"], arrays["depth_target_m"]),
     )  # fmt: skip
 
 
@@ -471,4 +502,18 @@ def run_processes(
         int(fw["control_loop"]["overruns"]),
         int(plant["frames_dropped"]) + int(fw["frames_dropped"]), int(plant["wall_contacts"]),
         Ending.from_stats(fw),
+        lockstep_depth(truth, flight),
     )  # fmt: skip
+
+
+def lockstep_depth(
+    truth: FloatArray, flight: Any
+) -> tuple[npt.NDArray[np.int64], FloatArray, FloatArray] | None:
+    """(t, true depth, target) on the ticks both logs have (the plant's truth.csv depth
+    column, the firmware's flight log's target); None when either log lacks its column."""
+    if truth.shape[1] < 9 or "depth_target_m" not in (flight.dtype.names or ()):
+        return None
+    t_truth = truth[:, 0].astype(np.int64)
+    t_flight = flight["time_usec"].astype(np.int64)
+    common, i_truth, i_flight = np.intersect1d(t_truth, t_flight, return_indices=True)
+    return common, truth[i_truth, 8], flight["depth_target_m"][i_flight].astype(np.float64)

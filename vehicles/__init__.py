@@ -29,6 +29,7 @@ from vehicles.model import (
     Reference,
     Sensors,
     Servo,
+    Trim,
     Vehicle,
 )
 from vehicles.spec import FORMAT_VERSION, Problem
@@ -98,6 +99,7 @@ __all__ = [
     "Reference",
     "Sensors",
     "Servo",
+    "Trim",
     "Vehicle",
     "VehicleFileError",
     "default",

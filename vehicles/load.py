@@ -25,6 +25,7 @@ from vehicles.model import (
     Section,
     Sensors,
     Servo,
+    Trim,
     Vehicle,
 )
 from vehicles.rules import semantic_problems
@@ -210,6 +211,11 @@ def _build(doc: Mapping[str, Any], source: Path | None, key: str) -> Vehicle:
         ),
         parameters={str(k): float(x) for k, x in doc.get("parameters", {}).items()},
         bounds=bounds_of(doc),
+        trim=(
+            Trim(float(doc["trim"]["buoyancy_margin"]), float(doc["trim"]["ballast_below_m"]))
+            if "trim" in doc
+            else None
+        ),
         source=source,
         key=key,
     )

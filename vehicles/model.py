@@ -203,6 +203,15 @@ class Sensors:
 
 
 @dataclass(frozen=True)
+class Trim:
+    """The 6-DOF model's ballast ([trim]): its mass ρ V (1 − buoyancy_margin) of the hull it
+    displaces, every link's centre of gravity ballast_below_m below its centre of buoyancy."""
+
+    buoyancy_margin: float
+    ballast_below_m: float
+
+
+@dataclass(frozen=True)
 class Reference:
     """A published measurement of the real robot, and how close the model must come."""
 
@@ -246,6 +255,7 @@ class Vehicle:
     parameters: dict[str, float] = field(default_factory=dict)
     # [identification]: the bounds a fit may move each named coefficient within
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    trim: Trim | None = None  # [trim]: the 6-DOF model's ballast; None: as the file's masses
     source: Path | None = None  # the file it was read from
     key: str = ""  # the shipped name ("dolphin"), or the file's stem
 

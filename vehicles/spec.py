@@ -439,6 +439,23 @@ _VEHICLE = (
     Key("centre_of_buoyancy_m", "vec3", "centre of buoyancy [station, y, z down] [m]"),
 )
 
+_TRIM = (
+    _f(
+        "buoyancy_margin",
+        "the 6-DOF model's trim: the fraction of the displaced water's weight the trimmed "
+        "vehicle is lighter by (> 0: a stopped vehicle surfaces)",
+        minimum=0.0,
+        maximum=0.2,
+    ),
+    _f(
+        "ballast_below_m",
+        "the 6-DOF model's trim: the ballast's lowering of each link's centre of gravity "
+        "below its centre of buoyancy (BG, the roll and pitch stiffness) [m]",
+        minimum=0.0,
+        maximum=0.1,
+    ),
+)
+
 FORMAT = Key(
     "",
     "table",
@@ -465,6 +482,14 @@ FORMAT = Key(
             required=False,
         ),
         Key("sensors", "table", "where the sensors sit", keys=_SENSORS),
+        Key(
+            "trim",
+            "table",
+            "how the vehicle is ballasted to swim under water: the 6-DOF model's mass and "
+            "centre of gravity (--model 6dof; the planar models ignore it)",
+            keys=_TRIM,
+            required=False,
+        ),
         Key("references", "tables", "published measurements of the real robot", keys=_REFERENCE),
         Key(
             "identification",

@@ -9,7 +9,8 @@ per ``BATCH_ROWS`` rows, not for every row: a thread woken 50 times a second com
 the control loop for the interpreter lock at every tick (in lockstep it showed as 0.2 ms
 more per step, docs/performance.md). Columns:
 
-    time_usec, mode, x_m, y_m, psi_rad, valid, xte_m, course_rad, beta_rad, segment
+    time_usec, mode, x_m, y_m, psi_rad, valid, xte_m, course_rad, beta_rad, segment,
+    depth_target_m (the depth held or a 3-D mission's path depth [m]; NaN: not controlled)
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import IO
 
 from firmware_py.tick_types import TickReport
 
-HEADER = "time_usec,mode,x_m,y_m,psi_rad,valid,xte_m,course_rad,beta_rad,segment\n"
+HEADER = "time_usec,mode,x_m,y_m,psi_rad,valid,xte_m,course_rad,beta_rad,segment,depth_target_m\n"
 QUEUE_ROWS = 50_000  # 1000 s of rows at 50 Hz waiting for the disk, at most (~5 MB)
 BATCH_ROWS = 50  # rows handed to the writer at a time (1 s at 50 Hz)
 
@@ -35,9 +36,10 @@ def format_row(r: TickReport) -> str:
         else (math.nan, math.nan, math.nan, -1)
     )
     nav = r.nav
+    target = r.depth.target_m if r.depth is not None else math.nan
     return (
         f"{r.time_usec},{int(r.mode)},{nav.x_m!r},{nav.y_m!r},{nav.psi_rad!r},"
-        f"{int(nav.valid)},{xte!r},{course!r},{beta!r},{segment}\n"
+        f"{int(nav.valid)},{xte!r},{course!r},{beta!r},{segment},{target!r}\n"
     )
 
 

@@ -277,6 +277,7 @@ class Vehicle:
 
     def _decode_sensors(self, payload: bytes) -> list[SensorFrame]:
         before, other_before = self.hil.bad_packets, self.hil.other_system
+        self.hil.tilt_compensated = self.controller.params["EKF_TILT"] == 1
         frames = self.hil.decode(payload)
         self.frames.counters.bad_packets += self.hil.bad_packets - before
         self.frames.counters.other_system += self.hil.other_system - other_before

@@ -26,13 +26,47 @@ def _samples(depth: DepthTruth, seconds: float = 40.0, seed: int = 1) -> list:
 
 
 def test_the_depth_sensors_draw_from_their_own_stream() -> None:
-    # Given one seed at the surface and 0.3 m down, pitched and rolled
+    # Given one seed at the surface and 0.3 m down, level, sinking and pitching
     surface = _samples(SURFACE)
-    deep = _samples(DepthTruth(depth_m=0.3, roll_rad=0.2, pitch_rad=-0.1, w_mps=0.05))
-    # then the GPS, gyro and compass are the very same numbers: the planar runs unchanged
+    deep = _samples(DepthTruth(depth_m=0.3, w_mps=0.05, q_radps=0.1))
+    # then the GPS, gyro z and compass are the very same numbers: the planar runs unchanged
     for a, b in zip(surface, deep, strict=True):
-        assert (a.gyro_radps, a.mag_gauss, a.gps) == (b.gyro_radps, b.mag_gauss, b.gps)
+        assert (a.gyro_radps[2], a.mag_gauss, a.gps) == (b.gyro_radps[2], b.mag_gauss, b.gps)
+        assert a.gyro_radps[:2] == (0.0, 0.0)  # a planar body's gyro x, y: nothing drawn
     assert any(a.pressure != b.pressure for a, b in zip(surface, deep, strict=True))
+    assert np.mean([b.gyro_radps[1] for b in deep]) == pytest.approx(0.1, abs=0.001)
+
+
+@pytest.mark.parametrize("roll_deg, pitch_deg", [(30.0, 0.0), (-25.0, 15.0), (10.0, -40.0)])
+def test_a_rolled_pitched_body_reads_its_true_heading(roll_deg: float, pitch_deg: float) -> None:
+    # Given a body at ψ = 0.7 rad, rolled and pitched: its magnetometer sees R(φ, θ, ψ)ᵀ m_n
+    roll, pitch = math.radians(roll_deg), math.radians(pitch_deg)
+    encoder = HilEncoder(1)
+    level = HilDecoder(lambda lat, lon: (0.0, 0.0), sysid=1)
+    tilted = HilDecoder(lambda lat, lon: (0.0, 0.0), sysid=1, tilt_compensated=True)
+    model = SensorModel(3, SensorConfig())
+    depth = DepthTruth(depth_m=0.2, roll_rad=roll, pitch_rad=pitch)
+    heading_level, heading_tilted = [], []
+    for k in range(200):
+        payload = encoder.sensors(model.sample(_truth(k * 20_000), depth=depth))
+        heading_level += [f.heading_rad for f in level.decode(payload)]
+        heading_tilted += [f.heading_rad for f in tilted.decode(payload)]
+    # then the level compass is off by degrees, the tilt-compensated one reads ψ to within
+    # its noise and bias (0.6°, 1°) and the accelerometer's roll and pitch noise (0.06°)
+    error = np.degrees(np.array(heading_tilted) - 0.7)
+    assert abs(error.mean()) < 2.0 and error.std() < 1.0
+    assert abs(np.degrees(np.mean(heading_level) - 0.7)) > 3.0
+
+
+def test_the_yaw_rate_of_a_rolled_body_is_the_euler_rate() -> None:
+    from firmware_py.hil import euler_yaw_rate
+
+    # a body rolled 30° turning at ψ̇ = 0.5 rad/s, level in pitch: q = ψ̇ sin φ, r = ψ̇ cos φ
+    phi = math.radians(30.0)
+    assert euler_yaw_rate((0.0, 0.5 * math.sin(phi), 0.5 * math.cos(phi)), phi, 0.0) == (
+        pytest.approx(0.5)
+    )
+    assert euler_yaw_rate((0.3, 0.2, -0.4), 0.0, 0.0) == -0.4  # level: r, exactly
 
 
 def test_pressure_is_hydrostatic_with_the_bar30s_noise_resolution_and_rate() -> None:
