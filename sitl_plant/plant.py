@@ -572,6 +572,12 @@ class Plant:
     ) -> None:
         self.config = config if config is not None else PlantConfig()
         self.state = initial if initial is not None else self.config.initial_state()
+        if self.config.rigid_body.model == SIX_DOF and type(self.state) is PlantState:
+            from sitl_plant import six_dof  # here: six_dof builds on this module
+
+            # floating, level: what the 6-DOF step would make of it, so that the first
+            # frame's sensors read the body where it is, not at the surface
+            self.state = six_dof.lift_planar(self.state, self.config)
         self.sensors = SensorModel(seed, self.config.sensors)
         self._truth: tuple[PlantState, TruthState] | None = None  # (of this state, truth)
 

@@ -261,7 +261,8 @@ class SensorModel:
             return accel, None
         self.next_pressure_usec = (t // self.pressure_period_usec + 1) * self.pressure_period_usec
         rho_g_hpa_per_m = cfg.water_rho_kgpm3 * g * 0.01  # Pa → hPa
-        p = cfg.atmosphere_hpa + rho_g_hpa_per_m * depth.depth_m
+        # a port out of the water (a surfaced head rolling) reads the atmosphere
+        p = cfg.atmosphere_hpa + rho_g_hpa_per_m * max(depth.depth_m, 0.0)
         p += cfg.pressure_sigma_hpa * float(self.depth_rng.standard_normal())
         if cfg.pressure_step_hpa > 0.0:
             p = round(p / cfg.pressure_step_hpa) * cfg.pressure_step_hpa

@@ -12,6 +12,7 @@ docs/tuning.md ("Depth gains") tunes DPT_* on these trials; the README gives the
 
     .venv/bin/python -m sitl_runner.depth_trials hold --seeds 1,2,3,4,5
     .venv/bin/python -m sitl_runner.depth_trials step --seeds 1,2,3,4,5
+    .venv/bin/python -m sitl_runner.depth_trials tune    # the grid on seeds 11-13
 """
 
 from __future__ import annotations
@@ -118,6 +119,43 @@ def hold(
     )
 
 
+@dataclass(frozen=True)
+class SteadyResult:
+    arrival_s: float  # first within BAND_M of the target [s from the command]
+    depth_rmse_m: float  # after the arrival
+    depth_max_error_m: float
+    final_mode: str
+
+
+def hold_steady(
+    seed: int, depth_m: float, seconds: float, params: Mapping[str, float] | None = None
+) -> SteadyResult:
+    """DEPTH_HOLD at ``depth_m`` without a mission (the heading kept) for ``seconds``."""
+    from groundstation.client import VehicleClient
+
+    sim = _sim(_spec(seed, params or {}))
+    client = VehicleClient(InMemoryTransport(sim))
+    client.wait_heartbeat(10.0)
+    client.arm()
+    t0 = sim.sim_s
+    _depth_hold(sim, depth_m)
+    _run_until(sim, t0 + seconds)
+    a = sim.arrays()
+    t = a["depth_t_usec"] * 1e-6
+    error = (a["depth_m"] - depth_m)[t >= t0]
+    t = t[t >= t0]
+    inside = np.nonzero(np.abs(error) <= BAND_M)[0]
+    if not inside.size:
+        return SteadyResult(math.inf, math.nan, math.nan, sim.vehicle.controller.modes.id.name)
+    held = error[inside[0] :]
+    return SteadyResult(
+        float(t[inside[0]] - t0),
+        float(np.sqrt(np.mean(held**2))),
+        float(np.max(np.abs(held))),
+        sim.vehicle.controller.modes.id.name,
+    )
+
+
 def step(seed: int, params: Mapping[str, float] | None = None) -> StepResult:
     """DEPTH_HOLD on the heading: STEP_FROM_M, then a step to STEP_TO_M."""
     from groundstation.client import VehicleClient
@@ -149,12 +187,55 @@ def step(seed: int, params: Mapping[str, float] | None = None) -> StepResult:
     )
 
 
+TRAIN_SEEDS = (11, 12, 13)  # the grid is scored on these; the figures come from 1-5
+GRID = {"DPT_KP": (1.0, 2.0, 4.0), "DPT_KW": (0.5, 1.0, 2.0)}
+
+
+def tune_cost(params: Mapping[str, float], seeds: tuple[int, ...] = TRAIN_SEEDS) -> float:
+    """The grid's score of ``params``: the worst seed's error in a 0.10 → 0.30 m step
+    (RMS after the step, so slow settling and overshoot both cost) [m]."""
+    worst = 0.0
+    for seed in seeds:
+        spec = _spec(seed, params)
+        sim = _sim(spec)
+        from groundstation.client import VehicleClient
+
+        client = VehicleClient(InMemoryTransport(sim))
+        client.wait_heartbeat(10.0)
+        client.arm()
+        _depth_hold(sim, STEP_FROM_M)
+        _run_until(sim, 15.0)
+        t_step = sim.sim_s
+        _depth_hold(sim, STEP_TO_M)
+        _run_until(sim, t_step + 15.0)
+        a = sim.arrays()
+        after = a["depth_t_usec"] * 1e-6 >= t_step
+        error = a["depth_m"][after] - STEP_TO_M
+        worst = max(worst, float(np.sqrt(np.mean(error**2))))
+    return worst
+
+
+def tune() -> None:
+    """Every point of GRID on the training seeds, one JSON line each, the best last."""
+    import itertools
+
+    names = list(GRID)
+    best: tuple[float, dict[str, float]] | None = None
+    for values in itertools.product(*(GRID[n] for n in names)):
+        params = dict(zip(names, values, strict=True))
+        cost = tune_cost(params)
+        print(json.dumps({"params": params, "cost_m": cost}), flush=True)
+        if best is None or cost < best[0]:
+            best = (cost, params)
+    print(json.dumps({"best": best[1] if best else None, "cost_m": best[0] if best else None}))
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m sitl_runner.depth_trials",
         description="issue 25's depth trials on the 6-DOF plant, in-process, EKF feedback",
     )
-    p.add_argument("trial", choices=("hold", "step"))
+    p.add_argument("trial", choices=("hold", "step", "tune"))
     p.add_argument("--seeds", default="1,2,3,4,5", help="comma-separated seeds")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     args = p.parse_args(argv)
@@ -163,6 +244,9 @@ def main(argv: list[str] | None = None) -> int:
         params = {k: float(v) for k, v in (item.split("=", 1) for item in args.param)}
     except ValueError as exc:
         p.error(str(exc))
+    if args.trial == "tune":
+        tune()
+        return 0
     trial = hold if args.trial == "hold" else step
     for seed in seeds:
         print(json.dumps(asdict(trial(seed, params)), default=float), flush=True)
