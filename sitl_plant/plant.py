@@ -62,6 +62,7 @@ from sitl_plant.servos import (
     servo_acceleration,
     validate_pwm,
 )
+from sitl_plant.six_dof_state import as_floating, depth_truth
 from sitl_plant.state import PlantState, TruthState, wrap_pi
 from sitl_plant.world import (
     WorldConfig,
@@ -571,13 +572,8 @@ class Plant:
         initial: PlantState | None = None,
     ) -> None:
         self.config = config if config is not None else PlantConfig()
-        self.state = initial if initial is not None else self.config.initial_state()
-        if self.config.rigid_body.model == SIX_DOF and type(self.state) is PlantState:
-            from sitl_plant import six_dof  # here: six_dof builds on this module
-
-            # floating, level: what the 6-DOF step would make of it, so that the first
-            # frame's sensors read the body where it is, not at the surface
-            self.state = six_dof.lift_planar(self.state, self.config)
+        state = initial if initial is not None else self.config.initial_state()
+        self.state = as_floating(state, self.config)  # the 6-DOF's first frame: afloat
         self.sensors = SensorModel(seed, self.config.sensors)
         self._truth: tuple[PlantState, TruthState] | None = None  # (of this state, truth)
 
@@ -589,11 +585,7 @@ class Plant:
         return self._truth[1]
 
     def depth(self) -> DepthTruth:
-        """What the pressure sensor and the IMU read now: a 6-DOF state's depth at the
-        pressure port (beside the GPS antenna and compass on the head's axis: the head's
-        electronics) and its attitude; a planar state's the surface, level."""
-        from sitl_plant.six_dof_state import depth_truth  # here: it builds on this module
-
+        """The depth sensor's and the IMU's truth now (`six_dof_state.depth_truth`)."""
         return depth_truth(self.state, self.config.geometry.antenna_x_b_m)
 
     def sample(self) -> SensorSample:

@@ -17,11 +17,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sitl_plant.rigid_body import SIX_DOF
 from sitl_plant.sensors import SURFACE, DepthTruth
 from sitl_plant.state import PlantState, wrap_pi
+
+if TYPE_CHECKING:
+    from sitl_plant.plant import PlantConfig
 
 
 def _frozen(values: object, shape: tuple[int, ...]) -> np.ndarray:
@@ -142,10 +147,22 @@ class SixDofState(PlantState):
         return float(self.velocity_n_mps[2])
 
 
+def as_floating(state: PlantState, config: PlantConfig) -> PlantState:
+    """A planar start state for the 6-DOF plant lifted as its step would lift it (floating,
+    level, six_dof.lift_planar), so that the first frame's sensors read the body where it is
+    rather than at the surface; any other state as it is."""
+    if config.rigid_body.model != SIX_DOF or type(state) is not PlantState:
+        return state
+    from sitl_plant import six_dof  # here: six_dof builds on the plant
+
+    return six_dof.lift_planar(state, config)
+
+
 def depth_truth(state: PlantState, port_x_b_m: float) -> DepthTruth:
     """What the pressure sensor and the IMU read of ``state``: a `SixDofState`'s depth and
-    vertical speed at the pressure port, r_b = (port_x_b_m, 0, 0) on the head's axis, and its
-    attitude and body rates; a planar state swims at the surface, level (`SURFACE`)."""
+    vertical speed at the pressure port, r_b = (port_x_b_m, 0, 0) on the head's axis (beside
+    the GPS antenna and compass: the head's electronics), and its attitude and body rates; a
+    planar state swims at the surface, level (`SURFACE`)."""
     if not isinstance(state, SixDofState):
         return SURFACE
     rot = state.rotation_n_b()
@@ -165,6 +182,7 @@ def depth_truth(state: PlantState, port_x_b_m: float) -> DepthTruth:
 
 __all__ = [
     "SixDofState",
+    "as_floating",
     "depth_truth",
     "euler_zyx_rad",
     "quaternion_of_euler",

@@ -54,6 +54,8 @@ class StepResult:
     settling_s: float  # from the step to the last exit from ± BAND_M (inf: never settled)
     error_before_m: float  # RMS error at STEP_FROM_M over the last 5 s before the step
     final_mode: str
+    error_late_m: float = math.nan  # RMS error at STEP_TO_M over the window's last 5 s
+    mean_late_m: float = math.nan  # the mean depth over those 5 s [m]
 
 
 def _spec(seed: int, params: Mapping[str, float]) -> RunSpec:
@@ -178,12 +180,15 @@ def step(seed: int, params: Mapping[str, float] | None = None) -> StepResult:
     outside = np.nonzero(after & (np.abs(d - STEP_TO_M) > BAND_M))[0]
     settled_at = float(t[outside[-1]]) if outside.size else t_step
     never = outside.size and outside[-1] == len(t) - 1
+    late = t >= t[-1] - 5.0
     return StepResult(
         seed=seed,
         overshoot_m=max(0.0, float(np.max(d[after])) - STEP_TO_M),
         settling_s=math.inf if never else settled_at - t_step,
         error_before_m=float(np.sqrt(np.mean(before**2))) if before.size else math.nan,
         final_mode=sim.vehicle.controller.modes.id.name,
+        error_late_m=float(np.sqrt(np.mean((d[late] - STEP_TO_M) ** 2))),
+        mean_late_m=float(np.mean(d[late])),
     )
 
 
