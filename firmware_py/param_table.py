@@ -387,9 +387,10 @@ DEPTH = (
     P("DPT_GATE", F, 4.0, "sigma", 1.0, 100.0, "Depth filter: innovation gate"),
     P("DPT_REJ_TIME", F, 1.0, "s", 0.1, 60.0, "Depth sensor rejected/silent this long = fault"),
     P("DPT_SMAX", F, 0.25, "m", 0.01, 10.0, "Depth filter: depth σ above which = fault"),
-    P("DPT_KP", F, 2.0, "rad/m", 0.0, 100.0, "Depth hold: pitch per depth error (placeholder)"),
+    # DPT_KP, DPT_KW: docs/tuning.md "Depth gains" (the grid's best, judged on seeds 1-5)
+    P("DPT_KP", F, 4.0, "rad/m", 0.0, 100.0, "Depth hold: pitch per depth error"),
     P("DPT_KI", F, 0.1, "rad/m/s", 0.0, 100.0, "Depth hold: integral gain (placeholder)"),
-    P("DPT_KW", F, 1.0, "rad/(m/s)", 0.0, 100.0, "Depth hold: vertical-speed damping"),
+    P("DPT_KW", F, 0.5, "rad/(m/s)", 0.0, 100.0, "Depth hold: vertical-speed damping"),
     P("DPT_PITCH_MAX", F, 30.0, "deg", 1.0, 90.0, "Depth hold: pitch command limit"),
     P("DPT_KPITCH", F, 1.0, "rad/rad", 0.0, 100.0, "Depth hold: flipper angle per pitch error"),
     P("DPT_FLIP_MAX", F, 30.0, "deg", 1.0, 90.0, "Depth hold: flipper (dive plane) limit"),

@@ -16,10 +16,10 @@ horizontal loop's). The pitch θ is the accelerometer's; without one the inner l
 θ = 0 (δ = K_θ θ_d). Anti-windup by conditional integration: the integral stops while θ_d is
 saturated in the direction of the error, and K_i ∫e is bounded by θ_max.
 
-**The gains are placeholders.** They are not tuned: the plant has no vertical dynamics until
-the 6-DOF model exists (issue 25, "The plant in 6 DOF"); docs/tuning.md's procedure tunes
-them then. Their values are Fossen's structure at this body's scale (K_p = 2 rad/m: 0.1 m of
-error asks for 11° of pitch; T_i = K_p/K_i = 20 s; K_w = 1 rad per m/s).
+**The gains.** K_p and K_w are the best point of docs/tuning.md's grid ("Depth gains": on
+the 6-DOF plant, scored on training seeds, judged on seeds 1–5): K_p = 4 rad/m, K_w = 0.5 rad
+per m/s. K_i (0.1), K_θ (1) and the limits are still the first placeholders, Fossen's
+structure at this body's scale; the grid did not search them.
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class DepthControlConfig:
-    kp_rad_per_m: float = 2.0  # DPT_KP
+    kp_rad_per_m: float = 4.0  # DPT_KP (docs/tuning.md, "Depth gains")
     ki_rad_per_m_s: float = 0.1  # DPT_KI
-    kw_rad_per_mps: float = 1.0  # DPT_KW: vertical-speed damping
+    kw_rad_per_mps: float = 0.5  # DPT_KW: vertical-speed damping (docs/tuning.md)
     pitch_max_rad: float = math.radians(30.0)  # DPT_PITCH_MAX
     k_pitch: float = 1.0  # DPT_KPITCH: flipper angle per pitch error [rad/rad]
     flipper_max_rad: float = math.radians(30.0)  # DPT_FLIP_MAX
