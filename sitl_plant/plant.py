@@ -52,7 +52,7 @@ from sitl_plant.rigid_body import (
     eta_dot,
     momentum_dot,
 )
-from sitl_plant.sensors import SensorConfig, SensorModel, SensorSample
+from sitl_plant.sensors import DepthTruth, SensorConfig, SensorModel, SensorSample
 from sitl_plant.servos import (
     ServoCommand,
     ServoConfig,
@@ -62,6 +62,7 @@ from sitl_plant.servos import (
     servo_acceleration,
     validate_pwm,
 )
+from sitl_plant.six_dof_state import as_floating, depth_truth
 from sitl_plant.state import PlantState, TruthState, wrap_pi
 from sitl_plant.world import (
     WorldConfig,
@@ -571,7 +572,8 @@ class Plant:
         initial: PlantState | None = None,
     ) -> None:
         self.config = config if config is not None else PlantConfig()
-        self.state = initial if initial is not None else self.config.initial_state()
+        state = initial if initial is not None else self.config.initial_state()
+        self.state = as_floating(state, self.config)  # the 6-DOF's first frame: afloat
         self.sensors = SensorModel(seed, self.config.sensors)
         self._truth: tuple[PlantState, TruthState] | None = None  # (of this state, truth)
 
@@ -582,9 +584,13 @@ class Plant:
             self._truth = (state, TruthState.from_state(state, self.config.geometry.antenna_x_b_m))
         return self._truth[1]
 
+    def depth(self) -> DepthTruth:
+        """The depth sensor's and the IMU's truth now (`six_dof_state.depth_truth`)."""
+        return depth_truth(self.state, self.config.geometry.antenna_x_b_m)
+
     def sample(self) -> SensorSample:
         """The sensor frame for the current simulation time (call once per time)."""
-        return self.sensors.sample(self.truth())
+        return self.sensors.sample(self.truth(), depth=self.depth())
 
     def step(self, pwm_us: np.ndarray) -> SensorSample:
         """Hold `pwm_us` for one control period, then return the new frame."""
